@@ -1,0 +1,253 @@
+#include "voxmocap/carve/carver.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "voxmocap/core/check.h"
+
+namespace voxmocap {
+
+void CarveConfig::Validate() const {
+  VOXMOCAP_CHECK(std::isfinite(free_space_tolerance_m) && free_space_tolerance_m >= 0,
+                 "carve.free_space_tolerance_m: must be >= 0, got " << free_space_tolerance_m);
+  VOXMOCAP_CHECK(std::isfinite(free_space_tolerance_per_m2) && free_space_tolerance_per_m2 >= 0,
+                 "carve.free_space_tolerance_per_m2: must be >= 0, got " << free_space_tolerance_per_m2);
+  VOXMOCAP_CHECK(num_threads >= 0, "carve.num_threads: must be >= 0 (0 = every core), got " << num_threads);
+}
+
+namespace carve_detail {
+
+void CheckInputs(const Rig& rig, const std::vector<SensorImages>& images, int person,
+                 const GridSpec& grid, const CarveConfig& config) {
+  rig.Validate();
+  grid.Validate();
+  config.Validate();
+  VOXMOCAP_CHECK(images.size() == rig.sensors.size(),
+                 "carve: got images for " << images.size() << " sensors, the rig has " << rig.sensors.size());
+  VOXMOCAP_CHECK(person >= 1 && person <= 255, "carve: person must be a label in 1..255, got " << person);
+  for (size_t s = 0; s < images.size(); ++s) {
+    const std::string what = "carve: sensor '" + rig.sensors[s].name + "'";
+    VOXMOCAP_CHECK(images[s].depth.data && images[s].labels.data, what << ": missing depth or labels");
+    CheckImageSize(rig.sensors[s], images[s].depth.width, images[s].depth.height, what + " depth");
+    CheckImageSize(rig.sensors[s], images[s].labels.width, images[s].labels.height, what + " labels");
+  }
+}
+
+}  // namespace carve_detail
+
+namespace {
+
+using carve_detail::PixelCarves;
+using carve_detail::ToCamera;
+
+// Voxels per block edge: 4^3 = 64 voxels decided by one rectangle lookup per sensor.
+constexpr int kBlock = 4;
+
+struct SensorContext {
+  const Sensor* sensor;
+  const SensorImages* images;
+  Eigen::Matrix<double, 3, 4> camera_from_world;
+  bool distorted;
+  // Integral image ((w + 1) x (h + 1)) of pixels that carve every voxel projecting on them,
+  // whatever its depth: background with a reading, and what the policies make carving.
+  std::vector<int32_t> certain_sum;
+
+  bool ProjectVoxel(const Eigen::Vector3d& p, int* col, int* row) const {
+    if (!(p.z() > 0)) return false;
+    const Intrinsics& k = sensor->intrinsics;
+    if (distorted) {
+      const Eigen::Vector2d uv = k.Project(p);
+      return PixelOf(k, uv.x(), uv.y(), col, row);
+    }
+    // The same expression as Intrinsics::Project without distortion.
+    const double x = p.x() / p.z(), y = p.y() / p.z();
+    return PixelOf(k, k.fx * x + k.cx, k.fy * y + k.cy, col, row);
+  }
+
+  void BuildCertainSum(int person, const CarveConfig& c) {
+    const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
+    certain_sum.assign(static_cast<size_t>(w + 1) * (h + 1), 0);
+    const bool no_reading_carves = c.no_reading == CarvePolicy::kCarve;
+    const bool occluded_carves = c.occluded == CarvePolicy::kCarve;
+    for (int row = 0; row < h; ++row) {
+      int32_t run = 0;
+      const uint16_t* d = images->depth.data + static_cast<size_t>(row) * w;
+      const uint8_t* l = images->labels.data + static_cast<size_t>(row) * w;
+      int32_t* above = &certain_sum[static_cast<size_t>(row) * (w + 1)];
+      int32_t* out = above + (w + 1);
+      for (int col = 0; col < w; ++col) {
+        const bool certain = d[col] == 0 ? no_reading_carves
+                                         : (l[col] == 0 || (l[col] != person && occluded_carves));
+        run += certain;
+        out[col + 1] = above[col + 1] + run;
+      }
+    }
+  }
+
+  // Whether this sensor carves every voxel of the block [lo, hi) by itself.
+  bool CarvesBlock(const GridSpec& grid, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+    if (distorted) return false;  // the convex-hull bound below holds for pinhole projection only
+    const Intrinsics& k = sensor->intrinsics;
+    double u_min = 1e300, u_max = -1e300, v_min = 1e300, v_max = -1e300;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3i i((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                              (corner & 4) ? hi.z() : lo.z());
+      const Eigen::Vector3d c = grid.origin_m + i.cast<double>() * grid.voxel_size_m;
+      const Eigen::Vector3d p = ToCamera(camera_from_world, c);
+      if (!(p.z() > 1e-3)) return false;
+      const double u = k.fx * (p.x() / p.z()) + k.cx, v = k.fy * (p.y() / p.z()) + k.cy;
+      u_min = std::min(u_min, u);
+      u_max = std::max(u_max, u);
+      v_min = std::min(v_min, v);
+      v_max = std::max(v_max, v);
+    }
+    // The block's voxel centres lie inside the box spanned by its corners, so they project
+    // inside the convex hull of the corners' projections; one pixel of margin absorbs
+    // rounding.
+    if (!(u_min >= 0.5 && v_min >= 0.5 && u_max < k.width - 1.5 && v_max < k.height - 1.5)) return false;
+    const int c0 = static_cast<int>(u_min + 0.5) - 1, c1 = static_cast<int>(u_max + 0.5) + 1;
+    const int r0 = static_cast<int>(v_min + 0.5) - 1, r1 = static_cast<int>(v_max + 0.5) + 1;
+    const int w1 = k.width + 1;
+    auto at = [&](int col, int row) { return certain_sum[static_cast<size_t>(row) * w1 + col]; };
+    const int64_t sum = at(c1 + 1, r1 + 1) - at(c0, r1 + 1) - at(c1 + 1, r0) + at(c0, r0);
+    return sum == static_cast<int64_t>(c1 - c0 + 1) * (r1 - r0 + 1);
+  }
+};
+
+}  // namespace
+
+CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int person,
+                  const GridSpec& grid, const CarveConfig& config) {
+  carve_detail::CheckInputs(rig, images, person, grid, config);
+  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int num_sensors = static_cast<int>(rig.sensors.size());
+  std::vector<SensorContext> sensors(num_sensors);
+  for (int s = 0; s < num_sensors; ++s) {
+    sensors[s].sensor = &rig.sensors[s];
+    sensors[s].images = &images[s];
+    sensors[s].camera_from_world = rig.sensors[s].CameraFromWorld().topRows<3>();
+    sensors[s].distorted = rig.sensors[s].intrinsics.HasDistortion();
+  }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+  for (int s = 0; s < num_sensors; ++s) sensors[s].BuildCertainSum(person, config);
+
+  CarveResult result;
+  result.grid = grid;
+  result.occupancy.assign(grid.NumVoxels(), 0);
+  const Eigen::Vector3i n = grid.size_vox;
+  const bool outside_carves = config.outside_image == CarvePolicy::kCarve;
+  std::vector<carve_detail::VoxelToCamera> to_camera;
+  for (const auto& s : sensors) to_camera.emplace_back(s.camera_from_world, grid);
+
+  auto carved_by_one_sensor = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+    for (int s = 0; s < num_sensors; ++s) {
+      if (sensors[s].CarvesBlock(grid, lo, hi)) return true;
+    }
+    return false;
+  };
+  // Voxel by voxel, every sensor in turn until one carves: the reference's logic.
+  auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+    std::vector<Eigen::Vector3d> column(num_sensors);
+    for (int ix = lo.x(); ix < hi.x(); ++ix) {
+      for (int iy = lo.y(); iy < hi.y(); ++iy) {
+        for (int s = 0; s < num_sensors; ++s) column[s] = to_camera[s].Column(ix, iy);
+        uint8_t* out = &result.occupancy[grid.Linear(ix, iy, 0)];
+        for (int iz = lo.z(); iz < hi.z(); ++iz) {
+          bool carved = false;
+          for (int s = 0; s < num_sensors && !carved; ++s) {
+            const Eigen::Vector3d p = carve_detail::VoxelToCamera::Along(column[s], to_camera[s].step_z, iz);
+            int col, row;
+            carved = sensors[s].ProjectVoxel(p, &col, &row) ? PixelCarves(config, images[s], person, p.z(), col, row)
+                                                            : outside_carves;
+          }
+          out[iz] = !carved;
+        }
+      }
+    }
+  };
+
+  // Two levels of blocks: a super block (kSuper^3 blocks) that one sensor sees entirely on
+  // background is skipped whole, then each block inside the others, then voxels.
+  constexpr int kSuper = 4;
+  constexpr int kSuperVox = kSuper * kBlock;
+  const Eigen::Vector3i supers = (n.array() + kSuperVox - 1) / kSuperVox;
+  const int64_t num_supers = static_cast<int64_t>(supers.x()) * supers.y() * supers.z();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int64_t b = 0; b < num_supers; ++b) {
+    const Eigen::Vector3i si(static_cast<int>(b / (int64_t{supers.y()} * supers.z())),
+                             static_cast<int>((b / supers.z()) % supers.y()), static_cast<int>(b % supers.z()));
+    const Eigen::Vector3i s_lo = si * kSuperVox;
+    const Eigen::Vector3i s_hi = (s_lo.array() + kSuperVox).min(n.array());
+    if (carved_by_one_sensor(s_lo, s_hi)) continue;
+    for (int bx = s_lo.x(); bx < s_hi.x(); bx += kBlock) {
+      for (int by = s_lo.y(); by < s_hi.y(); by += kBlock) {
+        for (int bz = s_lo.z(); bz < s_hi.z(); bz += kBlock) {
+          const Eigen::Vector3i lo(bx, by, bz);
+          const Eigen::Vector3i hi = (lo.array() + kBlock).min(s_hi.array());
+          if (!carved_by_one_sensor(lo, hi)) carve_voxels(lo, hi);
+        }
+      }
+    }
+  }
+
+  // Occupied indices in linear order: count per x slab, then fill each slab's stretch,
+  // skipping empty stretches eight bytes at a time.
+  std::vector<int64_t> slab_start(n.x() + 1, 0);
+  const int64_t slab = int64_t{n.y()} * n.z();
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int ix = 0; ix < n.x(); ++ix) {
+    const uint8_t* o = result.occupancy.data() + ix * slab;
+    slab_start[ix + 1] = std::count(o, o + slab, uint8_t{1});
+  }
+  for (int ix = 0; ix < n.x(); ++ix) slab_start[ix + 1] += slab_start[ix];
+  result.indices.resize(3 * slab_start[n.x()]);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int ix = 0; ix < n.x(); ++ix) {
+    if (slab_start[ix + 1] == slab_start[ix]) continue;
+    const uint8_t* o = result.occupancy.data() + ix * slab;
+    int32_t* out = result.indices.data() + 3 * slab_start[ix];
+    int64_t j = 0;
+    while (j < slab) {
+      if (j + 8 <= slab) {
+        uint64_t word;
+        std::memcpy(&word, o + j, 8);
+        if (word == 0) {
+          j += 8;
+          continue;
+        }
+      }
+      if (o[j]) {
+        *out++ = ix;
+        *out++ = static_cast<int32_t>(j / n.z());
+        *out++ = static_cast<int32_t>(j % n.z());
+      }
+      ++j;
+    }
+  }
+  return result;
+}
+
+std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorImages>& images,
+                                      int num_persons, double voxel_size_m, double padding_m,
+                                      const CarveConfig& config) {
+  VOXMOCAP_CHECK(num_persons >= 0 && num_persons <= 255,
+                 "carve_persons: num_persons must be in 0..255, got " << num_persons);
+  carve_detail::CheckInputs(rig, images, 1, GridSpec{Eigen::Vector3d::Zero(), {1, 1, 1}, voxel_size_m}, config);
+  std::vector<CarveResult> results(num_persons);
+  for (int person = 1; person <= num_persons; ++person) {
+    std::vector<Eigen::Vector3f> points;
+    for (size_t s = 0; s < rig.sensors.size(); ++s) {
+      const auto p = BackProject(rig.sensors[s], images[s].depth, &images[s].labels, person);
+      points.insert(points.end(), p.begin(), p.end());
+    }
+    if (points.empty()) continue;
+    const GridSpec grid = GridAroundPoints(points, voxel_size_m, padding_m);
+    results[person - 1] = Carve(rig, images, person, grid, config);
+  }
+  return results;
+}
+
+}  // namespace voxmocap

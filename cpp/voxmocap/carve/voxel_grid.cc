@@ -1,0 +1,47 @@
+#include "voxmocap/carve/voxel_grid.h"
+
+#include <cmath>
+
+#include "voxmocap/core/check.h"
+
+namespace voxmocap {
+
+void GridSpec::Validate() const {
+  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
+                 "grid.voxel_size_m: must be positive, got " << voxel_size_m);
+  VOXMOCAP_CHECK(origin_m.allFinite(), "grid.origin_m: must be finite");
+  VOXMOCAP_CHECK((size_vox.array() > 0).all(), "grid.size_vox: every dimension must be positive, got "
+                                                   << size_vox.transpose());
+  VOXMOCAP_CHECK(NumVoxels() <= kMaxVoxels, "grid.size_vox: " << size_vox.transpose() << " is "
+                                                              << NumVoxels() << " voxels, more than the limit of "
+                                                              << kMaxVoxels);
+}
+
+GridSpec GridAroundPoints(const std::vector<Eigen::Vector3f>& points, double voxel_size_m,
+                          double padding_m) {
+  VOXMOCAP_CHECK(!points.empty(), "GridAroundPoints: no points");
+  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
+                 "GridAroundPoints: voxel_size_m must be positive, got " << voxel_size_m);
+  VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0,
+                 "GridAroundPoints: padding_m must be >= 0, got " << padding_m);
+  Eigen::Vector3d lo = points[0].cast<double>(), hi = lo;
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p.cast<double>());
+    hi = hi.cwiseMax(p.cast<double>());
+  }
+  VOXMOCAP_CHECK(lo.allFinite() && hi.allFinite(), "GridAroundPoints: points must be finite");
+  GridSpec grid;
+  grid.voxel_size_m = voxel_size_m;
+  for (int a = 0; a < 3; ++a) {
+    const double first = std::floor((lo[a] - padding_m) / voxel_size_m);
+    const double last = std::ceil((hi[a] + padding_m) / voxel_size_m);
+    VOXMOCAP_CHECK(last - first < 1e6, "GridAroundPoints: the points span "
+                                           << (hi[a] - lo[a]) << " m along axis " << a);
+    grid.origin_m[a] = first * voxel_size_m;
+    grid.size_vox[a] = static_cast<int>(last - first);
+  }
+  grid.Validate();
+  return grid;
+}
+
+}  // namespace voxmocap

@@ -1,0 +1,56 @@
+// The joint and body-part tables: the one definition of the skeleton and of the parts the
+// forest labels. Python reads these same tables through voxmocap._core (voxmocap.skeleton).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace voxmocap {
+
+// The paper's Table II order. Left/right are the subject's own.
+enum Joint : int {
+  kHead = 0,
+  kRShoulder,
+  kRElbow,
+  kRWrist,
+  kLShoulder,
+  kLElbow,
+  kLWrist,
+  kRHip,
+  kRKnee,
+  kRFoot,
+  kLHip,
+  kLKnee,
+  kLFoot,
+};
+constexpr int kNumJoints = 13;
+extern const std::array<const char*, kNumJoints> kJointNames;
+
+// A point of the skeleton from which a part's labels grow: the joint `a` itself
+// (b == a, t == 0) or the point a + t (b - a) on the segment between two joints.
+struct SkeletonPoint {
+  int a;
+  int b;
+  double t;
+};
+
+struct BodyPart {
+  const char* name;
+  std::array<uint8_t, 3> rgb;  // display colour
+  int feeds_joint;             // the joint this part's voxels vote for; -1 for none
+  SkeletonPoint anchor_from;   // the part's seed: the segment anchor_from..anchor_to
+  SkeletonPoint anchor_to;
+};
+
+// Part 0 is background/unknown; 1..13 are the regions around the 13 joints (part j + 1
+// feeds joint j); the rest are the "supernumerary" parts between them (paper, VI.A): they
+// vote for no joint, and keep voxels far from a joint out of its mean shift.
+constexpr int kBackgroundPart = 0;
+constexpr int kNumParts = 27;
+extern const std::array<BodyPart, kNumParts> kBodyParts;
+
+// JSON form of both tables (what voxmocap.skeleton exposes and the model file embeds).
+std::string BodyTablesToJson();
+
+}  // namespace voxmocap

@@ -1,0 +1,117 @@
+#include "voxmocap/segment/person_matching.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "voxmocap/core/check.h"
+
+namespace voxmocap {
+
+namespace {
+int Find(std::vector<int>& parent, int i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+}  // namespace
+
+Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depths,
+                             const std::vector<DepthView>& backgrounds, const SegmentConfig& config) {
+  rig.Validate();
+  config.Validate();
+  const int num_sensors = static_cast<int>(rig.sensors.size());
+  VOXMOCAP_CHECK(static_cast<int>(depths.size()) == num_sensors,
+                 "segment: got " << depths.size() << " depth images for " << num_sensors << " sensors");
+  VOXMOCAP_CHECK(static_cast<int>(backgrounds.size()) == num_sensors,
+                 "segment: got " << backgrounds.size() << " backgrounds for " << num_sensors << " sensors");
+  for (int s = 0; s < num_sensors; ++s) {
+    VOXMOCAP_CHECK(depths[s].data && backgrounds[s].data, "segment: sensor '" << rig.sensors[s].name
+                                                                              << "' has no depth or background");
+    CheckImageSize(rig.sensors[s], depths[s].width, depths[s].height, "segment depth");
+    CheckImageSize(rig.sensors[s], backgrounds[s].width, backgrounds[s].height, "segment background");
+  }
+
+  std::vector<std::vector<int32_t>> pieces(num_sensors);
+  std::vector<std::vector<Component>> components(num_sensors);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int s = 0; s < num_sensors; ++s) {
+    std::vector<uint8_t> mask = ForegroundMask(rig.sensors[s], depths[s], backgrounds[s], config);
+    components[s] = ForegroundComponents(rig.sensors[s], depths[s], std::move(mask), config, &pieces[s]);
+  }
+
+  // Single-linkage clustering of all pieces by horizontal centroid distance.
+  struct Piece {
+    int sensor;
+    const Component* component;
+  };
+  std::vector<Piece> all;
+  for (int s = 0; s < num_sensors; ++s) {
+    for (const Component& c : components[s]) all.push_back({s, &c});
+  }
+  std::vector<int> parent(all.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const double r2 = config.match_radius_m * config.match_radius_m;
+  for (size_t i = 0; i < all.size(); ++i) {
+    for (size_t j = i + 1; j < all.size(); ++j) {
+      const Eigen::Vector2d d = (all[i].component->centroid_m - all[j].component->centroid_m).head<2>();
+      if (d.squaredNorm() <= r2) parent[Find(parent, i)] = Find(parent, j);
+    }
+  }
+  std::vector<int> cluster_of(all.size());
+  std::vector<int> roots;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const int root = Find(parent, i);
+    auto it = std::find(roots.begin(), roots.end(), root);
+    cluster_of[i] = static_cast<int>(it - roots.begin());
+    if (it == roots.end()) roots.push_back(root);
+  }
+  std::vector<Person> clusters(roots.size());
+  for (auto& p : clusters) p.pixels_per_sensor.assign(num_sensors, 0);
+  for (size_t i = 0; i < all.size(); ++i) {
+    Person& p = clusters[cluster_of[i]];
+    p.pixels_per_sensor[all[i].sensor] += all[i].component->num_pixels;
+    p.centroid_m += all[i].component->centroid_m * all[i].component->num_pixels;
+  }
+  std::vector<int> order(clusters.size());
+  std::iota(order.begin(), order.end(), 0);
+  auto total = [&](int c) {
+    return std::accumulate(clusters[c].pixels_per_sensor.begin(), clusters[c].pixels_per_sensor.end(), 0);
+  };
+  for (int c = 0; c < static_cast<int>(clusters.size()); ++c) clusters[c].centroid_m /= std::max(1, total(c));
+  // Keep the largest max_persons, then number them in a stable spatial order.
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return total(a) > total(b); });
+  if (static_cast<int>(order.size()) > config.max_persons) order.resize(config.max_persons);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const auto& ca = clusters[a].centroid_m;
+    const auto& cb = clusters[b].centroid_m;
+    return ca.x() != cb.x() ? ca.x() < cb.x() : ca.y() < cb.y();
+  });
+  std::vector<int> person_of_cluster(clusters.size(), 0);
+  Segmentation out;
+  for (size_t rank = 0; rank < order.size(); ++rank) {
+    person_of_cluster[order[rank]] = static_cast<int>(rank) + 1;
+    Person p = clusters[order[rank]];
+    p.id = static_cast<int>(rank) + 1;
+    out.persons.push_back(p);
+  }
+
+  // Paint each sensor's label image with the person id of each kept piece.
+  std::vector<std::vector<int>> person_of_piece(num_sensors);
+  for (int s = 0; s < num_sensors; ++s) person_of_piece[s].assign(components[s].size() + 1, 0);
+  for (size_t i = 0; i < all.size(); ++i) {
+    person_of_piece[all[i].sensor][all[i].component->id] = person_of_cluster[cluster_of[i]];
+  }
+  out.labels.resize(num_sensors);
+  for (int s = 0; s < num_sensors; ++s) {
+    out.widths.push_back(depths[s].width);
+    out.heights.push_back(depths[s].height);
+  }
+  for (int s = 0; s < num_sensors; ++s) {
+    out.labels[s].resize(pieces[s].size());
+    for (size_t i = 0; i < pieces[s].size(); ++i) {
+      out.labels[s][i] = static_cast<uint8_t>(person_of_piece[s][pieces[s][i]]);
+    }
+  }
+  return out;
+}
+
+}  // namespace voxmocap

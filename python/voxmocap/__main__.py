@@ -1,0 +1,5 @@
+import sys
+
+from voxmocap.cli import main
+
+sys.exit(main())

@@ -1,0 +1,106 @@
+"""Sensor rigs: loading rig.json with field-named errors, and generating rings of sensors."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from voxmocap import _core
+
+Rig = _core.Rig
+Sensor = _core.Sensor
+Intrinsics = _core.Intrinsics
+
+
+def _find_non_finite(value: Any, path: str) -> str | None:
+    """Path of the first NaN or infinite number in a parsed JSON value, or None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    if isinstance(value, dict):
+        for key, item in value.items():
+            found = _find_non_finite(item, f"{path}.{key}")
+            if found:
+                return found
+    if isinstance(value, list):
+        for i, item in enumerate(value):
+            found = _find_non_finite(item, f"{path}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def rig_from_dict(data: dict) -> Rig:
+    """A validated rig from the parsed form of rig.json; ValueError names the bad field."""
+    bad = _find_non_finite(data, "rig")
+    if bad:
+        raise ValueError(f"{bad}: must be finite")
+    return Rig.from_json(json.dumps(data))
+
+
+def load_rig(path: str | Path) -> Rig:
+    """Reads rig.json. Python's json accepts NaN, so NaN is reported with its field here;
+    every other check is the engine's."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON ({e})") from None
+    try:
+        return rig_from_dict(data)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
+def look_at(eye_m: np.ndarray, target_m: np.ndarray) -> np.ndarray:
+    """world_from_camera (4x4) of a camera at eye looking at target, image 'up' towards +Z.
+
+    The camera frame is OpenCV's: x right, y down, z forward."""
+    eye = np.asarray(eye_m, dtype=np.float64)
+    forward = np.asarray(target_m, dtype=np.float64) - eye
+    if np.linalg.norm(forward) == 0:
+        raise ValueError("look_at: eye and target coincide")
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    if np.linalg.norm(right) < 1e-9:
+        raise ValueError("look_at: the camera looks straight up or down")
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, down, forward, eye
+    return m
+
+
+def ring_rig(
+    num_sensors: int = 3,
+    radius_m: float = 2.5,
+    height_m: float = 1.2,
+    target_m: tuple[float, float, float] = (0.0, 0.0, 0.9),
+    jitter_m: float = 0.0,
+    seed: int = 0,
+    intrinsics: Intrinsics | None = None,
+    first_angle_deg: float = -90.0,
+) -> Rig:
+    """Sensors evenly spaced on a circle around the capture area, looking at `target_m`.
+
+    jitter_m moves each sensor and its target by up to that much (seeded), as a real rig
+    is never placed exactly."""
+    if num_sensors < 1:
+        raise ValueError(f"ring_rig: num_sensors must be >= 1, got {num_sensors}")
+    if not radius_m > 0:
+        raise ValueError(f"ring_rig: radius_m must be > 0, got {radius_m}")
+    rng = np.random.default_rng(seed)
+    k = intrinsics or Intrinsics.xtion_default()
+    sensors = []
+    for i in range(num_sensors):
+        angle = math.radians(first_angle_deg) + 2 * math.pi * i / num_sensors
+        eye = np.array([radius_m * math.cos(angle), radius_m * math.sin(angle), height_m])
+        target = np.asarray(target_m, dtype=np.float64).copy()
+        if jitter_m > 0:
+            eye += rng.uniform(-jitter_m, jitter_m, 3)
+            target += rng.uniform(-jitter_m, jitter_m, 3)
+        sensors.append(Sensor(f"xtion{i + 1}", k, look_at(eye, target)))
+    return Rig(sensors)
