@@ -1,0 +1,299 @@
+#include "voxmocap/carve/carver.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "test_scenes.h"
+
+namespace voxmocap {
+namespace {
+
+using testing::RenderScene;
+using testing::RingRig;
+using testing::Room;
+
+struct Case {
+  const char* name;
+  std::vector<Solid> objects;  // object ids are person labels
+  int num_sensors;
+};
+
+std::vector<Case> Cases() {
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  return {
+      {"sphere_3", {Solid::Sphere({0.05, -0.02, 1.0}, 0.25, 1)}, 3},
+      {"sphere_4", {Solid::Sphere({0.05, -0.02, 1.0}, 0.25, 1)}, 4},
+      {"box_3", {Solid::Box({0, 0.1, 0.9}, {0.15, 0.25, 0.35}, tilt, 1)}, 3},
+      {"cylinder_4", {Solid::Cylinder({0, 0, 0.4}, {0.1, 0.05, 1.5}, 0.16, 1)}, 4},
+      {"two_objects_4", {Solid::Sphere({-0.6, 0, 1.0}, 0.2, 1), Solid::Box({0.6, 0.1, 0.9}, {0.15, 0.15, 0.3},
+                                                                         Eigen::Matrix3d::Identity(), 2)}, 4},
+  };
+}
+
+GridSpec GridAround(const Solid& s, double pad = 0.25) {
+  // A generous box around every test object.
+  Eigen::Vector3d c = s.point;
+  if (s.kind == Solid::Kind::kCylinder) c = 0.5 * (s.point + s.vector);
+  const Eigen::Vector3d half = Eigen::Vector3d(0.35, 0.35, s.kind == Solid::Kind::kCylinder ? 0.7 : 0.45);
+  GridSpec g;
+  g.voxel_size_m = 0.01;
+  g.origin_m = ((c - half - Eigen::Vector3d::Constant(pad)) / 0.01).array().floor() * 0.01;
+  g.size_vox = ((2 * (half + Eigen::Vector3d::Constant(pad))) / 0.01).array().ceil().cast<int>();
+  return g;
+}
+
+// The visual hull the geometry predicts, with continuous rays instead of pixels: for every
+// sensor the ray through the voxel centre must meet the object first (or be occluded by
+// another object) and the voxel must not lie in front of that surface by more than the
+// tolerance. It differs from the carving only by pixel and millimetre rounding.
+std::vector<uint8_t> PredictedHull(const Rig& rig, const AnalyticScene& scene, int person, const GridSpec& g,
+                                   const CarveConfig& c) {
+  std::vector<uint8_t> hull(g.NumVoxels(), 0);
+  for (int ix = 0; ix < g.size_vox.x(); ++ix) {
+    for (int iy = 0; iy < g.size_vox.y(); ++iy) {
+      for (int iz = 0; iz < g.size_vox.z(); ++iz) {
+        const Eigen::Vector3d v = g.Centre(ix, iy, iz);
+        bool keep = true;
+        for (const Sensor& s : rig.sensors) {
+          const Eigen::Vector3d eye = s.CameraCentreWorld();
+          const double z = (s.CameraFromWorld() * v.homogeneous()).z();
+          uint8_t id = 0;
+          // Along eye + t (v - eye), t = 1 at the voxel, and camera depth is t * z.
+          const double t = scene.FirstHit(eye, v - eye, &id);
+          const int label = id >= testing::kSceneryId ? 0 : id;
+          const double surface_z = t * z;
+          const bool free_space = z < surface_z - carve_detail::FreeSpaceTolerance(c, surface_z);
+          // Background carves; so does free space in front of any person's surface.
+          if (label == 0 || free_space) {
+            keep = false;
+            break;
+          }
+        }
+        hull[g.Linear(ix, iy, iz)] = keep;
+      }
+    }
+  }
+  return hull;
+}
+
+std::vector<uint8_t> Dilate(const std::vector<uint8_t>& o, const GridSpec& g) {
+  std::vector<uint8_t> out(o.size(), 0);
+  const Eigen::Vector3i n = g.size_vox;
+  for (int ix = 0; ix < n.x(); ++ix)
+    for (int iy = 0; iy < n.y(); ++iy)
+      for (int iz = 0; iz < n.z(); ++iz) {
+        if (!o[g.Linear(ix, iy, iz)]) continue;
+        for (int dx = -1; dx <= 1; ++dx)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dz = -1; dz <= 1; ++dz) {
+              const int x = ix + dx, y = iy + dy, z = iz + dz;
+              if (x >= 0 && y >= 0 && z >= 0 && x < n.x() && y < n.y() && z < n.z()) out[g.Linear(x, y, z)] = 1;
+            }
+      }
+  return out;
+}
+
+std::vector<uint8_t> Erode(const std::vector<uint8_t>& o, const GridSpec& g) {
+  std::vector<uint8_t> inv(o.size());
+  for (size_t i = 0; i < o.size(); ++i) inv[i] = !o[i];
+  std::vector<uint8_t> d = Dilate(inv, g);
+  for (auto& v : d) v = !v;
+  return d;
+}
+
+int64_t Count(const std::vector<uint8_t>& o) { return std::count(o.begin(), o.end(), 1); }
+int64_t CountNotIn(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  int64_t n = 0;
+  for (size_t i = 0; i < a.size(); ++i) n += a[i] && !b[i];
+  return n;
+}
+
+class CarveGeometry : public ::testing::TestWithParam<int> {};
+
+TEST_P(CarveGeometry, ContainsTheSolidAndStaysWithinThePredictedHull) {
+  const Case c = Cases()[GetParam()];
+  const Rig rig = RingRig(c.num_sensors);
+  AnalyticScene scene{Room()};
+  for (const Solid& s : c.objects) scene.solids.push_back(s);
+  const auto frames = RenderScene(rig, scene);
+  const CarveConfig config;
+  for (const Solid& object : c.objects) {
+    const int person = object.object_id;
+    const GridSpec grid = GridAround(object);
+    const CarveResult fast = Carve(rig, frames.Images(rig), person, grid, config);
+    const CarveResult ref = CarveReference(rig, frames.Images(rig), person, grid, config);
+    ASSERT_EQ(fast.occupancy, ref.occupancy) << c.name << ": fast and reference carvers disagree";
+    ASSERT_EQ(fast.indices, ref.indices);
+
+    // Every voxel well inside the solid survives.
+    std::vector<uint8_t> solid(grid.NumVoxels(), 0);
+    for (int ix = 0; ix < grid.size_vox.x(); ++ix)
+      for (int iy = 0; iy < grid.size_vox.y(); ++iy)
+        for (int iz = 0; iz < grid.size_vox.z(); ++iz)
+          solid[grid.Linear(ix, iy, iz)] = object.Contains(grid.Centre(ix, iy, iz));
+    const auto interior = Erode(solid, grid);
+    EXPECT_GT(Count(interior), 1000);
+    EXPECT_EQ(CountNotIn(interior, fast.occupancy), 0) << c.name << ": carving removed voxels inside the solid";
+
+    // Nothing outside the predicted hull (one voxel of rounding allowed), and the hull's
+    // core is all there.
+    const auto hull = PredictedHull(rig, scene, person, grid, config);
+    EXPECT_EQ(CountNotIn(fast.occupancy, Dilate(hull, grid)), 0) << c.name << ": voxels beyond the visual hull";
+    EXPECT_EQ(CountNotIn(Erode(hull, grid), fast.occupancy), 0) << c.name << ": hull core missing";
+    const double excess = static_cast<double>(Count(fast.occupancy)) / Count(solid);
+    const double predicted_excess = static_cast<double>(Count(hull)) / Count(solid);
+    EXPECT_NEAR(excess, predicted_excess, 0.05 * predicted_excess) << c.name;
+    std::printf("%s person %d: solid %ld voxels, carved %ld (x%.3f), predicted hull x%.3f\n", c.name, person,
+                static_cast<long>(Count(solid)), static_cast<long>(Count(fast.occupancy)), excess, predicted_excess);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Solids, CarveGeometry, ::testing::Range(0, 5));
+
+TEST(Carve, FourSensorsCarveTighterThanThree) {
+  const Solid sphere = Solid::Sphere({0, 0, 1.0}, 0.25, 1);
+  int64_t counts[2];
+  for (int n : {3, 4}) {
+    const Rig rig = RingRig(n);
+    AnalyticScene scene{Room()};
+    scene.solids.push_back(sphere);
+    const auto frames = RenderScene(rig, scene);
+    counts[n - 3] = Carve(rig, frames.Images(rig), 1, GridAround(sphere)).NumOccupied();
+  }
+  EXPECT_LT(counts[1], counts[0]);
+}
+
+TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
+  Rig rig = RingRig(3, 2.0);
+  rig.sensors[1].intrinsics.distortion = {0.08, -0.15, 0.002, -0.001, 0.03};
+  AnalyticScene scene{Room()};
+  scene.solids.push_back(Solid::Sphere({0.1, 0, 1.0}, 0.3, 1));
+  scene.solids.push_back(Solid::Box({-0.2, 0.6, 1.0}, {0.1, 0.1, 0.4}, Eigen::Matrix3d::Identity(), 2));
+  auto frames = RenderScene(rig, scene);
+  // Holes in the depth of one sensor, across the sphere.
+  for (int row = 200; row < 260; ++row)
+    for (int col = 0; col < 640; col += 3) frames.depth[0][row * 640 + col] = 0;
+  // A grid larger than the sensors' views, reaching behind one of them.
+  GridSpec grid;
+  grid.origin_m = {-1.0, -1.0, 0.2};
+  grid.size_vox = {150, 130, 90};
+  grid.voxel_size_m = 0.015;
+  for (int policies = 0; policies < 8; ++policies) {
+    CarveConfig c;
+    c.outside_image = policies & 1 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+    c.no_reading = policies & 2 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+    c.occluded = policies & 4 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+    for (int person : {1, 2}) {
+      const auto fast = Carve(rig, frames.Images(rig), person, grid, c);
+      const auto ref = CarveReference(rig, frames.Images(rig), person, grid, c);
+      EXPECT_EQ(fast.occupancy, ref.occupancy) << "policies " << policies << " person " << person;
+      EXPECT_GT(fast.NumOccupied(), 0);
+    }
+  }
+}
+
+TEST(Carve, PoliciesDecideUntestableVoxels) {
+  const Rig rig = RingRig(3);
+  const Solid sphere = Solid::Sphere({0, 0, 1.0}, 0.25, 1);
+  AnalyticScene scene{Room()};
+  scene.solids.push_back(sphere);
+  auto frames = RenderScene(rig, scene);
+  const GridSpec grid = GridAround(sphere);
+  const int64_t base = Carve(rig, frames.Images(rig), 1, grid).NumOccupied();
+
+  // A hole over the whole sphere in one sensor: KEEP lets the others decide, CARVE empties it.
+  auto holed = frames;
+  for (int i = 0; i < 640 * 480; ++i)
+    if (holed.labels[0][i] == 1) holed.depth[0][i] = 0;
+  CarveConfig keep, carve_holes;
+  carve_holes.no_reading = CarvePolicy::kCarve;
+  EXPECT_GE(Carve(rig, holed.Images(rig), 1, grid, keep).NumOccupied(), base);
+  EXPECT_EQ(Carve(rig, holed.Images(rig), 1, grid, carve_holes).NumOccupied(), 0);
+
+  // A grid reaching outside every image: KEEP keeps the unseen voxels, CARVE removes them.
+  GridSpec wide = grid;
+  wide.origin_m.z() = 1.0;
+  wide.size_vox.z() = 300;  // up to 4 m, above every sensor's view
+  CarveConfig carve_outside;
+  carve_outside.outside_image = CarvePolicy::kCarve;
+  const int64_t kept = Carve(rig, frames.Images(rig), 1, wide).NumOccupied();
+  const int64_t carved = Carve(rig, frames.Images(rig), 1, wide, carve_outside).NumOccupied();
+  EXPECT_GT(kept, carved + 10000);
+}
+
+TEST(Carve, OccludedPersonKeepsItsVolumeUnderKeepPolicy) {
+  // Sensor 0 sees the box through the sphere in front of it.
+  const Rig rig = RingRig(3, 2.5, 1.0, {0, 0, 1.0}, 0.0);
+  const Eigen::Vector3d eye = rig.sensors[0].CameraCentreWorld();
+  const Solid box = Solid::Box({0, 0, 1.0}, {0.12, 0.12, 0.2}, Eigen::Matrix3d::Identity(), 2);
+  const Solid sphere = Solid::Sphere(eye + 0.5 * (Eigen::Vector3d(0, 0, 1.0) - eye), 0.25, 1);
+  AnalyticScene scene{Room()};
+  scene.solids.push_back(box);
+  scene.solids.push_back(sphere);
+  const auto frames = RenderScene(rig, scene);
+  const GridSpec grid = GridAround(box, 0.1);
+  CarveConfig occluded_carves;
+  occluded_carves.occluded = CarvePolicy::kCarve;
+  const auto kept = Carve(rig, frames.Images(rig), 2, grid);
+  const auto lost = Carve(rig, frames.Images(rig), 2, grid, occluded_carves);
+  int64_t inside = 0, inside_kept = 0, inside_lost = 0;
+  for (int ix = 0; ix < grid.size_vox.x(); ++ix)
+    for (int iy = 0; iy < grid.size_vox.y(); ++iy)
+      for (int iz = 0; iz < grid.size_vox.z(); ++iz) {
+        if (!box.Contains(grid.Centre(ix, iy, iz))) continue;
+        ++inside;
+        inside_kept += kept.occupancy[grid.Linear(ix, iy, iz)];
+        inside_lost += lost.occupancy[grid.Linear(ix, iy, iz)];
+      }
+  EXPECT_GT(inside_kept, 0.97 * inside);
+  EXPECT_LT(inside_lost, 0.5 * inside);
+}
+
+TEST(Carve, CarvePersonsGivesEachPersonItsOwnGrid) {
+  const Rig rig = RingRig(4);
+  AnalyticScene scene{Room()};
+  const Solid a = Solid::Sphere({-0.7, 0, 1.0}, 0.2, 1);
+  const Solid b = Solid::Cylinder({0.7, 0.2, 0.5}, {0.7, 0.2, 1.4}, 0.15, 2);
+  scene.solids.push_back(a);
+  scene.solids.push_back(b);
+  const auto frames = RenderScene(rig, scene);
+  const auto results = CarvePersons(rig, frames.Images(rig), 3, 0.01, 0.05);
+  ASSERT_EQ(results.size(), 3u);
+  for (int p = 0; p < 2; ++p) {
+    const Solid& s = p == 0 ? a : b;
+    const auto& r = results[p];
+    ASSERT_GT(r.NumOccupied(), 0);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int64_t i = 0; i < r.NumOccupied(); ++i)
+      mean += r.grid.Centre(r.indices[3 * i], r.indices[3 * i + 1], r.indices[3 * i + 2]);
+    mean /= r.NumOccupied();
+    const Eigen::Vector3d centre = s.kind == Solid::Kind::kSphere ? s.point : 0.5 * (s.point + s.vector);
+    EXPECT_LT((mean - centre).norm(), 0.05) << "person " << p + 1;
+  }
+  EXPECT_EQ(results[2].NumOccupied(), 0);  // nobody has label 3
+}
+
+TEST(Carve, RejectsBadInput) {
+  const Rig rig = RingRig(3);
+  AnalyticScene scene{Room()};
+  const auto frames = RenderScene(rig, scene);
+  auto images = frames.Images(rig);
+  GridSpec grid{{0, 0, 0}, {10, 10, 10}, 0.01};
+  EXPECT_THROW(Carve(rig, images, 0, grid), std::invalid_argument);
+  EXPECT_THROW(Carve(rig, {images[0], images[1]}, 1, grid), std::invalid_argument);
+  auto wrong = images;
+  wrong[2].depth.width = 320;
+  EXPECT_THROW(Carve(rig, wrong, 1, grid), std::invalid_argument);
+  GridSpec empty{{0, 0, 0}, {0, 10, 10}, 0.01};
+  EXPECT_THROW(Carve(rig, images, 1, empty), std::invalid_argument);
+  GridSpec huge{{0, 0, 0}, {100000, 100000, 100000}, 0.01};
+  EXPECT_THROW(Carve(rig, images, 1, huge), std::invalid_argument);
+  CarveConfig bad;
+  bad.free_space_tolerance_m = -1;
+  EXPECT_THROW(Carve(rig, images, 1, grid, bad), std::invalid_argument);
+  EXPECT_THROW(GridAroundPoints({}, 0.01, 0.05), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap

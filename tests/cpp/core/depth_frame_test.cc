@@ -1,0 +1,68 @@
+#include "voxmocap/core/depth_frame.h"
+
+#include <gtest/gtest.h>
+
+#include "test_scenes.h"
+
+namespace voxmocap {
+namespace {
+
+TEST(DepthFrame, JsonRoundTripIsExact) {
+  DepthFrame f;
+  f.sensor = "xtion1";
+  f.timestamp_us = 1234567890123;
+  f.width = 7;
+  f.height = 3;
+  for (int i = 0; i < 21; ++i) f.depth_mm.push_back(static_cast<uint16_t>(i * 3121));
+  const DepthFrame back = DepthFrame::FromJson(f.ToJson());
+  EXPECT_EQ(back.sensor, f.sensor);
+  EXPECT_EQ(back.timestamp_us, f.timestamp_us);
+  EXPECT_EQ(back.width, 7);
+  EXPECT_EQ(back.height, 3);
+  EXPECT_EQ(back.depth_mm, f.depth_mm);
+}
+
+TEST(DepthFrame, RejectsWrongPixelCount) {
+  DepthFrame f;
+  f.sensor = "a";
+  f.width = 4;
+  f.height = 2;
+  f.depth_mm.assign(8, 100);
+  std::string text = f.ToJson();
+  text.replace(text.find("\"width\":4"), 9, "\"width\":5");
+  EXPECT_THROW(DepthFrame::FromJson(text), std::invalid_argument);
+  f.depth_mm.pop_back();
+  EXPECT_THROW(f.Validate(), std::invalid_argument);
+}
+
+TEST(DepthFrame, BackProjectionLandsWhereProjectionCameFrom) {
+  Rig rig = testing::RingRig(1);
+  rig.sensors[0].intrinsics.distortion = {0.04, -0.1, 0.001, 0.0005, 0.0};
+  const Sensor& s = rig.sensors[0];
+  const Eigen::Vector3d p = BackProjectPixel(s, 100.0, 400.0, 2345.0);
+  const Eigen::Vector4d pc = s.CameraFromWorld() * p.homogeneous();
+  EXPECT_NEAR(pc.z(), 2.345, 1e-12);
+  const Eigen::Vector2d uv = s.intrinsics.Project(pc.head<3>());
+  EXPECT_NEAR(uv.x(), 100.0, 1e-6);
+  EXPECT_NEAR(uv.y(), 400.0, 1e-6);
+}
+
+TEST(DepthFrame, BackProjectSkipsHolesAndOtherLabels) {
+  const Rig rig = testing::RingRig(1);
+  std::vector<uint16_t> depth(640 * 480, 0);
+  std::vector<uint8_t> labels(640 * 480, 0);
+  depth[10] = 1000;
+  depth[20] = 1500;
+  labels[20] = 2;
+  depth[30] = 0;
+  labels[30] = 2;  // a labelled hole has no point
+  const DepthView dv{depth.data(), 640, 480};
+  const LabelView lv{labels.data(), 640, 480};
+  EXPECT_EQ(BackProject(rig.sensors[0], dv).size(), 2u);
+  EXPECT_EQ(BackProject(rig.sensors[0], dv, &lv, 2).size(), 1u);
+  const DepthView wrong{depth.data(), 320, 960};
+  EXPECT_THROW(BackProject(rig.sensors[0], wrong), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap

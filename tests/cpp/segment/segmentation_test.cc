@@ -1,0 +1,167 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "test_scenes.h"
+#include "voxmocap/segment/background_model.h"
+#include "voxmocap/segment/person_matching.h"
+
+namespace voxmocap {
+namespace {
+
+using testing::RenderScene;
+using testing::RingRig;
+using testing::Room;
+
+std::vector<Solid> RoomWithChair() {
+  auto solids = Room();
+  solids.push_back(Solid::Box({1.0, 1.1, 0.45}, {0.25, 0.25, 0.45}, Eigen::Matrix3d::Identity(), 110));
+  return solids;
+}
+
+std::vector<Solid> Person(double x, double y, uint8_t id) {
+  return {Solid::Box({x, y, 0.42}, {0.08, 0.16, 0.42}, Eigen::Matrix3d::Identity(), id),
+          Solid::Cylinder({x, y, 0.84}, {x, y, 1.45}, 0.16, id), Solid::Sphere({x, y, 1.58}, 0.11, id)};
+}
+
+TEST(BackgroundModel, MedianIgnoresFlickerAndMarksNeverReadPixelsUnknown) {
+  BackgroundModel model(4, 1);
+  std::mt19937 rng(3);
+  for (int f = 0; f < 21; ++f) {
+    std::vector<uint16_t> frame = {2000, 3000, 0, 1500};
+    frame[0] = static_cast<uint16_t>(2000 + (f % 3) - 1);  // +-1 mm of noise
+    if (f % 4 == 0) frame[1] = 0;                        // a flickering reading
+    if (f == 5) frame[3] = 600;                          // one outlier
+    if (f < 5) frame[2] = 1000;                          // read in too few frames
+    model.Add({frame.data(), 4, 1});
+  }
+  model.Finalize(0.5);
+  EXPECT_EQ(model.depth_mm()[0], 2000);
+  EXPECT_EQ(model.depth_mm()[1], 3000);
+  EXPECT_EQ(model.depth_mm()[2], 0);
+  EXPECT_EQ(model.depth_mm()[3], 1500);
+}
+
+TEST(BackgroundModel, RejectsMisuse) {
+  BackgroundModel model(4, 2);
+  EXPECT_THROW(model.Finalize(), std::invalid_argument);
+  std::vector<uint16_t> small(4, 0);
+  EXPECT_THROW(model.Add({small.data(), 2, 2}), std::invalid_argument);
+  EXPECT_THROW(BackgroundModel(0, 5), std::invalid_argument);
+}
+
+struct Scored {
+  double precision, recall;
+};
+
+// How well label `label` in a sensor's image matches the pixels of object `id`.
+Scored Score(const std::vector<uint8_t>& labels, const std::vector<uint8_t>& truth_ids, int label, int id) {
+  int64_t tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < labels.size(); ++i) {
+    const bool predicted = labels[i] == label, actual = truth_ids[i] == id;
+    tp += predicted && actual;
+    fp += predicted && !actual;
+    fn += !predicted && actual;
+  }
+  return {tp / std::max(1.0, double(tp + fp)), tp / std::max(1.0, double(tp + fn))};
+}
+
+TEST(Segmentation, SeparatesTwoPeopleAndIgnoresTheChair) {
+  const Rig rig = RingRig(3, 2.6, 1.3, {0, 0, 0.9});
+  AnalyticScene empty{RoomWithChair()};
+  const auto background_frames = RenderScene(rig, empty);
+  std::vector<BackgroundModel> models;
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    models.emplace_back(640, 480);
+    models[s].Add({background_frames.depth[s].data(), 640, 480});
+    models[s].Finalize();
+  }
+  AnalyticScene scene = empty;
+  for (const Solid& s : Person(-0.7, 0.2, 1)) scene.solids.push_back(s);
+  for (const Solid& s : Person(0.6, -0.3, 2)) scene.solids.push_back(s);
+  std::vector<std::vector<uint16_t>> depth;
+  std::vector<std::vector<uint8_t>> ids;
+  for (const Sensor& s : rig.sensors) {
+    depth.emplace_back();
+    ids.emplace_back();
+    scene.Render(s, 8.0, &depth.back(), &ids.back());
+  }
+  std::vector<DepthView> d, b;
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    d.push_back({depth[s].data(), 640, 480});
+    b.push_back(models[s].view());
+  }
+  const Segmentation seg = SegmentFrameSet(rig, d, b);
+  ASSERT_EQ(seg.persons.size(), 2u);
+  // Persons are numbered by centroid x: the one at x = -0.7 is person 1.
+  EXPECT_NEAR(seg.persons[0].centroid_m.x(), -0.7, 0.05);
+  EXPECT_NEAR(seg.persons[1].centroid_m.x(), 0.6, 0.05);
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    for (int p = 1; p <= 2; ++p) {
+      const Scored score = Score(seg.labels[s], ids[s], p, p);
+      EXPECT_GT(score.precision, 0.99) << "sensor " << s << " person " << p;
+      // The feet meet the floor within the margin, so a little of the legs is lost.
+      EXPECT_GT(score.recall, 0.93) << "sensor " << s << " person " << p;
+    }
+    int64_t chair_labelled = 0;
+    for (size_t i = 0; i < ids[s].size(); ++i) chair_labelled += ids[s][i] == 110 && seg.labels[s][i] != 0;
+    EXPECT_EQ(chair_labelled, 0) << "sensor " << s;
+  }
+}
+
+TEST(Segmentation, ADepthJumpSplitsPiecesButMatchingJoinsThemIntoOnePerson) {
+  // One sensor sees an arm-like box well in front of the torso: two pieces, one person.
+  const Rig rig = RingRig(1, 2.5, 1.2, {0, 0, 1.0}, -M_PI / 2);
+  AnalyticScene empty{Room()};
+  const auto bg = RenderScene(rig, empty);
+  AnalyticScene scene = empty;
+  scene.solids.push_back(Solid::Cylinder({0, 0, 0.6}, {0, 0, 1.5}, 0.16, 1));
+  scene.solids.push_back(Solid::Box({0.0, -0.45, 1.1}, {0.25, 0.05, 0.04}, Eigen::Matrix3d::Identity(), 1));
+  const auto frame = RenderScene(rig, scene);
+  const Segmentation seg =
+      SegmentFrameSet(rig, {{frame.depth[0].data(), 640, 480}}, {{bg.depth[0].data(), 640, 480}});
+  ASSERT_EQ(seg.persons.size(), 1u);
+  const Scored score = Score(seg.labels[0], frame.labels[0], 1, 1);
+  EXPECT_GT(score.recall, 0.97);
+  EXPECT_GT(score.precision, 0.99);
+}
+
+TEST(Segmentation, UnknownBackgroundPixelsAndTheWorkingVolume) {
+  const Rig rig = RingRig(1, 2.5, 1.2, {0, 0, 1.0}, -M_PI / 2);
+  std::vector<uint16_t> bg(640 * 480, 0);      // the background never read
+  std::vector<uint16_t> depth(640 * 480, 0);
+  for (int row = 100; row < 300; ++row)
+    for (int col = 200; col < 300; ++col) depth[row * 640 + col] = 2500;  // inside the volume
+  for (int row = 100; row < 300; ++row)
+    for (int col = 400; col < 500; ++col) depth[row * 640 + col] = 6000;  // beyond it
+  SegmentConfig config;
+  const auto mask = ForegroundMask(rig.sensors[0], {depth.data(), 640, 480}, {bg.data(), 640, 480}, config);
+  EXPECT_EQ(mask[200 * 640 + 250], 1);
+  EXPECT_EQ(mask[200 * 640 + 450], 0);
+  EXPECT_EQ(mask[50 * 640 + 50], 0);
+}
+
+TEST(Segmentation, EmptySceneHasNobody) {
+  const Rig rig = RingRig(3);
+  AnalyticScene empty{RoomWithChair()};
+  const auto frames = RenderScene(rig, empty);
+  std::vector<DepthView> d;
+  for (auto& f : frames.depth) d.push_back({f.data(), 640, 480});
+  const Segmentation seg = SegmentFrameSet(rig, d, d);
+  EXPECT_TRUE(seg.persons.empty());
+  for (const auto& l : seg.labels) EXPECT_EQ(std::count(l.begin(), l.end(), 0), 640 * 480);
+}
+
+TEST(Segmentation, RejectsMismatchedInput) {
+  const Rig rig = RingRig(2);
+  std::vector<uint16_t> img(640 * 480, 1000);
+  const DepthView v{img.data(), 640, 480};
+  EXPECT_THROW(SegmentFrameSet(rig, {v}, {v, v}), std::invalid_argument);
+  EXPECT_THROW(SegmentFrameSet(rig, {v, {img.data(), 320, 480}}, {v, v}), std::invalid_argument);
+  SegmentConfig bad;
+  bad.match_radius_m = 0;
+  EXPECT_THROW(SegmentFrameSet(rig, {v, v}, {v, v}, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap
