@@ -18,10 +18,11 @@ How it works (per frame, vectorised over frames, one step per anny bone):
    direction onto the source's rest direction (the rest poses differ: A pose, T pose, arms
    down), ``G(f)`` is the source joint's world rotation since its rest, ``C(f)`` the swing that
    removes what is left between the bone and the source segment's direction (it is the
-   identity when the segment is one source bone). The pelvis takes the rotation of the
-   frame spanned by the hips and the spine. The bone's orientation for anny is ``A R_rest``,
+   identity when the segment is one source bone). The pelvis takes the source root's
+   rotation. The bone's orientation for anny is ``A R_rest``,
    its head follows its parent (anny's ``"world-orient"`` pose parameterisation).
-5. The root is put where the source's hip-joint midpoint is (scaled); then optionally a yaw
+5. The root is put where the source's hip-joint midpoint is (scaled; as the root carries
+   it, so hip joints that rotate of their own do not move it); then optionally a yaw
    about Z, the trajectory centred on ``center_xy`` and the clip lifted so that its lowest
    skin vertex over the clip touches z = 0.
 
@@ -542,7 +543,7 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     nm = NAMINGS[key]
     sources = bone_sources(motion.names, key)
     idx = motion.index
-    for n in (nm.lhip, nm.rhip, nm.spine):
+    for n in (nm.lhip, nm.rhip):
         idx(n)
 
     m_axes = axes_from_rest(motion, key)
@@ -568,15 +569,14 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     calib = np.empty((len(names), 3, 3))
     twist_of: list[int | None] = [None] * len(names)
 
-    # Pelvis: the frame spanned by the hip joints and the spine.
-    li, ri, si = idx(nm.lhip), idx(nm.rhip), idx(nm.spine)
-    f_now = _frame(pos[:, li] - pos[:, ri], pos[:, si] - 0.5 * (pos[:, li] + pos[:, ri]))
-    f_rest = _frame(rest_w[li] - rest_w[ri], rest_w[si] - 0.5 * (rest_w[li] + rest_w[ri]))
-    a[:, 0] = f_now @ f_rest.T
+    # Pelvis: the rotation of the source's root joint (the hips' topmost ancestor).
+    li, ri = idx(nm.lhip), idx(nm.rhip)
+    root_j = li
+    while motion.parents[root_j] >= 0:
+        root_j = int(motion.parents[root_j])
+    a[:, 0] = rot[:, root_j]
     calib[0] = np.eye(3)
-    root_name = motion.names[0]
-    twist_of[0] = 0 if motion.parents[0] < 0 else None
-    del root_name
+    twist_of[0] = root_j
 
     for b in range(1, len(names)):
         src = sources[names[b]]
@@ -614,8 +614,9 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     # Root: anny's hip-joint midpoint onto the source's.
     h = body.rest_heads
     anny_mid = 0.5 * (h[names.index("LeftUpLeg")] + h[names.index("RightUpLeg")])
-    src_mid = 0.5 * (pos[:, li] + pos[:, ri])
-    root = src_mid + np.einsum("fij,j->fi", a[:, 0], h[0] - anny_mid)
+    src_mid_rest = 0.5 * (rest_w[li] + rest_w[ri])
+    root = pos[:, root_j] + np.einsum("fij,j->fi", a[:, 0],
+                                      h[0] - anny_mid + src_mid_rest - rest_w[root_j])
 
     result = Retargeted(bone_names=tuple(names), orientations=orient, root_position_m=root,
                         fps=1.0 / motion.frame_time, source=motion.source, naming=key,

@@ -1,0 +1,26 @@
+"""The README's main command, on built-in defaults."""
+
+import pytest
+
+from voxmocap.cli import main
+from voxmocap.demo import run_demo
+
+
+def test_demo_finds_both_stand_ins():
+    lines = []
+    found = run_demo(print_fn=lines.append)
+    assert len(found) == 2
+    for person in found:
+        assert person.covered_fraction > 0.95
+        # The visual hull of three views is larger than the solid, but not wildly.
+        assert 1.0 < person.volume_m3 / person.true_volume_m3 < 1.5
+    assert any("2 person(s) in view" in line for line in lines)
+
+
+def test_cli_demo_and_errors(capsys):
+    assert main(["demo", "--sensors", "4"]) == 0
+    assert "person" in capsys.readouterr().out
+    assert main(["demo", "--sensors", "0"]) == 2
+    assert "num_sensors must be >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["no-such-command"])
