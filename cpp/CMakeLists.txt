@@ -1,18 +1,7 @@
-# The engine: one static, position-independent library, one folder a stage.
-add_library(voxmocap_core STATIC
-  voxmocap/core/body_model_tables.cc
-  voxmocap/core/intrinsics.cc
-  voxmocap/core/rig.cc
-  voxmocap/core/depth_frame.cc
-  voxmocap/core/json_util.cc
-  voxmocap/render/analytic_scene.cc
-  voxmocap/segment/background_model.cc
-  voxmocap/segment/foreground.cc
-  voxmocap/segment/person_matching.cc
-  voxmocap/carve/voxel_grid.cc
-  voxmocap/carve/carver.cc
-  voxmocap/carve/reference_carver.cc
-)
+# The engine: one static, position-independent library; one folder a stage under voxmocap/.
+# Sources are collected per folder so that a new stage is a new folder, not a CMake edit.
+file(GLOB VOXMOCAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/*/*.cc)
+add_library(voxmocap_core STATIC ${VOXMOCAP_CORE_SOURCES})
 target_include_directories(voxmocap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmocap_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
