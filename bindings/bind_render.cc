@@ -4,6 +4,7 @@
 
 #include "bindings.h"
 #include "voxmocap/render/analytic_scene.h"
+#include "voxmocap/render/mesh_renderer.h"
 
 namespace voxmocap::bindings {
 
@@ -47,6 +48,59 @@ void BindRender(py::module_& m) {
           "sensor"_a, "max_range_m"_a = 10.0,
           "(depth_mm (H, W) uint16, object_ids (H, W) uint8), new arrays: exact depth along the "
           "optical axis rounded to mm, 0 where nothing is hit.");
+
+  m.def(
+      "render_meshes",
+      [](const Sensor& sensor, const py::list& meshes, const py::object& background_depth_mm,
+         const py::object& background_ids, double max_range_m) {
+        const auto& k = sensor.intrinsics;
+        std::vector<py::array> keep;
+        std::vector<MeshView> views;
+        for (size_t i = 0; i < meshes.size(); ++i) {
+          const std::string name = "meshes[" + std::to_string(i) + "]";
+          const py::tuple mesh = meshes[i].cast<py::tuple>();
+          if (mesh.size() != 4) {
+            throw py::value_error(name + ": expected (vertices_m, faces, face_parts, object_id)");
+          }
+          auto v = RequireArray<float>(mesh[0], name + ".vertices_m", {-1, 3});
+          auto f = RequireArray<int32_t>(mesh[1], name + ".faces", {-1, 3});
+          MeshView view{v.data(), static_cast<int>(v.shape(0)), f.data(), static_cast<int>(f.shape(0)), nullptr,
+                        mesh[3].cast<uint8_t>()};
+          if (!mesh[2].is_none()) {
+            auto parts = RequireArray<uint8_t>(mesh[2], name + ".face_parts", {f.shape(0)});
+            view.face_parts = parts.data();
+            keep.push_back(parts);
+          }
+          keep.push_back(v);
+          keep.push_back(f);
+          views.push_back(view);
+        }
+        const uint16_t* bg_depth = nullptr;
+        const uint8_t* bg_ids = nullptr;
+        if (!background_depth_mm.is_none()) {
+          auto a = RequireArray<uint16_t>(background_depth_mm, "background_depth_mm", {k.height, k.width});
+          bg_depth = a.data();
+          keep.push_back(a);
+        }
+        if (!background_ids.is_none()) {
+          auto a = RequireArray<uint8_t>(background_ids, "background_ids", {k.height, k.width});
+          bg_ids = a.data();
+          keep.push_back(a);
+        }
+        RenderedImages r;
+        {
+          py::gil_scoped_release release;
+          r = RenderMeshes(sensor, views, bg_depth, bg_ids, max_range_m);
+        }
+        const py::ssize_t h = r.height, w = r.width;
+        return py::make_tuple(ArrayFromVector(std::move(r.depth_mm), {h, w}), ArrayFromVector(std::move(r.parts), {h, w}),
+                              ArrayFromVector(std::move(r.object_ids), {h, w}));
+      },
+      "sensor"_a, "meshes"_a, "background_depth_mm"_a = py::none(), "background_ids"_a = py::none(),
+      "max_range_m"_a = 10.0,
+      "Z-buffer render of meshes [(vertices_m (V, 3) float32, faces (F, 3) int32, face_parts (F,) uint8 "
+      "or None, object_id)] over an optional static background. Returns new arrays "
+      "(depth_mm uint16, parts uint8, object_ids uint8), each (H, W).");
 }
 
 }  // namespace voxmocap::bindings
