@@ -9,4 +9,5 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindRender(m);
   voxmocap::bindings::BindSegment(m);
   voxmocap::bindings::BindCarve(m);
+  voxmocap::bindings::BindIo(m);
 }
