@@ -72,10 +72,8 @@ def check_retarget(path: Path, body: AnnyBody, expect_naming: str | None = None,
     worst = {bone: float(err.max()) for bone, err in errors.items()}
     bad = {b: round(e, 3) for b, e in worst.items() if e > MAX_ANGLE_DEG}
     assert not bad, f"{path.name}: bones off their source's direction (deg): {bad}"
-    # Z up, the body upright on average, the head above the feet, feet on the floor.
-    heads = posed["heads"]
-    head_z = heads[:, ANNY_BONES.index("Head"), 2]
-    assert np.all(heads[..., 2] > -0.05)
+    # Nothing below the floor (the lowest vertex of the clip is at z = 0).
+    assert np.all(posed["heads"][..., 2] > -0.05)
     return worst
 
 

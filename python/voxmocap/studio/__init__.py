@@ -1,0 +1,11 @@
+"""The synthetic capture studio: real motion (BVH, DeepMimic) retargeted onto the anny body,
+and random poses within joint limits. torch and anny are imported only when a body is made."""
+
+from .bvh import BvhError, Motion, parse_bvh, read_bvh
+from .deepmimic import DeepMimicError, read_deepmimic
+from .retarget import (ANNY_BONES, AnnyBody, Retargeted, RetargetError, bone_direction_errors,
+                       load_motion, pose_anny, resample, retarget)
+
+__all__ = ["BvhError", "Motion", "parse_bvh", "read_bvh", "DeepMimicError", "read_deepmimic",
+           "ANNY_BONES", "AnnyBody", "Retargeted", "RetargetError", "bone_direction_errors",
+           "load_motion", "pose_anny", "resample", "retarget"]

@@ -114,8 +114,8 @@ def _lr(name: str) -> str:
     return name
 
 
-# Landmarks per naming: pelvis frame (lhip, rhip, spine), legs for the scale (hip, knee,
-# ankle each side), head for the up axis.
+# Landmarks per naming: hip joints (pelvis side, root placement), legs for the scale (hip,
+# knee, ankle each side), head for the up axis.
 @dataclasses.dataclass(frozen=True)
 class Naming:
     name: str
