@@ -10,4 +10,5 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindSegment(m);
   voxmocap::bindings::BindCarve(m);
   voxmocap::bindings::BindIo(m);
+  voxmocap::bindings::BindLabels(m);
 }

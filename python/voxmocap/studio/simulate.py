@@ -1,0 +1,299 @@
+"""`voxmocap simulate`: the synthetic capture studio writing a dataset folder.
+
+A calibrated ring of virtual Xtions (or a rig.json) in a furnished room; per sequence an
+anny body of a sampled adult shape performs a motion clip (BVH, DeepMimic) or a run of
+random poses within joint limits; every frame is rendered into every sensor, passed
+through the structured-light sensor model and written with its part labels and the 13
+true joints. Sequences are independent tasks for a pool of processes; everything random
+is drawn from (seed, sequence) streams, so the same seed writes the same bytes whatever
+the number of workers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+MOTION_SUFFIXES = (".bvh", ".txt", ".json")
+
+
+@dataclass
+class SimulateConfig:
+    sequences: int = 6
+    frames: int = 60                 # frames per sequence, at 30 Hz
+    frame_stride: int = 1            # use every k-th motion frame (more variety per frame)
+    sensors: int = 3
+    rig: str | None = None           # a rig.json instead of the generated ring
+    ring_radius_m: float = 2.7
+    ring_height_m: float = 1.3
+    ring_jitter_m: float = 0.05
+    motions: list[str] = field(default_factory=lambda: ["builtin"])  # files, folders or "builtin"
+    random_pose_share: float = 0.25  # share of sequences made of random poses
+    random_yaw: bool = True
+    area_half_extent_m: float = 0.3  # the root stays within this square around the centre
+    adults: bool = True
+    noise: bool = True
+    noise_config: dict | None = None  # overrides of the sensor model's parameters (JSON form)
+    labels: bool = True
+    background_frames: int = 5
+    seed: int = 0
+    workers: int = 2
+
+    def validate(self) -> None:
+        if self.sequences < 1 or self.frames < 1 or self.frame_stride < 1:
+            raise ValueError("simulate: sequences, frames and frame_stride must be >= 1")
+        if self.sensors < 1:
+            raise ValueError("simulate: sensors must be >= 1")
+        if not 0.0 <= self.random_pose_share <= 1.0:
+            raise ValueError("simulate: random_pose_share must be in [0, 1]")
+        if self.background_frames < 1:
+            raise ValueError("simulate: background_frames must be >= 1 (segmentation needs them)")
+        if self.workers < 1:
+            raise ValueError("simulate: workers must be >= 1")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "SimulateConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"simulate config: unknown keys {sorted(unknown)} (known: {sorted(known)})")
+        return cls(**data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "SimulateConfig":
+        return cls.from_dict(json.loads(Path(path).read_text()))
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def builtin_motion_files() -> list[Path]:
+    """The DeepMimic clips that pip's pybullet ships (empty when it is not installed)."""
+    from voxmocap.studio.deepmimic import pybullet_motions_dir
+
+    folder = pybullet_motions_dir()
+    if folder is None:
+        return []
+    return sorted(p for p in Path(folder).glob("humanoid3d_*.txt"))
+
+
+def resolve_motions(entries: list[str]) -> list[Path]:
+    files: list[Path] = []
+    for entry in entries:
+        if entry == "builtin":
+            files += builtin_motion_files()
+        elif entry == "random":
+            continue
+        else:
+            p = Path(entry)
+            if p.is_dir():
+                files += sorted(f for f in p.rglob("*") if f.suffix.lower() in MOTION_SUFFIXES
+                                and not f.name.startswith("character_"))
+            elif p.is_file():
+                files.append(p)
+            else:
+                raise FileNotFoundError(f"simulate: motion '{entry}' does not exist")
+    return files
+
+
+def build_rig(config: SimulateConfig):
+    from voxmocap.rig import load_rig, ring_rig
+
+    if config.rig:
+        return load_rig(config.rig)
+    return ring_rig(num_sensors=config.sensors, radius_m=config.ring_radius_m, height_m=config.ring_height_m,
+                    jitter_m=config.ring_jitter_m, seed=config.seed)
+
+
+def sensor_model_config(config: SimulateConfig):
+    """The sensor model's configuration, or None when noise is off."""
+    from voxmocap import _core
+
+    if not config.noise:
+        return None
+    model = _core.SensorModelConfig()
+    if config.noise_config:
+        merged = json.loads(model.to_json())
+        for key, value in config.noise_config.items():
+            if key not in merged:
+                raise ValueError(f"simulate: noise_config: unknown parameter '{key}'")
+            merged[key] = value
+        model = _core.SensorModelConfig.from_json(json.dumps(merged))
+    return model
+
+
+def noise_seed(*keys: int) -> int:
+    return int(np.random.SeedSequence(list(keys)).generate_state(1, np.uint64)[0])
+
+
+# ----------------------------------------------------------------------------------------
+# Per-process state of the workers.
+
+_STATE: dict = {}
+
+
+def _init_worker(state: dict, limit_threads: bool = True) -> None:
+    if limit_threads:
+        # One process a core: the engine's and torch's own threads would only compete.
+        # (Set before the engine is imported in this fresh process, so OpenMP sees it.)
+        os.environ["OMP_NUM_THREADS"] = "1"
+        import torch
+
+        torch.set_num_threads(1)
+    _STATE.clear()
+    _STATE.update(state)
+
+
+def _anny_model():
+    if "model" not in _STATE:
+        from voxmocap.studio.retarget import load_anny_model
+
+        _STATE["model"] = load_anny_model()
+    return _STATE["model"]
+
+
+def plan_sequences(config: SimulateConfig, motion_files: list[Path]) -> list[dict]:
+    """What each sequence will be, drawn from its own (seed, index) stream."""
+    from voxmocap.studio.body import sample_phenotypes
+
+    plans = []
+    for i in range(config.sequences):
+        rng = np.random.default_rng([config.seed, i])
+        random_poses = not motion_files or rng.random() < config.random_pose_share
+        plans.append({
+            "index": i,
+            "name": f"seq{i:04d}",
+            "kind": "random_poses" if random_poses else "motion",
+            "motion": None if random_poses else str(motion_files[int(rng.integers(len(motion_files)))]),
+            "phenotype": sample_phenotypes(1, rng, adults=config.adults)[0],
+            "stream": [config.seed, i, 1],
+        })
+    return plans
+
+
+def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Generator):
+    from voxmocap.studio.pose_sampler import sample_poses
+    from voxmocap.studio.retarget import load_motion, resample, retarget
+
+    a = config.area_half_extent_m
+    if plan["kind"] == "random_poses":
+        return sample_poses(config.frames, rng, body.anny, yaw=config.random_yaw, area_half_extent_m=a), {}
+    motion = resample(load_motion(plan["motion"]), 30.0)
+    span = config.frames * config.frame_stride
+    start = int(rng.integers(0, max(1, motion.num_frames - span + 1)))
+    frames = np.arange(start, min(motion.num_frames, start + span), config.frame_stride)
+    window = motion.select_frames(frames)
+    yaw = float(rng.uniform(0, 2 * math.pi)) if config.random_yaw else 0.0
+    centre = rng.uniform(-a, a, 2) if a > 0 else np.zeros(2)
+    posed = retarget(window, body.anny, fps=None, yaw_rad=yaw, center_xy=tuple(centre))
+    return posed, {"start_frame": start, "yaw_rad": yaw, "centre_xy_m": [float(c) for c in centre]}
+
+
+def simulate_sequence(plan: dict) -> dict:
+    """Renders and writes one sequence; returns its SequenceInfo fields."""
+    from voxmocap import _core
+    from voxmocap.dataset import SequenceWriter
+    from voxmocap.studio.body import StudioBody
+
+    config: SimulateConfig = _STATE["config"]
+    rig = _core.Rig.from_json(_STATE["rig_json"])
+    noise = sensor_model_config(config)
+    backgrounds = _STATE["backgrounds"]
+    rng = np.random.default_rng(plan["stream"])
+    body = StudioBody.create(plan["phenotype"], model=_anny_model())
+    retargeted, placement = _pose_sequence(plan, config, body, rng)
+    posed = body.pose(retargeted)
+    vertices, joints = posed["vertices"], posed["joints"]
+
+    writer = SequenceWriter(_STATE["out"], plan["name"], [s.name for s in rig.sensors], config.labels)
+    period_us = int(round(1e6 / 30.0))
+    for f in range(vertices.shape[0]):
+        mesh = [(vertices[f], body.faces, body.face_parts, 1)]
+        depths, labels = [], []
+        for s, sensor in enumerate(rig.sensors):
+            bg_depth, bg_ids = backgrounds[s]
+            depth, parts, _ = _core.render_meshes(sensor, mesh, bg_depth, bg_ids)
+            if noise is not None:
+                depth = _core.apply_sensor_model(sensor.intrinsics, depth, noise,
+                                                 noise_seed(config.seed, plan["index"], f, s))
+            # A label only where the sensor still reads: what a real labelling would see.
+            parts[depth == 0] = 0
+            depths.append(depth)
+            labels.append(parts)
+        stamps = [f * period_us + sensor.time_offset_us for sensor in rig.sensors]
+        writer.write_frame(f, depths, labels, joints[f], f * period_us, stamps)
+    provenance = {
+        "kind": plan["kind"],
+        "motion": Path(plan["motion"]).name if plan["motion"] else None,
+        "motion_path": plan["motion"],
+        "phenotype": plan["phenotype"],
+        "body_height_m": round(float(body.height_m), 4),
+        "seed_stream": plan["stream"],
+        **placement,
+    }
+    info = writer.close(provenance)
+    return dataclasses.asdict(info)
+
+
+def render_backgrounds(rig, furnished: bool = True) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per sensor the static room (depth mm, object ids): rendered once, reused every frame."""
+    from voxmocap.scenes import render_rig, room
+
+    return render_rig(rig, room(chair=furnished))
+
+
+def simulate(config: SimulateConfig, out: str | Path, progress: bool = True, overwrite: bool = False) -> Path:
+    """Writes the dataset of `config` into `out`; returns the dataset.json path."""
+    from voxmocap import __version__, _core
+    from voxmocap.dataset import DatasetWriter, SequenceInfo
+    from voxmocap.progress import Progress
+
+    config.validate()
+    rig = build_rig(config)
+    motion_files = resolve_motions(config.motions)
+    plans = plan_sequences(config, motion_files)
+    noise = sensor_model_config(config)
+    provenance = {
+        "generator": "voxmocap simulate",
+        "voxmocap_version": __version__,
+        "config": config.to_dict(),
+        "sensor_model": json.loads(noise.to_json()) if noise is not None else None,
+        "body_model": "anny (cmu_mb rig)",
+        "motion_files": [str(p) for p in motion_files],
+    }
+    writer = DatasetWriter(out, rig, 30.0, provenance, overwrite=overwrite)
+    backgrounds = render_backgrounds(rig)
+    for f in range(config.background_frames):
+        frames = []
+        for s, sensor in enumerate(rig.sensors):
+            depth = backgrounds[s][0]
+            if noise is not None:
+                depth = _core.apply_sensor_model(sensor.intrinsics, depth, noise, noise_seed(config.seed, 1_000_003, f, s))
+            frames.append(depth)
+        writer.write_background(f, frames)
+
+    state = {"config": config, "rig_json": rig.to_json(), "backgrounds": backgrounds, "out": str(writer.path)}
+    bar = Progress(len(plans), f"simulate {config.sequences} x {config.frames} frames", enabled=progress)
+    results = []
+    if config.workers == 1:
+        _init_worker(state, limit_threads=False)
+        for plan in plans:
+            results.append(simulate_sequence(plan))
+            bar.update()
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ctx.Pool(min(config.workers, len(plans)), initializer=_init_worker, initargs=(state,)) as pool:
+            for result in pool.imap_unordered(simulate_sequence, plans):
+                results.append(result)
+                bar.update()
+    bar.close()
+    for r in results:
+        writer.add_sequence(SequenceInfo(**r))
+    return writer.close()
