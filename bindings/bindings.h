@@ -18,8 +18,10 @@ void BindCore(py::module_& m);
 void BindRender(py::module_& m);
 void BindSegment(py::module_& m);
 void BindCarve(py::module_& m);
+void BindForest(py::module_& m);
 void BindIo(py::module_& m);
 void BindLabels(py::module_& m);
+void BindJoints(py::module_& m);
 
 // Checks an array argument and returns it as array_t<T> without copying.
 // Wrong type or dtype -> TypeError; wrong ndim or shape (-1 = any), non-contiguous or empty

@@ -1,0 +1,87 @@
+// Joints by mean shift.
+#include <pybind11/stl.h>
+
+#include "bindings.h"
+#include "voxmocap/joints/mean_shift.h"
+
+namespace voxmocap::bindings {
+
+using namespace pybind11::literals;
+
+namespace {
+py::dict EstimateToDict(const JointEstimate& e) {
+  py::dict d;
+  d["position_m"] = py::make_tuple(e.position_m.x(), e.position_m.y(), e.position_m.z());
+  d["found"] = e.found;
+  d["support"] = e.support;
+  d["confidence"] = e.confidence;
+  d["radius_m"] = e.radius_m;
+  return d;
+}
+}  // namespace
+
+void BindJoints(py::module_& m) {
+  py::class_<MeanShiftConfig>(m, "MeanShiftConfig", "The shrinking-window mean shift of the joints.")
+      .def(py::init<>())
+      .def_readwrite("start_radius_m", &MeanShiftConfig::start_radius_m)
+      .def_readwrite("target_radius_m", &MeanShiftConfig::target_radius_m)
+      .def_readwrite("shrink", &MeanShiftConfig::shrink)
+      .def_readwrite("min_density_ratio", &MeanShiftConfig::min_density_ratio)
+      .def_readwrite("max_iterations", &MeanShiftConfig::max_iterations)
+      .def_readwrite("tolerance_m", &MeanShiftConfig::tolerance_m)
+      .def_readwrite("min_weight", &MeanShiftConfig::min_weight)
+      .def_readwrite("min_support", &MeanShiftConfig::min_support)
+      .def("validate", &MeanShiftConfig::Validate);
+
+  m.def(
+      "mean_shift_mode",
+      [](const py::object& points, const py::object& weights, const MeanShiftConfig& config, bool reference) {
+        auto p = RequireArray<float>(points, "points_m", {-1, 3});
+        auto w = RequireArray<float>(weights, "weights", {p.shape(0)});
+        JointEstimate e;
+        {
+          py::gil_scoped_release release;
+          e = reference ? MeanShiftModeReference(p.data(), w.data(), p.shape(0), config)
+                        : MeanShiftMode(p.data(), w.data(), p.shape(0), config);
+        }
+        return EstimateToDict(e);
+      },
+      "points_m"_a, "weights"_a, "config"_a = MeanShiftConfig{}, "reference"_a = false,
+      "The mode of weighted points (N, 3) float32 with weights (N,) float32, as a dict.");
+
+  m.def(
+      "estimate_joints",
+      [](const py::object& points, const py::object& posteriors, const MeanShiftConfig& config) {
+        const int64_t n = py::isinstance<py::array>(points) ? py::reinterpret_borrow<py::array>(points).shape(0) : 0;
+        std::array<JointEstimate, kNumJoints> joints;
+        if (n == 0) {
+          // Nobody in view: no cells, no skeleton, and no error.
+          RequireArray<float>(posteriors, "posteriors", {-1, kNumParts}).shape(0);
+        } else {
+          auto p = RequireArray<float>(points, "points_m", {-1, 3});
+          auto q = RequireArray<float>(posteriors, "posteriors", {p.shape(0), kNumParts});
+          py::gil_scoped_release release;
+          joints = EstimateJoints(p.data(), q.data(), p.shape(0), kNumParts, config);
+        }
+        std::vector<double> pos(kNumJoints * 3), support(kNumJoints), confidence(kNumJoints);
+        std::vector<uint8_t> found(kNumJoints);
+        for (int j = 0; j < kNumJoints; ++j) {
+          for (int a = 0; a < 3; ++a) pos[3 * j + a] = joints[j].position_m[a];
+          found[j] = joints[j].found;
+          support[j] = joints[j].support;
+          confidence[j] = joints[j].confidence;
+        }
+        py::dict out;
+        out["positions_m"] = ArrayFromVector(std::move(pos), {kNumJoints, 3});
+        out["found"] = ArrayFromVector(std::move(found), {kNumJoints}).attr("astype")("bool");
+        out["support"] = ArrayFromVector(std::move(support), {kNumJoints});
+        out["confidence"] = ArrayFromVector(std::move(confidence), {kNumJoints});
+        return out;
+      },
+      "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{},
+      "The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of "
+      "positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives "
+      "no joints and no error.");
+}
+
+}  // namespace voxmocap::bindings

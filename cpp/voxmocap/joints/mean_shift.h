@@ -1,0 +1,56 @@
+// Joints from labelled cells by mean shift (paper, section IV.C), with the paper's
+// shrinking window: start from the weighted barycentre with the largest window, shrink it
+// by a fraction while the cloud under it grows more compact, and step back when
+// compactness drops, until the target size. Works on voxels (the fused method) and on
+// back-projected pixels (the single-sensor baseline) alike.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "voxmocap/core/body_model_tables.h"
+
+namespace voxmocap {
+
+struct MeanShiftConfig {
+  double start_radius_m = 0.40;   // the first window: most of a body part's cloud
+  double target_radius_m = 0.06;  // the smallest window
+  double shrink = 0.75;           // each step multiplies the radius by this
+  // Step back when the weight density under the window falls below this share of the
+  // previous window's (a cloud that is empty inside).
+  double min_density_ratio = 0.9;
+  int max_iterations = 30;        // mean-shift iterations per window size
+  double tolerance_m = 1e-4;      // convergence of one window's mean shift
+  float min_weight = 0.05f;       // cells whose weight for the joint is below this are ignored
+  // A joint whose final window holds less weight than this (in cells, e.g. voxels at full
+  // posterior) is reported missing rather than guessed.
+  double min_support = 20.0;
+
+  void Validate() const;
+};
+
+struct JointEstimate {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool found = false;
+  double support = 0.0;     // weight inside the final window
+  double confidence = 0.0;  // support / the joint's total weight: how much of the cloud agrees
+  double radius_m = 0.0;    // the final window
+};
+
+// The mode of weighted points (N x 3 world metres, N weights).
+JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t n, const MeanShiftConfig& config);
+
+// All 13 joints from cells with part posteriors (N x num_parts, rows summing to ~1): joint j
+// is fed by the parts of the table whose feeds_joint is j. Joints are shared between the cores.
+std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points_m, const float* posteriors, int64_t n,
+                                                     int num_parts, const MeanShiftConfig& config = {});
+
+// The plain implementation the fast one is tested against: every cell every iteration.
+JointEstimate MeanShiftModeReference(const float* points_m, const float* weights, int64_t n,
+                                     const MeanShiftConfig& config);
+
+}  // namespace voxmocap

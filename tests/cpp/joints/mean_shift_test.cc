@@ -1,0 +1,125 @@
+#include "voxmocap/joints/mean_shift.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace voxmocap {
+namespace {
+
+struct Cloud {
+  std::vector<float> points, weights;
+  void Add(const Eigen::Vector3d& centre, double sigma, int count, float weight, std::mt19937& rng) {
+    std::normal_distribution<double> g(0.0, sigma);
+    for (int i = 0; i < count; ++i) {
+      for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(centre[a] + g(rng)));
+      weights.push_back(weight);
+    }
+  }
+  int64_t size() const { return static_cast<int64_t>(weights.size()); }
+};
+
+TEST(MeanShift, FindsTheModeOfAMixtureAndIgnoresAnOutlierCluster) {
+  // Paper, Figure 5: the barycentre sits between the part and a far cluster of outliers;
+  // the window leads back to the part, not to the middle.
+  std::mt19937 rng(4);
+  Cloud c;
+  const Eigen::Vector3d part(0.3, -0.2, 1.1), outliers(0.65, -0.2, 1.1);
+  c.Add(part, 0.03, 3000, 0.9f, rng);
+  c.Add(outliers, 0.04, 1000, 0.6f, rng);
+  const auto barycentre_error = [&] {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    double w = 0;
+    for (int64_t i = 0; i < c.size(); ++i) {
+      m += c.weights[i] * Eigen::Vector3d(c.points[3 * i], c.points[3 * i + 1], c.points[3 * i + 2]);
+      w += c.weights[i];
+    }
+    return (m / w - part).norm();
+  }();
+  EXPECT_GT(barycentre_error, 0.05);
+  const JointEstimate e = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), {});
+  ASSERT_TRUE(e.found);
+  EXPECT_LT((e.position_m - part).norm(), 0.01);
+  EXPECT_GT(e.confidence, 0.5);
+  EXPECT_NEAR(e.radius_m, 0.06, 1e-9);
+}
+
+TEST(MeanShift, FastEqualsReference) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    Cloud c;
+    c.Add({0, 0, 1}, 0.05, 800, 0.7f, rng);
+    c.Add({0.2 + 0.05 * trial, 0.1, 1.2}, 0.03, 500, 0.4f, rng);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (auto& w : c.weights) w *= u(rng);
+    const JointEstimate a = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), {});
+    const JointEstimate b = MeanShiftModeReference(c.points.data(), c.weights.data(), c.size(), {});
+    EXPECT_EQ(a.found, b.found);
+    EXPECT_EQ(a.position_m, b.position_m);
+    EXPECT_EQ(a.support, b.support);
+    EXPECT_EQ(a.radius_m, b.radius_m);
+  }
+}
+
+TEST(MeanShift, StepsBackOnAHollowCloud) {
+  // Points on a sphere shell (in antipodal pairs, so the centre is an exact fixed point):
+  // shrinking the window into the empty inside lowers the density, so the window stops
+  // short of the target, centred on the shell's centre.
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 1);
+  Cloud c;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d d = 0.15 * Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Vector3d centre(0.5, 0.5, 1.0);
+    for (const Eigen::Vector3d& q : {Eigen::Vector3d(centre + d), Eigen::Vector3d(centre - d)}) {
+      for (int a = 0; a < 3; ++a) c.points.push_back(static_cast<float>(q[a]));
+      c.weights.push_back(1.0f);
+    }
+  }
+  const JointEstimate e = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), {});
+  ASSERT_TRUE(e.found);
+  EXPECT_GT(e.radius_m, 0.12);
+  EXPECT_LT((e.position_m - Eigen::Vector3d(0.5, 0.5, 1.0)).norm(), 0.03);
+}
+
+TEST(MeanShift, TooLittleSupportIsMissingNotGuessed) {
+  std::mt19937 rng(3);
+  Cloud c;
+  c.Add({0, 0, 1}, 0.02, 10, 0.9f, rng);
+  const JointEstimate e = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), {});
+  EXPECT_FALSE(e.found);
+  EXPECT_TRUE(std::isnan(e.position_m.x()));
+  const JointEstimate none = MeanShiftMode(nullptr, nullptr, 0, {});
+  EXPECT_FALSE(none.found);
+}
+
+TEST(MeanShift, EstimateJointsUsesEachJointsOwnPart) {
+  std::mt19937 rng(5);
+  std::vector<float> points, posteriors;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (j == kLWrist) continue;  // the left wrist has left the grid: no cells vote for it
+    const Eigen::Vector3d centre(0.1 * j, 0.05 * (j % 3), 1.0);
+    std::normal_distribution<double> g(0, 0.02);
+    for (int i = 0; i < 300; ++i) {
+      for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(centre[a] + g(rng)));
+      std::vector<float> post(kNumParts, 0.0f);
+      post[j + 1] = 0.8f;
+      post[14] = 0.2f;  // some weight on the neck, which feeds no joint
+      posteriors.insert(posteriors.end(), post.begin(), post.end());
+    }
+  }
+  const int64_t n = static_cast<int64_t>(points.size() / 3);
+  const auto joints = EstimateJoints(points.data(), posteriors.data(), n, kNumParts);
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (j == kLWrist) {
+      EXPECT_FALSE(joints[j].found);
+      continue;
+    }
+    ASSERT_TRUE(joints[j].found) << kJointNames[j];
+    EXPECT_LT((joints[j].position_m - Eigen::Vector3d(0.1 * j, 0.05 * (j % 3), 1.0)).norm(), 0.01) << kJointNames[j];
+  }
+  EXPECT_THROW(EstimateJoints(points.data(), posteriors.data(), n, 5), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap
