@@ -5,7 +5,11 @@ from .bvh import BvhError, Motion, parse_bvh, read_bvh
 from .deepmimic import DeepMimicError, read_deepmimic
 from .retarget import (ANNY_BONES, AnnyBody, Retargeted, RetargetError, bone_direction_errors,
                        load_motion, pose_anny, resample, retarget)
+from .body import (REFERENCE_PHENOTYPES, StudioBody, face_parts, joints_from_bones,
+                   sample_bodies, sample_phenotypes)
 
 __all__ = ["BvhError", "Motion", "parse_bvh", "read_bvh", "DeepMimicError", "read_deepmimic",
            "ANNY_BONES", "AnnyBody", "Retargeted", "RetargetError", "bone_direction_errors",
-           "load_motion", "pose_anny", "resample", "retarget"]
+           "load_motion", "pose_anny", "resample", "retarget",
+           "REFERENCE_PHENOTYPES", "StudioBody", "face_parts", "joints_from_bones",
+           "sample_bodies", "sample_phenotypes"]
