@@ -184,7 +184,7 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
 
     a = config.area_half_extent_m
     if plan["kind"] == "random_poses":
-        return sample_poses(config.frames, rng, body.anny, yaw=config.random_yaw, area_half_extent_m=a), {}
+        return sample_poses(config.frames, rng, body.body, yaw=config.random_yaw, area_half_extent_m=a), {}
     motion = resample(load_motion(plan["motion"]), 30.0)
     span = config.frames * config.frame_stride
     start = int(rng.integers(0, max(1, motion.num_frames - span + 1)))
@@ -192,7 +192,7 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
     window = motion.select_frames(frames)
     yaw = float(rng.uniform(0, 2 * math.pi)) if config.random_yaw else 0.0
     centre = rng.uniform(-a, a, 2) if a > 0 else np.zeros(2)
-    posed = retarget(window, body.anny, fps=None, yaw_rad=yaw, center_xy=tuple(centre))
+    posed = retarget(window, body.body, fps=None, yaw_rad=yaw, center_xy=tuple(centre))
     return posed, {"start_frame": start, "yaw_rad": yaw, "centre_xy_m": [float(c) for c in centre]}
 
 
