@@ -1,0 +1,80 @@
+"""`voxmocap demo`: the whole job on built-in defaults.
+
+Simulates a training set and a held-out test set (other motions, other bodies, every
+orientation to the sensors), trains the voxel forest, evaluates skeletons on the test
+set and writes the report. Needs only what pip installs: anny, and pybullet's DeepMimic
+clips (without pybullet, random poses within joint limits stand in for motion)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+
+# DeepMimic clips of pybullet: what the demo trains on and what it holds out. Lying and
+# crawling clips are left out of both: the floor hides half the body from the sensors.
+TRAIN_MOTIONS = ("backflip", "cartwheel", "dance_a", "kick", "run", "spin", "spinkick")
+TEST_MOTIONS = ("walk", "dance_b", "punch", "jump")
+
+
+def _clips(names) -> list[str]:
+    from voxmocap.studio.simulate import builtin_motion_files
+
+    files = {p.stem.replace("humanoid3d_", ""): p for p in builtin_motion_files()}
+    return [str(files[n]) for n in names if n in files]
+
+
+def demo_configs(seed: int, quick: bool, sensors: int):
+    from voxmocap.forest import ForestConfig
+    from voxmocap.studio.simulate import SimulateConfig
+
+    train_clips, test_clips = _clips(TRAIN_MOTIONS), _clips(TEST_MOTIONS)
+    scale = 0.15 if quick else 1.0
+    train = SimulateConfig(sequences=max(3, int(24 * scale)), frames=max(10, int(40 * scale)), frame_stride=2,
+                           sensors=sensors, motions=train_clips or ["random"], random_pose_share=0.3,
+                           seed=seed * 1000 + 1)
+    test = SimulateConfig(sequences=max(2, int(8 * scale)), frames=max(10, int(40 * scale)), frame_stride=2,
+                          sensors=sensors, motions=test_clips or ["random"], random_pose_share=0.0,
+                          seed=seed * 1000 + 2)
+    forest = ForestConfig(num_trees=3, max_depth=20, num_candidates=300 if not quick else 60, seed=seed)
+    return train, test, forest
+
+
+def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 3, print_fn=print) -> dict:
+    from voxmocap.cli import print_summary
+    from voxmocap.dataset import Dataset
+    from voxmocap.evaluate import evaluate_fused
+    from voxmocap.report import write_report
+    from voxmocap.studio.simulate import simulate
+    from voxmocap.training import label_frames, train_on_frames
+
+    out = Path(out)
+    train_cfg, test_cfg, forest_cfg = demo_configs(seed, quick, sensors)
+    start = time.perf_counter()
+    print_fn(f"voxmocap demo -> {out}")
+    print_fn(f"1/4 simulating {train_cfg.sequences} training and {test_cfg.sequences} held-out sequences "
+             f"({sensors} Xtions, anny bodies, DeepMimic motion + random poses)")
+    simulate(train_cfg, out / "train", overwrite=True)
+    simulate(test_cfg, out / "test", overwrite=True)
+    train_ds, test_ds = Dataset(out / "train"), Dataset(out / "test")
+
+    print_fn("2/4 carving and labelling the training frames (propagation from the true joints)")
+    frames = label_frames(train_ds)
+    print_fn(f"3/4 training {forest_cfg.num_trees} trees of depth {forest_cfg.max_depth} on {len(frames)} frames")
+    model = train_on_frames(frames, forest_cfg, {"datasets": [str(out / "train")], "demo_seed": seed})
+    model.save(out / "model.vxf")
+
+    print_fn("4/4 evaluating on the held-out motions and bodies")
+    evaluation = evaluate_fused(model, test_ds)
+    results = {"fused": evaluation.summary(),
+               "context": {"training": f"{len(frames)} frames of {train_cfg.sequences} sequences "
+                                       f"({', '.join(TRAIN_MOTIONS)} + random poses)",
+                           "test": f"{test_cfg.sequences} sequences of held-out motions ({', '.join(TEST_MOTIONS)}) "
+                                   "and bodies, random yaw",
+                           "sensors": sensors, "seed": seed}}
+    index = write_report(out / "report", results, title="voxmocap demo",
+                         command=f"voxmocap demo --out {out} --seed {seed}" + (" --quick" if quick else ""))
+    print_fn("")
+    print_summary(results, print_fn)
+    print_fn(f"\nreport: {index}  ({time.perf_counter() - start:.0f} s in all)")
+    return results
