@@ -10,6 +10,41 @@ namespace voxmocap::bindings {
 
 using namespace pybind11::literals;
 
+namespace {
+
+// Checked views of [(vertices_m, faces, face_parts | None, object_id)]; `keep` holds the arrays.
+std::vector<MeshView> MeshViewsOf(const py::list& meshes, std::vector<py::array>* keep) {
+  std::vector<MeshView> views;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const std::string name = "meshes[" + std::to_string(i) + "]";
+    if (!py::isinstance<py::tuple>(meshes[i]) || py::len(meshes[i]) != 4) {
+      throw py::value_error(name + ": expected a tuple (vertices_m, faces, face_parts, object_id)");
+    }
+    const py::tuple mesh = meshes[i].cast<py::tuple>();
+    auto v = RequireArray<float>(mesh[0], name + ".vertices_m", {-1, 3});
+    auto f = RequireArray<int32_t>(mesh[1], name + ".faces", {-1, 3});
+    MeshView view{v.data(), static_cast<int>(v.shape(0)), f.data(), static_cast<int>(f.shape(0)), nullptr,
+                  mesh[3].cast<uint8_t>()};
+    if (!mesh[2].is_none()) {
+      auto parts = RequireArray<uint8_t>(mesh[2], name + ".face_parts", {f.shape(0)});
+      view.face_parts = parts.data();
+      keep->push_back(parts);
+    }
+    keep->push_back(v);
+    keep->push_back(f);
+    views.push_back(view);
+  }
+  return views;
+}
+
+py::tuple ImagesToTuple(RenderedImages&& r) {
+  const py::ssize_t h = r.height, w = r.width;
+  return py::make_tuple(ArrayFromVector(std::move(r.depth_mm), {h, w}), ArrayFromVector(std::move(r.parts), {h, w}),
+                        ArrayFromVector(std::move(r.object_ids), {h, w}));
+}
+
+}  // namespace
+
 void BindRender(py::module_& m) {
   py::class_<Solid>(m, "Solid", "An analytic solid with an object id (1..255).")
       .def_static("plane", &Solid::Plane, "point"_a, "normal"_a, "object_id"_a)
@@ -55,26 +90,7 @@ void BindRender(py::module_& m) {
          const py::object& background_ids, double max_range_m) {
         const auto& k = sensor.intrinsics;
         std::vector<py::array> keep;
-        std::vector<MeshView> views;
-        for (size_t i = 0; i < meshes.size(); ++i) {
-          const std::string name = "meshes[" + std::to_string(i) + "]";
-          const py::tuple mesh = meshes[i].cast<py::tuple>();
-          if (mesh.size() != 4) {
-            throw py::value_error(name + ": expected (vertices_m, faces, face_parts, object_id)");
-          }
-          auto v = RequireArray<float>(mesh[0], name + ".vertices_m", {-1, 3});
-          auto f = RequireArray<int32_t>(mesh[1], name + ".faces", {-1, 3});
-          MeshView view{v.data(), static_cast<int>(v.shape(0)), f.data(), static_cast<int>(f.shape(0)), nullptr,
-                        mesh[3].cast<uint8_t>()};
-          if (!mesh[2].is_none()) {
-            auto parts = RequireArray<uint8_t>(mesh[2], name + ".face_parts", {f.shape(0)});
-            view.face_parts = parts.data();
-            keep.push_back(parts);
-          }
-          keep.push_back(v);
-          keep.push_back(f);
-          views.push_back(view);
-        }
+        const std::vector<MeshView> views = MeshViewsOf(meshes, &keep);
         const uint16_t* bg_depth = nullptr;
         const uint8_t* bg_ids = nullptr;
         if (!background_depth_mm.is_none()) {
@@ -92,15 +108,47 @@ void BindRender(py::module_& m) {
           py::gil_scoped_release release;
           r = RenderMeshes(sensor, views, bg_depth, bg_ids, max_range_m);
         }
-        const py::ssize_t h = r.height, w = r.width;
-        return py::make_tuple(ArrayFromVector(std::move(r.depth_mm), {h, w}), ArrayFromVector(std::move(r.parts), {h, w}),
-                              ArrayFromVector(std::move(r.object_ids), {h, w}));
+        return ImagesToTuple(std::move(r));
       },
       "sensor"_a, "meshes"_a, "background_depth_mm"_a = py::none(), "background_ids"_a = py::none(),
       "max_range_m"_a = 10.0,
       "Z-buffer render of meshes [(vertices_m (V, 3) float32, faces (F, 3) int32, face_parts (F,) uint8 "
       "or None, object_id)] over an optional static background. Returns new arrays "
       "(depth_mm uint16, parts uint8, object_ids uint8), each (H, W).");
-}
 
+  m.def(
+      "render_meshes_rig",
+      [](const Rig& rig, const py::list& meshes, const py::list& backgrounds) {
+        if (backgrounds.size() != rig.sensors.size()) {
+          throw py::value_error("render_meshes_rig: need one (depth_mm, object_ids) background per sensor");
+        }
+        std::vector<py::array> keep;
+        const std::vector<MeshView> views = MeshViewsOf(meshes, &keep);
+        std::vector<const uint16_t*> bg_depth;
+        std::vector<const uint8_t*> bg_ids;
+        for (size_t s = 0; s < rig.sensors.size(); ++s) {
+          const auto& k = rig.sensors[s].intrinsics;
+          const py::tuple bg = backgrounds[s].cast<py::tuple>();
+          const std::string name = "backgrounds[" + std::to_string(s) + "]";
+          if (bg.size() != 2) throw py::value_error(name + ": expected (depth_mm, object_ids)");
+          auto d = RequireArray<uint16_t>(bg[0], name + ".depth_mm", {k.height, k.width});
+          auto i = RequireArray<uint8_t>(bg[1], name + ".object_ids", {k.height, k.width});
+          bg_depth.push_back(d.data());
+          bg_ids.push_back(i.data());
+          keep.push_back(d);
+          keep.push_back(i);
+        }
+        std::vector<RenderedImages> images;
+        {
+          py::gil_scoped_release release;
+          images = RenderMeshesRig(rig, views, bg_depth, bg_ids);
+        }
+        py::list out;
+        for (auto& r : images) out.append(ImagesToTuple(std::move(r)));
+        return out;
+      },
+      "rig"_a, "meshes"_a, "backgrounds"_a,
+      "render_meshes for every sensor, the sensors shared between the cores: a list of "
+      "(depth_mm, parts, object_ids) per sensor.");
+}
 }  // namespace voxmocap::bindings

@@ -50,6 +50,7 @@ void BindSegment(py::module_& m) {
       .def_readwrite("min_component_px", &SegmentConfig::min_component_px)
       .def_readwrite("match_radius_m", &SegmentConfig::match_radius_m)
       .def_readwrite("max_persons", &SegmentConfig::max_persons)
+      .def_readwrite("no_surface_margin_px", &SegmentConfig::no_surface_margin_px)
       .def("validate", &SegmentConfig::Validate);
 
   py::class_<Person>(m, "Person", "A person found in a frame set.")
@@ -70,7 +71,8 @@ void BindSegment(py::module_& m) {
             }
             return out;
           },
-          "Per sensor, a read-only (H, W) uint8 view: 0 = background, k = person k.");
+          "Per sensor, a read-only (H, W) uint8 view: 0 = background, k = person k, 255 = free space "
+          "(no reading now nor in the empty scene, away from every person).");
 
   m.def(
       "segment_frame_set",

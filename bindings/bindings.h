@@ -18,6 +18,7 @@ void BindCore(py::module_& m);
 void BindRender(py::module_& m);
 void BindSegment(py::module_& m);
 void BindCarve(py::module_& m);
+void BindSensorModel(py::module_& m);
 void BindForest(py::module_& m);
 void BindIo(py::module_& m);
 void BindLabels(py::module_& m);
@@ -34,7 +35,11 @@ py::array_t<T, py::array::c_style> RequireArray(const py::handle& obj, const std
                          std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
   py::array a = py::reinterpret_borrow<py::array>(obj);
-  if (!a.dtype().is(py::dtype::of<T>())) {
+  // Compare the type number, not the dtype object: an array that crossed a pickle (a
+  // worker process) carries an equal but distinct dtype. A byte-swapped array is refused.
+  const py::dtype want = py::dtype::of<T>();
+  const char order = a.dtype().byteorder();
+  if (a.dtype().num() != want.num() || a.dtype().itemsize() != want.itemsize() || order == '>') {
     throw py::type_error(name + ": expected dtype " + std::string(py::str(py::dtype::of<T>())) + ", got " +
                          std::string(py::str(a.dtype())));
   }

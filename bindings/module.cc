@@ -9,6 +9,7 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindRender(m);
   voxmocap::bindings::BindSegment(m);
   voxmocap::bindings::BindCarve(m);
+  voxmocap::bindings::BindSensorModel(m);
   voxmocap::bindings::BindForest(m);
   voxmocap::bindings::BindIo(m);
   voxmocap::bindings::BindLabels(m);

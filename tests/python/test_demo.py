@@ -1,4 +1,4 @@
-"""The README's main command, on built-in defaults."""
+"""The demos: carving on analytic solids, and the whole job on built-in defaults."""
 
 import pytest
 
@@ -18,9 +18,24 @@ def test_demo_finds_both_stand_ins():
 
 
 def test_cli_demo_and_errors(capsys):
-    assert main(["demo", "--sensors", "4"]) == 0
+    assert main(["demo", "--solids", "--sensors", "4"]) == 0
     assert "person" in capsys.readouterr().out
-    assert main(["demo", "--sensors", "0"]) == 2
+    assert main(["demo", "--solids", "--sensors", "0"]) == 2
     assert "num_sensors must be >= 1" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["no-such-command"])
+
+
+@pytest.mark.slow
+def test_quick_main_demo_runs_end_to_end(tmp_path):
+    from voxmocap.main_demo import run_main_demo
+
+    lines = []
+    results = run_main_demo(tmp_path / "demo", quick=True, print_fn=lines.append)
+    overall = results["fused"]["overall"]
+    assert overall["frames"] > 0
+    # A quick run trains on little data: it must produce skeletons, not yet good ones.
+    assert overall["map_curve"]["map"][-1] > 0.2
+    assert (tmp_path / "demo" / "report" / "index.md").exists()
+    assert (tmp_path / "demo" / "report" / "map_curve.png").exists()
+    assert any("report:" in line for line in lines)

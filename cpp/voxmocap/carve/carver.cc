@@ -27,7 +27,8 @@ void CheckInputs(const Rig& rig, const std::vector<SensorImages>& images, int pe
   config.Validate();
   VOXMOCAP_CHECK(images.size() == rig.sensors.size(),
                  "carve: got images for " << images.size() << " sensors, the rig has " << rig.sensors.size());
-  VOXMOCAP_CHECK(person >= 1 && person <= 255, "carve: person must be a label in 1..255, got " << person);
+  VOXMOCAP_CHECK(person >= 1 && person <= kMaxPersonLabel,
+                 "carve: person must be a label in 1.." << kMaxPersonLabel << ", got " << person);
   for (size_t s = 0; s < images.size(); ++s) {
     const std::string what = "carve: sensor '" + rig.sensors[s].name + "'";
     VOXMOCAP_CHECK(images[s].depth.data && images[s].labels.data, what << ": missing depth or labels");
@@ -79,7 +80,7 @@ struct SensorContext {
       int32_t* above = &certain_sum[static_cast<size_t>(row) * (w + 1)];
       int32_t* out = above + (w + 1);
       for (int col = 0; col < w; ++col) {
-        const bool certain = d[col] == 0 ? no_reading_carves
+        const bool certain = d[col] == 0 ? (no_reading_carves || l[col] == kNoSurfaceLabel)
                                          : (l[col] == 0 || (l[col] != person && occluded_carves));
         run += certain;
         out[col + 1] = above[col + 1] + run;
@@ -233,8 +234,8 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
 std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorImages>& images,
                                       int num_persons, double voxel_size_m, double padding_m,
                                       const CarveConfig& config) {
-  VOXMOCAP_CHECK(num_persons >= 0 && num_persons <= 255,
-                 "carve_persons: num_persons must be in 0..255, got " << num_persons);
+  VOXMOCAP_CHECK(num_persons >= 0 && num_persons <= kMaxPersonLabel,
+                 "carve_persons: num_persons must be in 0.." << kMaxPersonLabel << ", got " << num_persons);
   carve_detail::CheckInputs(rig, images, 1, GridSpec{Eigen::Vector3d::Zero(), {1, 1, 1}, voxel_size_m}, config);
   std::vector<CarveResult> results(num_persons);
   for (int person = 1; person <= num_persons; ++person) {

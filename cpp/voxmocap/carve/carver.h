@@ -23,7 +23,8 @@ struct CarveConfig {
   // sensor's view is not removed by that sensor.
   CarvePolicy outside_image = CarvePolicy::kKeep;
   // Pixel with no depth reading (0): structured light loses edges and dark surfaces, so a
-  // hole is no evidence of free space.
+  // hole is no evidence of free space. (Pixels labelled kNoSurfaceLabel by segmentation,
+  // where nothing was ever in range, carve whatever this says.)
   CarvePolicy no_reading = CarvePolicy::kKeep;
   // Pixel of another person nearer than the voxel: the voxel is hidden, not absent.
   CarvePolicy occluded = CarvePolicy::kKeep;
@@ -108,8 +109,8 @@ inline double FreeSpaceTolerance(const CarveConfig& c, double depth_m) {
 inline bool PixelCarves(const CarveConfig& c, const SensorImages& im, int person, double z_m,
                         int col, int row) {
   const uint16_t d = im.depth.at(col, row);
-  if (d == 0) return c.no_reading == CarvePolicy::kCarve;
   const uint8_t label = im.labels.at(col, row);
+  if (d == 0) return label == kNoSurfaceLabel || c.no_reading == CarvePolicy::kCarve;
   if (label == 0) return true;  // silhouette test: background seen through this voxel
   const double depth_m = d * 1e-3;
   const bool in_free_space = z_m < depth_m - FreeSpaceTolerance(c, depth_m);

@@ -20,7 +20,15 @@ struct DepthView {
   uint16_t at(int col, int row) const { return data[static_cast<size_t>(row) * width + col]; }
 };
 
-// A non-owning view of a per-pixel label image (0 = background, k = person k).
+// The label of a pixel that reads nothing where the empty scene never read either, away
+// from every person: nothing lies within the sensor's range along that ray (a far wall),
+// so it is evidence of free space, unlike a hole in a surface.
+constexpr uint8_t kNoSurfaceLabel = 255;
+// Person labels are 1..kMaxPersonLabel.
+constexpr int kMaxPersonLabel = 254;
+
+// A non-owning view of a per-pixel label image (0 = background, k = person k,
+// kNoSurfaceLabel = free space beyond range).
 struct LabelView {
   const uint8_t* data = nullptr;
   int width = 0;

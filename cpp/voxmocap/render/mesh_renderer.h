@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "voxmocap/core/rig.h"
@@ -29,11 +30,18 @@ struct RenderedImages {
 
 // Renders the meshes over the background (depth_mm and object ids of the static scene,
 // or nullptr for empty). A pixel shows the nearest surface at its centre; depth is
-// along the optical axis, interpolated perspective-correctly. Rows are shared between
-// the cores. Throws std::invalid_argument on malformed meshes (bad indices, NaN).
+// along the optical axis, interpolated perspective-correctly; mesh surfaces beyond
+// max_range_m are not drawn (the background is taken as given). One thread; see
+// RenderMeshesRig for the cores. Throws std::invalid_argument on malformed meshes.
 RenderedImages RenderMeshes(const Sensor& sensor, const std::vector<MeshView>& meshes,
                             const uint16_t* background_depth_mm, const uint8_t* background_ids,
                             double max_range_m = 10.0);
+
+// Every sensor of the rig, the sensors shared between the cores.
+std::vector<RenderedImages> RenderMeshesRig(const Rig& rig, const std::vector<MeshView>& meshes,
+                                            const std::vector<const uint16_t*>& background_depth_mm,
+                                            const std::vector<const uint8_t*>& background_ids,
+                                            double max_range_m = 10.0);
 
 // Checks a mesh once (indices in range, finite vertices) so per-sensor renders need not.
 void ValidateMesh(const MeshView& mesh);

@@ -23,8 +23,10 @@ void SegmentConfig::Validate() const {
   VOXMOCAP_CHECK(min_component_px >= 1, "segment.min_component_px: must be >= 1, got " << min_component_px);
   VOXMOCAP_CHECK(nonneg(match_radius_m) && match_radius_m > 0,
                  "segment.match_radius_m: must be > 0, got " << match_radius_m);
-  VOXMOCAP_CHECK(max_persons >= 1 && max_persons <= 255,
-                 "segment.max_persons: must be in 1..255, got " << max_persons);
+  VOXMOCAP_CHECK(max_persons >= 1 && max_persons <= kMaxPersonLabel,
+                 "segment.max_persons: must be in 1.." << kMaxPersonLabel << ", got " << max_persons);
+  VOXMOCAP_CHECK(no_surface_margin_px >= 0 && no_surface_margin_px <= 100,
+                 "segment.no_surface_margin_px: must be in 0..100, got " << no_surface_margin_px);
 }
 
 std::vector<uint8_t> ForegroundMask(const Sensor& sensor, const DepthView& depth,

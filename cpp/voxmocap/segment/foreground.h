@@ -32,6 +32,10 @@ struct SegmentConfig {
   // one another are one person (single linkage).
   double match_radius_m = 0.5;
   int max_persons = 16;
+  // A pixel that reads nothing, where the background never read either, is labelled
+  // kNoSurfaceLabel (free space beyond range) unless a person's pixel lies within this
+  // many pixels: a hole next to a person is more likely a dropout on the person.
+  int no_surface_margin_px = 8;
 
   void Validate() const;
 };

@@ -3,11 +3,29 @@
 #include <algorithm>
 #include <numeric>
 
+#include <opencv2/imgproc.hpp>
+
 #include "voxmocap/core/check.h"
 
 namespace voxmocap {
 
 namespace {
+
+// Labels kNoSurfaceLabel the pixels that read nothing now and never read in the empty
+// scene, farther than margin_px from any person pixel.
+void MarkNoSurface(const DepthView& depth, const DepthView& background, int margin_px, std::vector<uint8_t>* labels) {
+  const int w = depth.width, h = depth.height;
+  cv::Mat person(h, w, CV_8U);
+  for (int i = 0; i < w * h; ++i) person.data[i] = (*labels)[i] != 0 ? 255 : 0;
+  if (margin_px > 0) {
+    const int size = 2 * margin_px + 1;
+    cv::dilate(person, person, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
+  }
+  for (int i = 0; i < w * h; ++i) {
+    if (depth.data[i] == 0 && background.data[i] == 0 && person.data[i] == 0) (*labels)[i] = kNoSurfaceLabel;
+  }
+}
+
 int Find(std::vector<int>& parent, int i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
   return i;
@@ -110,6 +128,7 @@ Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depth
     for (size_t i = 0; i < pieces[s].size(); ++i) {
       out.labels[s][i] = static_cast<uint8_t>(person_of_piece[s][pieces[s][i]]);
     }
+    MarkNoSurface(depths[s], backgrounds[s], config.no_surface_margin_px, &out.labels[s]);
   }
   return out;
 }

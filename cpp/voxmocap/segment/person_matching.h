@@ -1,5 +1,5 @@
 // One frame set in, one label image per sensor out: 0 = background, k = person k, the
-// same k in every sensor.
+// same k in every sensor, and kNoSurfaceLabel (255) where nothing was ever in range.
 #pragma once
 
 #include <cstdint>

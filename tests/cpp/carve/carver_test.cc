@@ -174,6 +174,12 @@ TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
   // Holes in the depth of one sensor, across the sphere.
   for (int row = 200; row < 260; ++row)
     for (int col = 0; col < 640; col += 3) frames.depth[0][row * 640 + col] = 0;
+  // And a band of free space beyond range in another (segmentation's kNoSurfaceLabel).
+  for (int row = 0; row < 60; ++row)
+    for (int col = 0; col < 640; ++col) {
+      frames.depth[2][row * 640 + col] = 0;
+      frames.labels[2][row * 640 + col] = kNoSurfaceLabel;
+    }
   // A grid larger than the sensors' views, reaching behind one of them.
   GridSpec grid;
   grid.origin_m = {-1.0, -1.0, 0.2};

@@ -149,7 +149,29 @@ TEST(Segmentation, EmptySceneHasNobody) {
   for (auto& f : frames.depth) d.push_back({f.data(), 640, 480});
   const Segmentation seg = SegmentFrameSet(rig, d, d);
   EXPECT_TRUE(seg.persons.empty());
-  for (const auto& l : seg.labels) EXPECT_EQ(std::count(l.begin(), l.end(), 0), 640 * 480);
+  for (size_t s = 0; s < seg.labels.size(); ++s) {
+    const auto& l = seg.labels[s];
+    // Background, or free space where the rays leave the rendered range (depth 0 there).
+    for (size_t i = 0; i < l.size(); ++i) {
+      ASSERT_TRUE(l[i] == 0 || (l[i] == kNoSurfaceLabel && frames.depth[s][i] == 0)) << i;
+    }
+  }
+}
+
+TEST(Segmentation, FarFreeSpaceIsMarkedButHolesNextToAPersonAreNot) {
+  // Far wall beyond range: no reading in the background nor now. A person stands in
+  // front; one hole on the person's edge must stay unknown, far pixels become free space.
+  const Rig rig = RingRig(1, 2.5, 1.2, {0, 0, 1.0}, -M_PI / 2);
+  std::vector<uint16_t> bg(640 * 480, 0), depth(640 * 480, 0);
+  for (int row = 100; row < 400; ++row)
+    for (int col = 280; col < 360; ++col) depth[row * 640 + col] = 2500;
+  depth[250 * 640 + 280] = 0;  // a dropout on the person's edge
+  const Segmentation seg = SegmentFrameSet(rig, {{depth.data(), 640, 480}}, {{bg.data(), 640, 480}});
+  ASSERT_EQ(seg.persons.size(), 1u);
+  EXPECT_EQ(seg.labels[0][250 * 640 + 280], 0);
+  EXPECT_EQ(seg.labels[0][250 * 640 + 275], 0);  // within the margin
+  EXPECT_EQ(seg.labels[0][250 * 640 + 100], kNoSurfaceLabel);
+  EXPECT_EQ(seg.labels[0][250 * 640 + 300], 1);
 }
 
 TEST(Segmentation, RejectsMismatchedInput) {

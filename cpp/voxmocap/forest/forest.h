@@ -1,0 +1,104 @@
+// The random decision forest (paper, section IV.B): the model, its training configuration
+// and its validation. Training is in trainer.h, inference in predict.h, the file in model_io.h.
+//
+// A model is independent of the feature kind in its shape: every split node holds the
+// feature's parameters (params_per_node floats, whose meaning the kind defines) and a test
+// on the feature's small bin (0..num_bins-1). Categorical kinds (the voxel code) store the
+// test as the set of bins that go left; a threshold test tau is the set {0..tau-1}, so
+// inference has one rule for both test families. A continuous kind (the depth-pixel
+// feature of Shotton et al., a later issue) keeps its threshold in its params instead.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "voxmocap/core/body_model_tables.h"
+
+namespace voxmocap::forest {
+
+enum class FeatureKind : uint32_t {
+  kVoxelOccupancy5 = 1,  // paper eq. 1: five occupancy tests at voxel offsets -> 5-bit code
+  // 2 is reserved for the depth-pixel feature (Shotton et al.).
+};
+
+// How a split node tests its feature's bin.
+enum class TestFamily : uint8_t {
+  kThreshold = 0,  // bin < tau goes left (the paper's test on the code)
+  kSubset = 1,     // bin in a learned subset goes left (categorical kinds only)
+};
+
+const char* FeatureKindName(FeatureKind kind);
+const char* TestFamilyName(TestFamily family);
+// Inverse of TestFamilyName ("threshold", "subset"); throws std::invalid_argument.
+TestFamily TestFamilyFromName(const std::string& name);
+
+// The voxel feature's parameters: five offsets (dx, dy, dz) in voxels.
+constexpr int kVoxelFeatureTests = 5;
+constexpr int kVoxelParamsPerNode = 3 * kVoxelFeatureTests;
+constexpr int kVoxelNumBins = 1 << kVoxelFeatureTests;  // 32 codes
+// Offsets are stored as int8 in the fast inference layout, so the window is bounded.
+constexpr int kMaxWindowVox = 254;
+// Deeper than this is a corrupt file, not a model (the paper tests up to 100).
+constexpr int kMaxTreeDepth = 256;
+constexpr int kMaxTrees = 1024;
+
+struct Node {
+  int32_t left = -1;       // split: index of the left child; the right child is left + 1. Leaf: -1
+  int32_t leaf = -1;       // leaf: row of Tree::leaf_posteriors. Split: -1
+  uint32_t left_bins = 0;  // split of a categorical kind: bit b set = bin b goes left
+  uint8_t test = 0;        // the TestFamily that chose this split (a record; inference reads left_bins)
+};
+
+struct Tree {
+  std::vector<Node> nodes;             // nodes[0] is the root; breadth-first, children after parents
+  std::vector<float> params;           // nodes.size() * params_per_node; zeros for leaves
+  std::vector<float> leaf_posteriors;  // num_leaves * num_classes, each row a normalised histogram
+
+  int64_t NumLeaves(int num_classes) const {
+    return num_classes > 0 ? static_cast<int64_t>(leaf_posteriors.size()) / num_classes : 0;
+  }
+};
+
+struct Forest {
+  FeatureKind feature_kind = FeatureKind::kVoxelOccupancy5;
+  int32_t window_vox = 70;      // offsets lie in [-window_vox/2, +window_vox/2] per axis
+  double voxel_size_m = 0.01;   // the grid the model was trained on
+  int32_t num_classes = kNumParts;
+  int32_t num_bins = kVoxelNumBins;
+  int32_t params_per_node = kVoxelParamsPerNode;
+  std::string part_table_json;       // BodyTablesToJson() of the build that trained it
+  std::string training_config_json;  // TrainConfig (without thread count), JSON object
+  std::string provenance_json;       // what the caller says about the data, JSON object
+  std::vector<Tree> trees;
+
+  // Throws std::invalid_argument naming the first thing wrong: unknown kind, sizes,
+  // child and leaf indices (each node has exactly one parent), depth, parameters outside
+  // the window, posteriors that are not normalised histograms.
+  void Validate() const;
+  int MaxDepth() const;  // of the deepest leaf; the root alone is depth 0
+  int64_t NumNodes() const;
+  int64_t NumLeaves() const;
+};
+
+struct TrainConfig {
+  int num_trees = 3;            // paper: 3 (16 is better but slow)
+  int max_depth = 20;           // paper: 50; 20 trains and runs faster
+  int num_candidates = 1500;    // fresh random features per node (paper: 1500)
+  int min_samples_leaf = 5;     // a split leaving fewer on either side is refused
+  int max_split_samples = 10000;  // a node chooses its split on at most this many of its samples
+  int window_vox = 70;          // paper's 70 cm maximal offset at 1 cm voxels
+  TestFamily test_family = TestFamily::kSubset;
+  double subsample_fraction = 0.15;  // of each frame's training voxels, per tree (paper: 15%)
+  double min_gain_nats = 1e-6;  // a node whose best split gains less becomes a leaf
+  uint64_t seed = 0;
+  int num_classes = kNumParts;
+  double voxel_size_m = 0.01;   // recorded in the model
+  int num_threads = 0;          // 0 = every core; does not change the result
+
+  void Validate() const;
+  // JSON object of every field but num_threads (so that the model's bytes do not depend on it).
+  std::string ToJson() const;
+};
+
+}  // namespace voxmocap::forest

@@ -1,0 +1,65 @@
+#include "voxmocap/forest/voxel_feature.h"
+
+#include <cmath>
+#include <limits>
+
+#include "voxmocap/carve/voxel_grid.h"
+#include "voxmocap/core/check.h"
+
+namespace voxmocap::forest {
+
+void OccupancyView::Validate(const char* what) const {
+  VOXMOCAP_CHECK(data != nullptr, what << ": no occupancy data");
+  VOXMOCAP_CHECK((size_vox.array() > 0).all(), what << ": grid size must be positive, got " << size_vox.transpose());
+  VOXMOCAP_CHECK(static_cast<int64_t>(size_vox.x()) * size_vox.y() * size_vox.z() <= kMaxVoxels,
+                 what << ": grid " << size_vox.transpose() << " is larger than " << kMaxVoxels << " voxels");
+}
+
+void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes) {
+  VOXMOCAP_CHECK(!frames.empty(), "train: no training frames");
+  VOXMOCAP_CHECK(frames.size() < std::numeric_limits<uint32_t>::max(), "train: too many frames");
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const VoxelTrainingFrame& fr = frames[f];
+    const std::string what = "frames[" + std::to_string(f) + "]";
+    fr.occupancy.Validate(what.c_str());
+    VOXMOCAP_CHECK(fr.num_voxels >= 1 && fr.indices != nullptr && fr.labels != nullptr,
+                   what << ": no training voxels");
+    const Eigen::Vector3i& n = fr.occupancy.size_vox;
+    for (int64_t i = 0; i < fr.num_voxels; ++i) {
+      const int32_t* v = fr.indices + 3 * i;
+      VOXMOCAP_CHECK(v[0] >= 0 && v[0] < n.x() && v[1] >= 0 && v[1] < n.y() && v[2] >= 0 && v[2] < n.z(),
+                     what << ": voxel " << i << " (" << v[0] << ", " << v[1] << ", " << v[2]
+                          << ") is outside the grid " << n.transpose());
+      VOXMOCAP_CHECK(fr.occupancy.Occupied(v[0], v[1], v[2]),
+                     what << ": voxel " << i << " (" << v[0] << ", " << v[1] << ", " << v[2] << ") is not occupied");
+      VOXMOCAP_CHECK(fr.labels[i] < num_classes, what << ": voxel " << i << " has label " << int{fr.labels[i]}
+                                                      << ", expected < " << num_classes);
+    }
+  }
+}
+
+void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {
+  samples_.clear();
+  labels_.clear();
+  uint64_t total = 0;
+  for (const auto& fr : frames_) {
+    total += static_cast<uint64_t>(std::max<int64_t>(1, std::llround(fraction * fr.num_voxels)));
+  }
+  // Sample ids are uint32 in the trainer.
+  VOXMOCAP_CHECK(total < std::numeric_limits<uint32_t>::max(),
+                 "train: " << total << " training samples, more than 2^32 - 1");
+  samples_.reserve(total);
+  labels_.reserve(total);
+  for (size_t f = 0; f < frames_.size(); ++f) {
+    const VoxelTrainingFrame& fr = frames_[f];
+    const int64_t k = std::min<int64_t>(fr.num_voxels, std::max<int64_t>(1, std::llround(fraction * fr.num_voxels)));
+    SplitMix64 rng(MixSeed(seed, f));
+    SelectionSample(static_cast<uint64_t>(fr.num_voxels), static_cast<uint64_t>(k), rng, [&](uint64_t i) {
+      const int32_t* v = fr.indices + 3 * i;
+      samples_.push_back({static_cast<uint32_t>(f), v[0], v[1], v[2]});
+      labels_.push_back(fr.labels[i]);
+    });
+  }
+}
+
+}  // namespace voxmocap::forest

@@ -1,0 +1,123 @@
+// The voxel feature (paper, eq. 1): five Boolean occupancy tests at integer offsets
+// Delta_1..Delta_5 from the voxel, packed into a 5-bit code, bit i-1 = V(v + Delta_i).
+// (The paper writes sum 2^i V(v + Delta_i), i = 1..5, which is the same code shifted by one;
+// 0..31 is what the bins want.) A probe outside the grid reads as empty: the grid is padded
+// around the person, so outside is where nobody is.
+//
+// Offsets are drawn uniformly per component in [-window/2, +window/2] (integer division):
+// the paper's "maximal offset" of 70 cm at 1 cm voxels is a 70-voxel window, i.e. up to 35
+// voxels either way on each axis. A cube, not a ball: per-axis bounds keep the draw uniform
+// and cheap, and the fast inference layout pads each side by the largest component.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "voxmocap/forest/forest.h"
+#include "voxmocap/forest/random.h"
+
+namespace voxmocap::forest {
+
+// An occupancy grid as the carver writes it: (nx, ny, nz) bytes, x slowest, z fastest,
+// non-zero = occupied. A view: the caller keeps the bytes alive.
+struct OccupancyView {
+  const uint8_t* data = nullptr;
+  Eigen::Vector3i size_vox = Eigen::Vector3i::Zero();
+
+  bool Occupied(int x, int y, int z) const {
+    // One unsigned compare per axis also rejects negative coordinates. Branch-free: whether
+    // a random probe leaves the grid is unpredictable, and a mispredicted branch costs more
+    // than the load, so an outside probe reads voxel 0 and is masked off.
+    const bool inside = (static_cast<unsigned>(x) < static_cast<unsigned>(size_vox.x())) &
+                        (static_cast<unsigned>(y) < static_cast<unsigned>(size_vox.y())) &
+                        (static_cast<unsigned>(z) < static_cast<unsigned>(size_vox.z()));
+    const int64_t i = (static_cast<int64_t>(x) * size_vox.y() + y) * size_vox.z() + z;
+    return inside & (data[inside ? i : 0] != 0);
+  }
+  // Throws std::invalid_argument for a null pointer or a non-positive size.
+  void Validate(const char* what) const;
+};
+
+// The feature's definition, used by training and by the reference inference (the fast
+// inference is tested against the latter). d holds (dx, dy, dz) of Delta_1..Delta_5.
+template <typename Offset>
+inline int VoxelCode(const OccupancyView& grid, int x, int y, int z, const Offset* d) {
+  int code = 0;
+  for (int i = 0; i < kVoxelFeatureTests; ++i) {
+    code |= static_cast<int>(grid.Occupied(x + static_cast<int>(d[3 * i]), y + static_cast<int>(d[3 * i + 1]),
+                                           z + static_cast<int>(d[3 * i + 2])))
+            << i;
+  }
+  return code;
+}
+
+// One training frame from the caller: its occupancy grid and the voxels to learn from
+// (indices (N, 3) int32 into the grid, each occupied) with their part labels (N uint8).
+// Views: nothing is copied.
+struct VoxelTrainingFrame {
+  OccupancyView occupancy;
+  const int32_t* indices = nullptr;
+  const uint8_t* labels = nullptr;
+  int64_t num_voxels = 0;
+};
+
+// Throws std::invalid_argument naming the frame and voxel: empty list, bad grid, an index
+// outside the grid or on an empty voxel, a label >= num_classes.
+void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes);
+
+// The voxel feature as the trainer sees a feature kind (see trainer.h for the contract):
+// it owns the sample set (the voxels drawn from the frames), draws candidates and
+// evaluates them to bins.
+class VoxelFeatureKind {
+ public:
+  static constexpr FeatureKind kKind = FeatureKind::kVoxelOccupancy5;
+  static constexpr int kNumBins = kVoxelNumBins;
+  static constexpr int kParamsPerNode = kVoxelParamsPerNode;
+  static constexpr bool kCategorical = true;  // subset tests apply to the code
+
+  struct Candidate {
+    std::array<int16_t, kVoxelParamsPerNode> d;
+  };
+
+  VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox)
+      : frames_(frames), half_window_(window_vox / 2) {}
+
+  // Draws round(fraction * N_f) voxels of each frame f (at least one), in frame order.
+  void BuildSamples(double fraction, uint64_t seed);
+  size_t NumSamples() const { return samples_.size(); }
+  const uint8_t* Labels() const { return labels_.data(); }
+
+  Candidate Draw(SplitMix64& rng) const {
+    Candidate c;
+    for (auto& v : c.d) v = static_cast<int16_t>(rng.Between(-half_window_, half_window_));
+    return c;
+  }
+
+  // bins[k] = code of sample ids[k].
+  void Evaluate(const Candidate& c, const uint32_t* ids, size_t n, uint8_t* bins) const {
+    for (size_t k = 0; k < n; ++k) {
+      const Sample& s = samples_[ids[k]];
+      bins[k] = static_cast<uint8_t>(VoxelCode(frames_[s.frame].occupancy, s.x, s.y, s.z, c.d.data()));
+    }
+  }
+
+  // The split node's parameters: the offsets (the test lives in Node::left_bins).
+  void WriteParams(const Candidate& c, float* params) const {
+    for (int k = 0; k < kParamsPerNode; ++k) params[k] = static_cast<float>(c.d[k]);
+  }
+
+ private:
+  struct Sample {
+    uint32_t frame;
+    int32_t x, y, z;
+  };
+  const std::vector<VoxelTrainingFrame>& frames_;
+  int half_window_;
+  std::vector<Sample> samples_;
+  std::vector<uint8_t> labels_;
+};
+
+}  // namespace voxmocap::forest

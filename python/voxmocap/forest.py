@@ -1,0 +1,174 @@
+"""The body-part random forest (paper, section IV.B): a thin layer over voxmocap._core.
+
+    from voxmocap.forest import ForestConfig, train_forest, load_forest
+    model = train_forest([(occupancy, indices, labels), ...], ForestConfig(seed=1))
+    posteriors, labels = model.predict(occupancy, indices)
+    model.save("body.forest"); model = load_forest("body.forest")
+
+Frames are (occupancy (nx, ny, nz) uint8, indices (N, 3) int32, labels (N,) uint8): the
+carved grid, the voxels to learn from (occupied ones) and their part ids. C++ reads them in
+place; no copies are made."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+
+from voxmocap import _core
+
+log = logging.getLogger("voxmocap.forest")
+
+TEST_FAMILIES = ("threshold", "subset")
+
+
+@dataclass
+class ForestConfig:
+    """Training parameters. Defaults follow the paper (Table I) except max_depth (50 there,
+    20 here for speed) and the test family (the paper thresholds the code; the subset test
+    generalises it and measured better, see tools/bench_forest.py)."""
+
+    num_trees: int = 3
+    max_depth: int = 20
+    num_candidates: int = 1500  # fresh random offset sets per node
+    min_samples_leaf: int = 5
+    window_vox: int = 70  # offsets within +-window_vox/2 per axis: the paper's 70 cm at 1 cm voxels
+    test_family: str = "subset"  # or "threshold" (code < tau), the paper's
+    subsample_fraction: float = 0.15  # of each frame's voxels, drawn per tree
+    max_split_samples: int = 10000  # a node chooses its split on at most this many samples
+    min_gain_nats: float = 1e-6
+    seed: int = 0
+    num_classes: int = int(_core.NUM_PARTS)  # part ids 0..NUM_PARTS-1 (0 = background)
+    voxel_size_m: float = 0.01
+    num_threads: int = 0  # 0 = every core; the model does not depend on it
+
+    def to_core(self) -> "_core.ForestTrainConfig":
+        if self.test_family not in TEST_FAMILIES:
+            raise ValueError(f"test_family: expected one of {TEST_FAMILIES}, got {self.test_family!r}")
+        c = _core.ForestTrainConfig()
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "test_family":
+                value = _core.TestFamily.SUBSET if value == "subset" else _core.TestFamily.THRESHOLD
+            setattr(c, f.name, value)
+        c.validate()
+        return c
+
+    @classmethod
+    def from_json(cls, text: str) -> "ForestConfig":
+        data = json.loads(text)
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
+
+
+class ForestModel:
+    """A trained forest: predict, save, metadata."""
+
+    def __init__(self, core: "_core.Forest"):
+        self._core = core
+
+    def predict(self, occupancy: np.ndarray, indices: np.ndarray, num_threads: int = 0,
+                reference: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Posteriors (N, num_classes) float32 (mean over trees) and argmax labels (N,) uint8
+        of the voxels `indices` (N, 3) int32 of `occupancy` (nx, ny, nz) uint8. The inputs are
+        read in place; the outputs are new arrays. reference=True runs the slow reference."""
+        return self._core.predict(occupancy, indices, num_threads=num_threads, reference=reference)
+
+    def save(self, path: str | os.PathLike) -> None:
+        self._core.save(os.fspath(path))
+
+    def to_bytes(self) -> bytes:
+        return self._core.to_bytes()
+
+    @property
+    def num_trees(self) -> int:
+        return self._core.num_trees
+
+    @property
+    def num_classes(self) -> int:
+        return self._core.num_classes
+
+    @property
+    def config(self) -> ForestConfig:
+        return ForestConfig.from_json(self._core.training_config_json)
+
+    @property
+    def provenance(self) -> dict:
+        return json.loads(self._core.provenance_json)
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        c = self._core
+        return {
+            "feature_kind": c.feature_kind,
+            "num_trees": c.num_trees,
+            "num_classes": c.num_classes,
+            "window_vox": c.window_vox,
+            "voxel_size_m": c.voxel_size_m,
+            "max_depth": c.max_depth,
+            "num_nodes": c.num_nodes,
+            "num_leaves": c.num_leaves,
+            "training_config": json.loads(c.training_config_json),
+            "provenance": json.loads(c.provenance_json),
+            "part_table": json.loads(c.part_table_json),
+        }
+
+    def __repr__(self) -> str:
+        return (f"ForestModel({self.num_trees} trees, depth {self._core.max_depth}, "
+                f"{self._core.num_nodes} nodes, window {self._core.window_vox} vox)")
+
+
+def _frame_tuple(frame: Any) -> tuple:
+    if isinstance(frame, tuple):
+        return frame
+    if all(hasattr(frame, a) for a in ("occupancy", "indices", "labels")):
+        return (frame.occupancy, frame.indices, frame.labels)
+    if isinstance(frame, list) and len(frame) == 3:
+        return tuple(frame)
+    raise TypeError(f"a training frame is (occupancy, indices, labels), got {type(frame).__name__}")
+
+
+def train_forest(frames: Iterable[Any], config: ForestConfig | None = None,
+                 progress: Callable[[Any], None] | None = None,
+                 provenance: dict | None = None) -> ForestModel:
+    """Trains on frames of (occupancy, indices, labels) (tuples or objects with those
+    attributes). progress(p) receives a _core.ForestTrainProgress once per tree level
+    (p.message is the log line; it is also logged at INFO on "voxmocap.forest")."""
+    config = config or ForestConfig()
+    core_config = config.to_core()
+
+    def report(p):
+        log.info(p.message)
+        if progress is not None:
+            progress(p)
+
+    model = _core.train_forest([_frame_tuple(f) for f in frames], core_config, report)
+    model.provenance_json = json.dumps(provenance or {}, sort_keys=True)
+    return ForestModel(model)
+
+
+def load_forest(path: str | os.PathLike, check_parts: bool = True) -> ForestModel:
+    """Loads a model file. RuntimeError if it cannot be read; ValueError if it is not a
+    valid model (foreign, truncated, corrupted) or, with check_parts, if it was trained on
+    another body-part table than this build's."""
+    model = ForestModel(_core.Forest.load(os.fspath(path)))
+    if check_parts:
+        _check_part_table(model, os.fspath(path))
+    return model
+
+
+def forest_from_bytes(data: bytes, check_parts: bool = True) -> ForestModel:
+    model = ForestModel(_core.Forest.from_bytes(data))
+    if check_parts:
+        _check_part_table(model, "model bytes")
+    return model
+
+
+def _check_part_table(model: ForestModel, where: str) -> None:
+    if json.loads(model._core.part_table_json) != json.loads(_core.body_tables_json()):
+        raise ValueError(f"{where}: the model was trained on another body-part table than this build's")
+

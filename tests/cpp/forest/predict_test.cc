@@ -1,0 +1,128 @@
+// Fast inference against the reference, exactly, for every layout and thread count.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "voxmocap/forest/predict.h"
+#include "voxmocap/forest/synthetic.h"
+#include "voxmocap/forest/trainer.h"
+
+namespace voxmocap::forest {
+namespace {
+
+VoxelTrainingFrame FrameOf(const SyntheticScene& s) {
+  return {{s.occupancy.data(), s.size_vox}, s.indices.data(), s.labels.data(), s.NumOccupied()};
+}
+
+// A full random tree of the given depth, offsets anywhere in the window, random tests and
+// posteriors: what training would rarely produce, for the edges of the grid and window.
+Tree RandomTree(int depth, int window, int num_classes, SplitMix64& rng) {
+  Tree t;
+  const int half = window / 2;
+  const int num_nodes = (1 << (depth + 1)) - 1;
+  t.nodes.resize(num_nodes);
+  t.params.assign(static_cast<size_t>(num_nodes) * kVoxelParamsPerNode, 0.0f);
+  int leaves = 0;
+  for (int i = 0; i < num_nodes; ++i) {
+    if (2 * i + 1 < num_nodes) {
+      t.nodes[i].left = 2 * i + 1;
+      t.nodes[i].left_bins = static_cast<uint32_t>(rng.Next());
+      t.nodes[i].test = static_cast<uint8_t>(rng.Below(2));
+      for (int k = 0; k < kVoxelParamsPerNode; ++k) {
+        // Often the extremes, so that the padding is exercised.
+        const int v = rng.Below(4) == 0 ? (rng.Below(2) ? half : -half) : static_cast<int>(rng.Between(-half, half));
+        t.params[static_cast<size_t>(i) * kVoxelParamsPerNode + k] = static_cast<float>(v);
+      }
+    } else {
+      t.nodes[i].leaf = leaves++;
+      std::vector<float> row(num_classes);
+      float sum = 0;
+      for (float& v : row) sum += (v = static_cast<float>(rng.Below(5)));  // ties happen
+      if (sum == 0) row[0] = sum = 1;
+      for (float& v : row) t.leaf_posteriors.push_back(v / sum);
+    }
+  }
+  return t;
+}
+
+void ExpectFastEqualsReference(const Forest& f, const SyntheticScene& s) {
+  const OccupancyView g{s.occupancy.data(), s.size_vox};
+  const int64_t n = s.NumOccupied();
+  // Every voxel of the grid, occupied or not, so that probes from the faces leave the grid.
+  std::vector<int32_t> all;
+  for (int x = 0; x < s.size_vox.x(); x += 5) {
+    for (int y = 0; y < s.size_vox.y(); y += 4) {
+      for (int z = 0; z < s.size_vox.z(); ++z) all.insert(all.end(), {x, y, z});
+    }
+  }
+  const std::vector<int32_t>& occupied = s.indices;
+  const std::vector<int32_t>& every = all;
+  for (const std::vector<int32_t>* idx : {&occupied, &every}) {
+    const int64_t m = idx == &all ? static_cast<int64_t>(all.size() / 3) : n;
+    std::vector<float> ref_post(m * f.num_classes);
+    std::vector<uint8_t> ref_labels(m);
+    PredictVoxelsReference(f, g, idx->data(), m, ref_post.data(), ref_labels.data());
+    VoxelForestPredictor predictor(f);
+    for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
+      for (int threads : {1, 2}) {
+        std::vector<float> post(m * f.num_classes, -1.0f);
+        std::vector<uint8_t> labels(m, 255);
+        predictor.Predict(g, idx->data(), m, post.data(), labels.data(), {threads, layout});
+        EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
+            << "layout " << static_cast<int>(layout) << ", " << threads << " threads";
+        EXPECT_EQ(labels, ref_labels) << "layout " << static_cast<int>(layout) << ", " << threads << " threads";
+      }
+    }
+  }
+}
+
+TEST(ForestPredict, FastEqualsReferenceOnATrainedForest) {
+  std::vector<SyntheticScene> train{MakeBodyScene(1), MakeBodyScene(2)};
+  std::vector<VoxelTrainingFrame> frames{FrameOf(train[0]), FrameOf(train[1])};
+  TrainConfig c;
+  c.num_trees = 3;
+  c.max_depth = 12;
+  c.num_candidates = 20;
+  c.num_classes = kBodySceneClasses;
+  c.subsample_fraction = 0.05;
+  const Forest f = TrainVoxelForest(frames, c);
+  ExpectFastEqualsReference(f, MakeBodyScene(3));
+}
+
+TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
+  SplitMix64 rng(11);
+  for (int window : {2, 15, 70, kMaxWindowVox}) {
+    Forest f;
+    f.window_vox = window;
+    f.num_classes = 9;
+    for (int t = 0; t < 4; ++t) f.trees.push_back(RandomTree(7, window, f.num_classes, rng));
+    f.trees.push_back(RandomTree(0, window, f.num_classes, rng));  // a tree that is one leaf
+    f.Validate();
+    ExpectFastEqualsReference(f, MakeBoxScene(static_cast<uint64_t>(window)));
+  }
+}
+
+TEST(ForestPredict, ChecksItsInputs) {
+  SplitMix64 rng(1);
+  Forest f;
+  f.num_classes = 3;
+  f.trees.push_back(RandomTree(2, 70, 3, rng));
+  VoxelForestPredictor p(f);
+  std::vector<uint8_t> occ(8, 1);
+  const OccupancyView g{occ.data(), {2, 2, 2}};
+  std::vector<int32_t> bad{0, 0, 2};
+  std::vector<float> post(3);
+  std::vector<uint8_t> labels(1);
+  EXPECT_THROW(p.Predict(g, bad.data(), 1, post.data(), labels.data()), std::invalid_argument);
+  EXPECT_THROW(PredictVoxelsReference(f, g, bad.data(), 1, post.data(), labels.data()), std::invalid_argument);
+  const OccupancyView empty{occ.data(), {0, 2, 2}};
+  std::vector<int32_t> ok{0, 0, 0};
+  EXPECT_THROW(p.Predict(empty, ok.data(), 1, post.data(), labels.data()), std::invalid_argument);
+  p.Predict(g, ok.data(), 0, nullptr, nullptr);  // nothing to do is fine
+  Forest broken = f;
+  broken.trees[0].nodes[0].left = 0;  // a cycle
+  EXPECT_THROW(VoxelForestPredictor{broken}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap::forest

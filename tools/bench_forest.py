@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Benchmark of the body-part forest.
+
+(a) inference: a carved stand-in person (~70,000 voxels, 3 sensors) through 3 trees of
+    depth 20; median milliseconds of model.predict for each occupancy layout.
+(b) training throughput in samples x candidate features per second, against scikit-learn's
+    RandomForestClassifier on the same samples with the same candidate features
+    precomputed as columns (the 5-bit codes of the same offset sets), in one run.
+(c) threshold vs subset tests: held-out accuracy on the known-answer (box) scenes and the
+    body-like scenes, same seeds and budgets.
+
+    PYTHONPATH=<folder with voxmocap and its _core> python tools/bench_forest.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import numpy as np
+
+from voxmocap import _core
+from voxmocap.forest import ForestConfig, train_forest
+
+BODY_CLASSES = 12
+BOX_CLASSES = 5
+
+
+def carved_person():
+    """Occupancy and voxels of a stand-in person carved from a 3-sensor ring (demo.py's recipe)."""
+    from voxmocap.rig import ring_rig
+    from voxmocap.scenes import render_rig, room, stand_in_person
+
+    rig = ring_rig(num_sensors=3, radius_m=2.6, height_m=1.3, seed=0)
+    backgrounds = [d for d, _ in render_rig(rig, room())]
+    person = stand_in_person(0.0, 0.0, 20)
+    depths = [d for d, _ in render_rig(rig, room() + person.solids)]
+    seg = _core.segment_frame_set(rig, depths, backgrounds)
+    carved = _core.carve_persons(rig, depths, [np.array(l) for l in seg.labels], len(seg.persons),
+                                 voxel_size_m=0.01, padding_m=0.05)[0]
+    return np.ascontiguousarray(carved.occupancy), np.ascontiguousarray(carved.indices)
+
+
+def bench_inference(repeats: int) -> None:
+    print("== (a) inference")
+    occupancy, indices = carved_person()
+    print(f"carved stand-in: grid {occupancy.shape}, {len(indices)} voxels")
+    # A depth-20 forest: body-like scenes, few candidates and small leaves so that it grows deep.
+    train = [_core.forest_body_scene(300 + i) for i in range(4)]
+    t0 = time.perf_counter()
+    model = train_forest(train, ForestConfig(num_trees=3, max_depth=20, num_candidates=40, min_samples_leaf=1,
+                                             subsample_fraction=0.3, num_classes=BODY_CLASSES, seed=2))
+    print(f"model: {model!r} (trained in {time.perf_counter() - t0:.1f} s)")
+    ref = model.predict(occupancy, indices, reference=True)
+    for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT"):
+        layout = getattr(_core.GridLayout, name)
+        for threads in (0, 1):
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                post, labels = model._core.predict(occupancy, indices, num_threads=threads, layout=layout)
+                times.append(time.perf_counter() - t0)
+            assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
+            print(f"  {name:12s} {'all cores' if threads == 0 else '1 thread ':9s}: median {1e3 * statistics.median(times):6.2f} ms"
+                  f"  (min {1e3 * min(times):.2f}) over {repeats}")
+    t0 = time.perf_counter()
+    model.predict(occupancy, indices, reference=True)
+    print(f"  reference implementation: {1e3 * (time.perf_counter() - t0):.1f} ms")
+
+
+def bench_training(num_frames: int, num_candidates: int, max_depth: int) -> None:
+    print("== (b) training throughput")
+    try:
+        from sklearn.ensemble import RandomForestClassifier
+    except ImportError:
+        print("  scikit-learn is not installed (pip install scikit-learn): skipped")
+        return
+    frames = [_core.forest_body_scene(500 + i) for i in range(num_frames)]
+    rng = np.random.default_rng(0)
+    # The same samples for both: 15% of each frame's voxels.
+    samples = []
+    for occ, idx, lab in frames:
+        keep = np.sort(rng.choice(len(idx), int(0.15 * len(idx)), replace=False))
+        samples.append((occ, np.ascontiguousarray(idx[keep]), np.ascontiguousarray(lab[keep])))
+    n = sum(len(l) for _, _, l in samples)
+    half = 35
+    offsets = rng.integers(-half, half + 1, size=(num_candidates, 15), dtype=np.int32)
+    t0 = time.perf_counter()
+    x = np.concatenate([_core.voxel_feature_codes(o, i, offsets) for o, i, _ in samples])
+    y = np.concatenate([l for _, _, l in samples])
+    t_codes = time.perf_counter() - t0
+    trees = 2
+    print(f"  {n} samples, {num_candidates} candidates a node, {trees} trees, max depth {max_depth}, "
+          f"min_samples_leaf 5 (codes for sklearn precomputed in {t_codes:.2f} s, not counted)")
+
+    def ours(max_split_samples, family):
+        cfg = ForestConfig(num_trees=trees, max_depth=max_depth, num_candidates=num_candidates, min_samples_leaf=5,
+                           subsample_fraction=1.0, max_split_samples=max_split_samples, test_family=family,
+                           num_classes=BODY_CLASSES, seed=4)
+        levels = []
+        t0 = time.perf_counter()
+        model = train_forest(samples, cfg, progress=levels.append)
+        dt = time.perf_counter() - t0
+        # Work actually done: each level's samples x candidates (an upper bound where a node
+        # chose on a subset or stopped early).
+        work = sum(min(p.level_samples, max_split_samples * p.level_nodes) for p in levels) * num_candidates
+        return dt, work, model
+
+    results = {}
+    for label, mss, family in (("ours, threshold, all samples", n, "threshold"),
+                               ("ours, subset, all samples", n, "subset"),
+                               ("ours, subset, <=10000 a node", 10000, "subset")):
+        dt, work, model = ours(mss, family)
+        results[label] = dt
+        print(f"  {label:30s}: {dt:6.2f} s, {work / dt / 1e6:7.1f} M sample-candidates/s, "
+              f"{model._core.num_nodes} nodes, depth {model._core.max_depth}")
+    clf = RandomForestClassifier(n_estimators=trees, max_depth=max_depth, max_features=None, min_samples_leaf=5,
+                                 bootstrap=False, criterion="entropy", n_jobs=2, random_state=0)
+    t0 = time.perf_counter()
+    clf.fit(x, y)
+    dt = time.perf_counter() - t0
+    nodes = sum(e.tree_.node_count for e in clf.estimators_)
+    depth = max(e.tree_.max_depth for e in clf.estimators_)
+    # sklearn looks at the same K columns at every node: the same samples x candidates a level.
+    work = n * num_candidates * trees * (depth + 1)
+    print(f"  {'sklearn RandomForestClassifier':30s}: {dt:6.2f} s, ~{work / dt / 1e6:6.1f} M sample-candidates/s "
+          f"(upper bound), {nodes} nodes, depth {depth}")
+    for label, t in results.items():
+        print(f"  speed ratio {label} vs sklearn (wall time, same samples/candidates/trees/depth): {dt / t:.2f}x")
+
+
+def bench_test_families(quick: bool) -> None:
+    print("== (c) threshold vs subset tests (held-out accuracy)")
+    setups = [("box (known answer)", _core.forest_box_scene, BOX_CLASSES, 10, 4, 300),
+              ("body-like", _core.forest_body_scene, BODY_CLASSES, 6 if quick else 12, 4, 100 if quick else 300)]
+    for name, gen, classes, n_train, n_test, k in setups:
+        train = [gen(100 + i) for i in range(n_train)]
+        test = [gen(900 + i) for i in range(n_test)]
+        for family in ("threshold", "subset"):
+            cfg = ForestConfig(num_trees=3, max_depth=20, num_candidates=k, test_family=family,
+                               subsample_fraction=0.3 if classes == BOX_CLASSES else 0.15, num_classes=classes, seed=1)
+            t0 = time.perf_counter()
+            model = train_forest(train, cfg)
+            dt = time.perf_counter() - t0
+            acc = np.mean([np.mean(model.predict(o, i)[1] == l) for o, i, l in test])
+            print(f"  {name:20s} {family:9s}: accuracy {acc:.4f}, {model._core.num_nodes} nodes, "
+                  f"train {dt:.1f} s ({n_train} frames, {k} candidates, window 70)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="smaller training runs")
+    ap.add_argument("--skip", default="", help="comma list of a,b,c to skip")
+    args = ap.parse_args()
+    skip = set(args.skip.split(",")) - {""}
+    print(f"voxmocap forest benchmark, {os.cpu_count()} cores")
+    if "a" not in skip:
+        bench_inference(repeats=30)
+    if "b" not in skip:
+        bench_training(num_frames=3 if args.quick else 6, num_candidates=50 if args.quick else 100, max_depth=20)
+    if "c" not in skip:
+        bench_test_families(args.quick)
+
+
+if __name__ == "__main__":
+    main()
