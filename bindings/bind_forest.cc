@@ -44,17 +44,20 @@ py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py
   auto idx = RequireArray<int32_t>(indices, "indices", {-1, 3});
   const int64_t n = idx.shape(0);
   const int C = h.forest.num_classes;
-  std::vector<float> post(static_cast<size_t>(n) * C);
-  std::vector<uint8_t> labels(static_cast<size_t>(n));
+  // Left uninitialised: every element is written, so zero-filling (~10 MB at 27 parts) is waste.
+  py::array_t<float> post({n, static_cast<int64_t>(C)});
+  py::array_t<uint8_t> labels(n);
+  float* p = post.mutable_data();
+  uint8_t* l = labels.mutable_data();
   {
     py::gil_scoped_release release;
     if (reference) {
-      forest::PredictVoxelsReference(h.forest, OccupancyOf(occ), idx.data(), n, post.data(), labels.data());
+      forest::PredictVoxelsReference(h.forest, OccupancyOf(occ), idx.data(), n, p, l);
     } else {
-      h.predictor.Predict(OccupancyOf(occ), idx.data(), n, post.data(), labels.data(), {num_threads, layout});
+      h.predictor.Predict(OccupancyOf(occ), idx.data(), n, p, l, {num_threads, layout});
     }
   }
-  return py::make_tuple(ArrayFromVector(std::move(post), {n, C}), ArrayFromVector(std::move(labels), {n}));
+  return py::make_tuple(post, labels);
 }
 
 py::tuple SceneTuple(forest::SyntheticScene s) {

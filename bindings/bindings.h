@@ -20,6 +20,7 @@ void BindSegment(py::module_& m);
 void BindCarve(py::module_& m);
 void BindSensorModel(py::module_& m);
 void BindForest(py::module_& m);
+void BindPixel(py::module_& m);
 void BindIo(py::module_& m);
 void BindLabels(py::module_& m);
 void BindJoints(py::module_& m);

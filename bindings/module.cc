@@ -11,6 +11,7 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindCarve(m);
   voxmocap::bindings::BindSensorModel(m);
   voxmocap::bindings::BindForest(m);
+  voxmocap::bindings::BindPixel(m);
   voxmocap::bindings::BindIo(m);
   voxmocap::bindings::BindLabels(m);
   voxmocap::bindings::BindJoints(m);

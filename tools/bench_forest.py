@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Benchmark of the body-part forest.
 
-(a) inference: a carved stand-in person (~70,000 voxels, 3 sensors) through 3 trees of
-    depth 20; median milliseconds of model.predict for each occupancy layout.
+(a) inference: a carved stand-in person (~100,000 voxels, 3 sensors) through 3 trees of
+    depth 20; median milliseconds of model.predict for each occupancy layout, 1 and 2
+    threads, with the load average (the budget is 10 ms).
 (b) training throughput in samples x candidate features per second, against scikit-learn's
     RandomForestClassifier on the same samples with the same candidate features
     precomputed as columns (the 5-bit codes of the same offset sets), in one run.
@@ -48,26 +49,30 @@ def bench_inference(repeats: int) -> None:
     occupancy, indices = carved_person()
     print(f"carved stand-in: grid {occupancy.shape}, {len(indices)} voxels")
     # A depth-20 forest: body-like scenes, few candidates and small leaves so that it grows deep.
+    # 12 classes (the scenes' labels) and the pipeline's NUM_PARTS (wider posterior rows).
     train = [_core.forest_body_scene(300 + i) for i in range(4)]
-    t0 = time.perf_counter()
-    model = train_forest(train, ForestConfig(num_trees=3, max_depth=20, num_candidates=40, min_samples_leaf=1,
-                                             subsample_fraction=0.3, num_classes=BODY_CLASSES, seed=2))
-    print(f"model: {model!r} (trained in {time.perf_counter() - t0:.1f} s)")
-    ref = model.predict(occupancy, indices, reference=True)
-    for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT"):
-        layout = getattr(_core.GridLayout, name)
-        for threads in (0, 1):
-            times = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                post, labels = model._core.predict(occupancy, indices, num_threads=threads, layout=layout)
-                times.append(time.perf_counter() - t0)
-            assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
-            print(f"  {name:12s} {'all cores' if threads == 0 else '1 thread ':9s}: median {1e3 * statistics.median(times):6.2f} ms"
-                  f"  (min {1e3 * min(times):.2f}) over {repeats}")
-    t0 = time.perf_counter()
-    model.predict(occupancy, indices, reference=True)
-    print(f"  reference implementation: {1e3 * (time.perf_counter() - t0):.1f} ms")
+    for num_classes in (BODY_CLASSES, int(_core.NUM_PARTS)):
+        t0 = time.perf_counter()
+        model = train_forest(train, ForestConfig(num_trees=3, max_depth=20, num_candidates=40, min_samples_leaf=1,
+                                                 subsample_fraction=0.3, num_classes=num_classes, seed=2))
+        print(f"model: {model!r}, {num_classes} classes (trained in {time.perf_counter() - t0:.1f} s)")
+        ref = model.predict(occupancy, indices, reference=True)
+        print(f"  load average before: {os.getloadavg()[0]:.2f} (2-thread numbers mean little above ~0.5)")
+        for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT"):
+            layout = getattr(_core.GridLayout, name)
+            for threads in (1, 2):
+                times = []
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    post, labels = model._core.predict(occupancy, indices, num_threads=threads, layout=layout)
+                    times.append(time.perf_counter() - t0)
+                assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
+                print(f"  {name:12s} {threads} thread{'s' if threads > 1 else ' '}: median "
+                      f"{1e3 * statistics.median(times):6.2f} ms  (min {1e3 * min(times):.2f}) over {repeats}")
+        print(f"  load average after: {os.getloadavg()[0]:.2f}")
+        t0 = time.perf_counter()
+        model.predict(occupancy, indices, reference=True)
+        print(f"  reference implementation: {1e3 * (time.perf_counter() - t0):.1f} ms")
 
 
 def bench_training(num_frames: int, num_candidates: int, max_depth: int) -> None:

@@ -171,6 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_cmd_evaluate)
 
+    from voxmocap.baseline import add_train_baseline_parser
+
+    add_train_baseline_parser(sub)
+
     version = sub.add_parser("version", help="print the version")
     version.set_defaults(func=_cmd_version)
     return parser

@@ -69,8 +69,9 @@ class Evaluation:
 
 
 def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, sequences: list[str] | None = None,
-                   progress: bool = True, threads: int = 2, with_confusion: bool = True) -> Evaluation:
-    """The fused voxel method on every frame_step-th frame of the dataset."""
+                   progress: bool = True, threads: int = 1, with_confusion: bool = True) -> Evaluation:
+    """The fused voxel method on every frame_step-th frame of the dataset. One frame at a time
+    by default: each stage uses both cores itself, and its timings then mean something."""
     tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion)
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
     jobs = [(s, f) for s in seqs if s.joints_m is not None for f in range(0, s.num_frames, frame_step)]

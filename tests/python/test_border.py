@@ -45,7 +45,7 @@ def test_carve_rejects_bad_labels_and_counts(rig3, images):
         _core.carve(rig3, depths, wrong, 1, GRID)
     with pytest.raises(ValueError, match="one depth image and one label image per sensor"):
         _core.carve(rig3, depths[:2], labels, 1, GRID)
-    with pytest.raises(ValueError, match="person must be a label in 1..255"):
+    with pytest.raises(ValueError, match="person must be a label in 1..254"):
         _core.carve(rig3, depths, labels, 0, GRID)
     with pytest.raises(ValueError, match="grid.size_vox"):
         _core.GridSpec([0, 0, 0], [0, 5, 5], 0.01)

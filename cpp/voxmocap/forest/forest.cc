@@ -13,6 +13,8 @@ const char* FeatureKindName(FeatureKind kind) {
   switch (kind) {
     case FeatureKind::kVoxelOccupancy5:
       return "voxel_occupancy5";
+    case FeatureKind::kDepthPixel:
+      return "depth_pixel";
   }
   return "unknown";
 }
@@ -36,21 +38,33 @@ TestFamily TestFamilyFromName(const std::string& name) {
 
 namespace {
 
-bool KnownKind(FeatureKind kind) { return kind == FeatureKind::kVoxelOccupancy5; }
+bool KnownKind(FeatureKind kind) { return kind == FeatureKind::kVoxelOccupancy5 || kind == FeatureKind::kDepthPixel; }
 
 }  // namespace
 
 void Forest::Validate() const {
   VOXMOCAP_CHECK(KnownKind(feature_kind), "forest: unknown feature kind " << static_cast<uint32_t>(feature_kind));
-  VOXMOCAP_CHECK(num_bins == kVoxelNumBins, "forest: the voxel feature has " << kVoxelNumBins << " bins, got "
-                                                                              << num_bins);
-  VOXMOCAP_CHECK(params_per_node == kVoxelParamsPerNode,
-                 "forest: the voxel feature has " << kVoxelParamsPerNode << " parameters a node, got "
-                                                  << params_per_node);
-  VOXMOCAP_CHECK(window_vox >= 1 && window_vox <= kMaxWindowVox,
-                 "forest: window_vox must be in [1, " << kMaxWindowVox << "], got " << window_vox);
-  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
-                 "forest: voxel_size_m must be positive, got " << voxel_size_m);
+  const bool pixel = feature_kind == FeatureKind::kDepthPixel;
+  const int want_bins = pixel ? kPixelNumBins : kVoxelNumBins;
+  const int want_params = pixel ? kPixelParamsPerNode : kVoxelParamsPerNode;
+  VOXMOCAP_CHECK(num_bins == want_bins, "forest: the " << FeatureKindName(feature_kind) << " feature has "
+                                                        << want_bins << " bins, got " << num_bins);
+  VOXMOCAP_CHECK(params_per_node == want_params,
+                 "forest: the " << FeatureKindName(feature_kind) << " feature has " << want_params
+                                << " parameters a node, got " << params_per_node);
+  if (pixel) {
+    VOXMOCAP_CHECK(std::isfinite(pixel_max_offset_px_m) && pixel_max_offset_px_m > 0 &&
+                       pixel_max_offset_px_m <= kMaxPixelOffsetPxM,
+                   "forest: pixel_max_offset_px_m must be in (0, " << kMaxPixelOffsetPxM << "], got "
+                                                                   << pixel_max_offset_px_m);
+    VOXMOCAP_CHECK(std::isfinite(pixel_background_m) && pixel_background_m > 0 && pixel_background_m <= 1000,
+                   "forest: pixel_background_m must be in (0, 1000], got " << pixel_background_m);
+  } else {
+    VOXMOCAP_CHECK(window_vox >= 1 && window_vox <= kMaxWindowVox,
+                   "forest: window_vox must be in [1, " << kMaxWindowVox << "], got " << window_vox);
+    VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
+                   "forest: voxel_size_m must be positive, got " << voxel_size_m);
+  }
   VOXMOCAP_CHECK(num_classes >= 1 && num_classes <= 256, "forest: num_classes must be in [1, 256], got "
                                                              << num_classes);
   VOXMOCAP_CHECK(!trees.empty() && trees.size() <= static_cast<size_t>(kMaxTrees),
@@ -96,7 +110,15 @@ void Forest::Validate() const {
                        "forest: tree " << t << " node " << node.left << " has two parents");
         VOXMOCAP_CHECK(depth[i] + 1 <= kMaxTreeDepth, "forest: tree " << t << " is deeper than " << kMaxTreeDepth);
         depth[node.left] = depth[node.left + 1] = depth[i] + 1;
-        for (int k = 0; k < params_per_node; ++k) {
+        if (pixel) {
+          for (int k = 0; k < 4; ++k) {
+            VOXMOCAP_CHECK(std::isfinite(p[k]) && std::fabs(p[k]) <= pixel_max_offset_px_m * (1 + 1e-6),
+                           "forest: tree " << t << " node " << i << " offset " << p[k] << " is not within +-"
+                                           << pixel_max_offset_px_m << " pixel metres");
+          }
+          VOXMOCAP_CHECK(std::isfinite(p[4]), "forest: tree " << t << " node " << i << " threshold is not finite");
+        }
+        for (int k = 0; k < params_per_node && !pixel; ++k) {
           VOXMOCAP_CHECK(p[k] == std::floor(p[k]) && std::fabs(p[k]) <= half,
                          "forest: tree " << t << " node " << i << " offset " << p[k] << " is not an integer within "
                                          << "+-" << half);

@@ -19,7 +19,7 @@ namespace voxmocap::forest {
 
 enum class FeatureKind : uint32_t {
   kVoxelOccupancy5 = 1,  // paper eq. 1: five occupancy tests at voxel offsets -> 5-bit code
-  // 2 is reserved for the depth-pixel feature (Shotton et al.).
+  kDepthPixel = 2,       // Shotton et al. 2011: d(x + u/d(x)) - d(x + v/d(x)) on foreground depth
 };
 
 // How a split node tests its feature's bin.
@@ -39,6 +39,12 @@ constexpr int kVoxelParamsPerNode = 3 * kVoxelFeatureTests;
 constexpr int kVoxelNumBins = 1 << kVoxelFeatureTests;  // 32 codes
 // Offsets are stored as int8 in the fast inference layout, so the window is bounded.
 constexpr int kMaxWindowVox = 254;
+// The depth-pixel feature's parameters (pixel_feature.h): offsets u = (ux, uy), v = (vx, vy) in
+// pixel metres, then the split's threshold in metres. Its value is binned against 31 ordered
+// candidate thresholds, so 32 bins.
+constexpr int kPixelParamsPerNode = 5;
+constexpr int kPixelNumBins = 32;
+constexpr double kMaxPixelOffsetPxM = 100000.0;
 // Deeper than this is a corrupt file, not a model (the paper tests up to 100).
 constexpr int kMaxTreeDepth = 256;
 constexpr int kMaxTrees = 1024;
@@ -67,6 +73,11 @@ struct Forest {
   int32_t num_classes = kNumParts;
   int32_t num_bins = kVoxelNumBins;
   int32_t params_per_node = kVoxelParamsPerNode;
+  // The depth-pixel kind only (0 for the voxel kind, and not in a voxel model's file): offsets
+  // lie in [-max, +max] pixel metres per component; probes off the image or off the person read
+  // background_m. window_vox and voxel_size_m mean nothing for that kind (0).
+  double pixel_max_offset_px_m = 0.0;
+  double pixel_background_m = 0.0;
   std::string part_table_json;       // BodyTablesToJson() of the build that trained it
   std::string training_config_json;  // TrainConfig (without thread count), JSON object
   std::string provenance_json;       // what the caller says about the data, JSON object

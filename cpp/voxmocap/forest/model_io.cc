@@ -140,6 +140,10 @@ std::vector<uint8_t> SerializeForest(const Forest& f) {
   w.I32(f.num_classes);
   w.I32(f.num_bins);
   w.I32(f.params_per_node);
+  if (f.feature_kind == FeatureKind::kDepthPixel) {
+    w.F64(f.pixel_max_offset_px_m);
+    w.F64(f.pixel_background_m);
+  }
   w.Str(f.part_table_json);
   w.Str(f.training_config_json);
   w.Str(f.provenance_json);
@@ -191,6 +195,10 @@ Forest DeserializeForest(const uint8_t* data, size_t size) {
   f.num_classes = r.I32("number of classes");
   f.num_bins = r.I32("number of bins");
   f.params_per_node = r.I32("parameters per node");
+  if (f.feature_kind == FeatureKind::kDepthPixel) {
+    f.pixel_max_offset_px_m = r.F64("pixel offset bound");
+    f.pixel_background_m = r.F64("pixel background depth");
+  }
   // Bound the sizes before they multiply into allocations; Validate checks them fully.
   VOXMOCAP_CHECK(f.num_classes >= 1 && f.num_classes <= 256, "forest file: " << f.num_classes << " classes");
   VOXMOCAP_CHECK(f.params_per_node >= 0 && f.params_per_node <= 64, "forest file: " << f.params_per_node

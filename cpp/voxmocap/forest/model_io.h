@@ -7,11 +7,16 @@
 //   20      4     CRC-32 (IEEE) of the payload
 //   24      ...   payload:
 //     u32 feature kind, i32 window_vox, f64 voxel_size_m, i32 num_classes, i32 num_bins,
-//     i32 params_per_node, str part table JSON, str training config JSON, str provenance JSON,
+//     i32 params_per_node, [depth-pixel kind only: f64 pixel_max_offset_px_m, f64 pixel_background_m],
+//     str part table JSON, str training config JSON, str provenance JSON,
 //     u32 num_trees, then per tree: u32 num_nodes, u32 num_leaves,
 //       num_nodes x (i32 left, i32 leaf, u32 left_bins, u8 test, params_per_node x f32),
 //       num_leaves x num_classes x f32 posteriors.
 //   (str = u32 length + bytes.)
+//
+// The depth-pixel kind (FeatureKind 2) added its two fields without a version bump: a voxel
+// model's bytes are those of format version 1 exactly, and a reader that predates the pixel
+// kind refuses kind 2 as an unknown feature kind.
 //
 // The checksum catches a flipped byte; the loader still checks every count against the
 // bytes left before allocating, and the whole model with Forest::Validate, so that a file

@@ -3,7 +3,13 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <climits>
 #include <cstdlib>
+#include <cstring>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "voxmocap/core/check.h"
 
@@ -11,85 +17,217 @@ namespace voxmocap::forest {
 
 namespace {
 
-// The occupancy bit-packed along z, padded by `pad` on every side: voxel (x, y, z) is bit
-// (z + pad) % 64 of word row(x, y) + (z + pad) / 64.
-struct BitGrid {
-  std::vector<uint64_t> words;
-  int64_t sx = 0, sy = 0;  // word strides of x and y
-  int pad = 0;
-
-  BitGrid(const OccupancyView& g, int pad_vox, int threads) : pad(pad_vox) {
-    const int64_t X = g.size_vox.x() + 2 * pad, Y = g.size_vox.y() + 2 * pad;
-    const int64_t W = (g.size_vox.z() + 2 * pad + 63) / 64;
-    sy = W;
-    sx = Y * W;
-    words.assign(static_cast<size_t>(X * sx), 0);
-    const int nx = g.size_vox.x(), ny = g.size_vox.y(), nz = g.size_vox.z();
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (int x = 0; x < nx; ++x) {
-      for (int y = 0; y < ny; ++y) {
-        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz;
-        uint64_t* dst = words.data() + (x + pad) * sx + (y + pad) * sy;
-        for (int z = 0; z < nz; ++z) {
-          const int zz = z + pad;
-          dst[zz >> 6] |= static_cast<uint64_t>(src[z] != 0) << (zz & 63);
-        }
-      }
-    }
-  }
-  // lin = dx * sx + dy * sy, precomputed per node and probe for this grid.
-  int64_t Linear(int dx, int dy, int) const { return dx * sx + dy * sy; }
-  struct At {
-    const uint64_t* row;
-    int zp;
-    int operator()(int64_t lin, int, int, int dz) const {
-      const int zz = zp + dz;
-      return static_cast<int>((row[lin + (zz >> 6)] >> (zz & 63)) & 1u);
-    }
-  };
-  At Voxel(int x, int y, int z) const { return {words.data() + (x + pad) * sx + (y + pad) * sy, z + pad}; }
+// A split compiled for one grid layout: half a cache line.
+struct alignas(32) CompiledSplit {
+  int32_t off[kVoxelFeatureTests];  // each probe's offset in the layout (Grid::Offset)
+  uint32_t left_bins;
+  int32_t child[2];  // split index, or ~leaf row
 };
+static_assert(sizeof(CompiledSplit) == 32, "a compiled split is meant to be 32 bytes");
 
-// The occupancy as bytes, padded: one load a probe, eight times the memory.
-struct ByteGrid {
-  std::vector<uint8_t> bytes;
+// Per calling thread, reused between calls (Predict may run concurrently from several
+// threads; the OpenMP workers of one call only read these).
+struct Scratch {
+  std::vector<uint8_t> grid;
+  std::vector<CompiledSplit> splits;
+};
+Scratch& ThreadScratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+// The padded frame around the indices' bounding box: voxel (x, y, z) of the caller's grid
+// is element (x - ox) * sx + (y - oy) * sy + (z - oz) of the layout. Every probe of every
+// index lands inside it. Only the part of the frame inside the grid is copied; the rest is
+// zero. sy and sx are multiples of 8 and the copied part of a z row starts on a multiple of
+// 8, so that the bit layout packs whole bytes.
+struct Frame {
+  int64_t ox = 0, oy = 0, oz = 0;
+  int64_t dimx = 0, dimy = 0, dimz = 0;  // dimz a multiple of 8
   int64_t sx = 0, sy = 0;
-  int pad = 0;
+  int cx0 = 0, cx1 = 0, cy0 = 0, cy1 = 0, cz0 = 0, cz1 = 0;  // the copied box, grid coordinates
+  int64_t Volume() const { return dimx * sx; }
 
-  ByteGrid(const OccupancyView& g, int pad_vox, int threads) : pad(pad_vox) {
-    const int64_t X = g.size_vox.x() + 2 * pad, Y = g.size_vox.y() + 2 * pad, Z = g.size_vox.z() + 2 * pad;
-    sy = Z;
-    sx = Y * Z;
-    bytes.assign(static_cast<size_t>(X * sx), 0);
-    const int nx = g.size_vox.x(), ny = g.size_vox.y(), nz = g.size_vox.z();
+  Frame(const OccupancyView& g, const int32_t* indices, int64_t n, int pad) {
+    int lo[3] = {INT_MAX, INT_MAX, INT_MAX}, hi[3] = {INT_MIN, INT_MIN, INT_MIN};
+    for (int64_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], indices[3 * i + k]);
+        hi[k] = std::max(hi[k], indices[3 * i + k]);
+      }
+    }
+    const int size[3] = {g.size_vox.x(), g.size_vox.y(), g.size_vox.z()};
+    int c0[3], c1[3];
+    for (int k = 0; k < 3; ++k) {
+      c0[k] = std::max(0, lo[k] - pad);
+      c1[k] = std::min(size[k], hi[k] + pad + 1);
+    }
+    cx0 = c0[0], cx1 = c1[0], cy0 = c0[1], cy1 = c1[1], cz0 = c0[2], cz1 = c1[2];
+    ox = int64_t{lo[0]} - pad;
+    oy = int64_t{lo[1]} - pad;
+    const int64_t lead = cz0 - (int64_t{lo[2]} - pad);  // >= 0 padding before the copied z
+    oz = cz0 - (lead + 7) / 8 * 8;
+    dimx = int64_t{hi[0]} - lo[0] + 1 + 2 * pad;
+    dimy = int64_t{hi[1]} - lo[1] + 1 + 2 * pad;
+    dimz = (int64_t{hi[2]} + pad + 1 - oz + 7) / 8 * 8;
+    sy = dimz;
+    sx = dimy * sy;
+  }
+  int64_t Index(int x, int y, int z) const { return (x - ox) * sx + (y - oy) * sy + (z - oz); }
+};
+
+// Bit i of the result = (src[i] != 0), for 16 bytes.
+inline uint32_t NonZeroMask16(const uint8_t* src) {
+#ifdef __SSE2__
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src));
+  return ~static_cast<uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()))) & 0xFFFFu;
+#else
+  uint32_t m = 0;
+  for (int i = 0; i < 16; ++i) m |= static_cast<uint32_t>(src[i] != 0) << i;
+  return m;
+#endif
+}
+
+// The occupancy bit-packed along the frame's linear index: element e is bit e % 8 of byte e / 8.
+struct BitGrid {
+  const uint8_t* bits;
+  int64_t Base(const Frame& f, int x, int y, int z) const { return f.Index(x, y, z); }
+  static int32_t Offset(const Frame& f, int dx, int dy, int dz) {
+    return static_cast<int32_t>(dx * f.sx + dy * f.sy + dz);
+  }
+  int Probe(int64_t base, int32_t off) const {
+    const int64_t e = base + off;
+    return (bits[e >> 3] >> (e & 7)) & 1;
+  }
+  static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
+    buf.assign(static_cast<size_t>(f.Volume() / 8 + 1), 0);
+    const int ny = g.size_vox.y(), nz = g.size_vox.z();
+    const int len = f.cz1 - f.cz0;
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (int x = 0; x < nx; ++x) {
-      for (int y = 0; y < ny; ++y) {
-        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz;
-        uint8_t* dst = bytes.data() + (x + pad) * sx + (y + pad) * sy + pad;
-        for (int z = 0; z < nz; ++z) dst[z] = src[z] != 0;
+    for (int x = f.cx0; x < f.cx1; ++x) {
+      for (int y = f.cy0; y < f.cy1; ++y) {
+        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz + f.cz0;
+        uint8_t* dst = buf.data() + f.Index(x, y, f.cz0) / 8;  // byte aligned (Frame)
+        int z = 0;
+        for (; z + 16 <= len; z += 16) {
+          const uint32_t m = NonZeroMask16(src + z);
+          dst[z / 8] = static_cast<uint8_t>(m);
+          dst[z / 8 + 1] = static_cast<uint8_t>(m >> 8);
+        }
+        for (; z < len; ++z) dst[z / 8] |= static_cast<uint8_t>((src[z] != 0) << (z & 7));
       }
     }
   }
-  int64_t Linear(int dx, int dy, int dz) const { return dx * sx + dy * sy + dz; }
-  struct At {
-    const uint8_t* p;
-    int operator()(int64_t lin, int, int, int) const { return p[lin]; }
-  };
-  At Voxel(int x, int y, int z) const { return {bytes.data() + (x + pad) * sx + (y + pad) * sy + z + pad}; }
 };
 
-// The caller's bytes with a bounds check a probe.
-struct DirectGrid {
-  const OccupancyView& g;
-  int64_t Linear(int, int, int) const { return 0; }
-  struct At {
-    const OccupancyView* g;
-    int x, y, z;
-    int operator()(int64_t, int dx, int dy, int dz) const { return g->Occupied(x + dx, y + dy, z + dz); }
-  };
-  At Voxel(int x, int y, int z) const { return {&g, x, y, z}; }
+// The occupancy as bytes in the frame: one load a probe, eight times the memory.
+struct ByteGrid {
+  const uint8_t* bytes;
+  int64_t Base(const Frame& f, int x, int y, int z) const { return f.Index(x, y, z); }
+  static int32_t Offset(const Frame& f, int dx, int dy, int dz) {
+    return static_cast<int32_t>(dx * f.sx + dy * f.sy + dz);
+  }
+  int Probe(int64_t base, int32_t off) const { return bytes[base + off]; }
+  static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
+    buf.assign(static_cast<size_t>(f.Volume()), 0);
+    const int ny = g.size_vox.y(), nz = g.size_vox.z();
+    const int len = f.cz1 - f.cz0;
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int x = f.cx0; x < f.cx1; ++x) {
+      for (int y = f.cy0; y < f.cy1; ++y) {
+        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz + f.cz0;
+        uint8_t* dst = buf.data() + f.Index(x, y, f.cz0);
+        for (int z = 0; z < len; ++z) dst[z] = src[z] != 0;
+      }
+    }
+  }
 };
+
+// The caller's bytes with a bounds check a probe: base packs (x, y, z) 21 bits each, an
+// offset packs (dx, dy, dz) as int8 each.
+struct DirectGrid {
+  const OccupancyView* g;
+  int64_t Base(const Frame&, int x, int y, int z) const {
+    return static_cast<int64_t>(x) << 42 | static_cast<int64_t>(y) << 21 | z;
+  }
+  static int32_t Offset(const Frame&, int dx, int dy, int dz) {
+    return static_cast<int32_t>((dx & 0xFF) | (dy & 0xFF) << 8 | (dz & 0xFF) << 16);
+  }
+  int Probe(int64_t base, int32_t off) const {
+    const int x = static_cast<int>(base >> 42), y = static_cast<int>((base >> 21) & 0x1FFFFF),
+              z = static_cast<int>(base & 0x1FFFFF);
+    return g->Occupied(x + static_cast<int8_t>(off & 0xFF), y + static_cast<int8_t>((off >> 8) & 0xFF),
+                       z + static_cast<int8_t>((off >> 16) & 0xFF));
+  }
+};
+
+
+// Traverses voxels [lo, hi) through every tree and writes their averaged posteriors and labels.
+template <class Grid>
+void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits, const int32_t* roots, int T,
+              const float* leaf_posteriors, int C, const int32_t* indices, int64_t lo, int64_t hi,
+              float* posteriors, uint8_t* labels) {
+  // Blocks of voxels go through one tree after the other, so that a tree's top levels stay
+  // in cache, and voxels that are neighbours in the grid follow similar paths together.
+  constexpr int64_t kBlock = 1024;
+  constexpr int kLanes = 16;
+  std::vector<int32_t> rows(static_cast<size_t>(kBlock) * T);
+  std::vector<float> scratch(static_cast<size_t>(C));
+  const float num_trees = static_cast<float>(T);
+  for (int64_t b0 = lo; b0 < hi; b0 += kBlock) {
+    const int64_t b1 = std::min(hi, b0 + kBlock);
+    for (int t = 0; t < T; ++t) {
+      const int32_t root = roots[t];
+      for (int64_t i0 = b0; i0 < b1; i0 += kLanes) {
+        const int lanes = static_cast<int>(std::min<int64_t>(kLanes, b1 - i0));
+        int64_t base[kLanes];
+        int32_t s[kLanes];
+        for (int g = 0; g < kLanes; ++g) {
+          const int32_t* v = indices + 3 * (i0 + (g < lanes ? g : 0));
+          base[g] = grid.Base(frame, v[0], v[1], v[2]);
+          s[g] = g < lanes ? root : -1;  // spare lanes sit on a leaf
+        }
+        // One level a round for every lane: each descent is a chain of dependent loads
+        // (node, probes, next node), so interleaving independent chains hides their
+        // latency. A lane on a leaf (s < 0) re-reads split 0 and stays where it is.
+        for (;;) {
+          int32_t all = -1;
+          for (int g = 0; g < kLanes; ++g) all &= s[g];
+          if (all < 0) break;
+          for (int g = 0; g < kLanes; ++g) {
+            const int32_t cur = s[g];
+            const CompiledSplit& nd = splits[cur < 0 ? 0 : cur];
+            const int64_t p = base[g];
+            const int code = grid.Probe(p, nd.off[0]) | grid.Probe(p, nd.off[1]) << 1 |
+                             grid.Probe(p, nd.off[2]) << 2 | grid.Probe(p, nd.off[3]) << 3 |
+                             grid.Probe(p, nd.off[4]) << 4;
+            const int32_t next = nd.child[((nd.left_bins >> code) & 1u) ^ 1u];
+            s[g] = cur < 0 ? cur : next;
+          }
+        }
+        for (int g = 0; g < lanes; ++g) rows[(i0 - b0 + g) * T + t] = ~s[g];
+      }
+    }
+    // The same operations in the same order as the reference: 0 + tree 0 + tree 1 + ...,
+    // then divided by the number of trees.
+    for (int64_t i = b0; i < b1; ++i) {
+      const int32_t* r = rows.data() + (i - b0) * T;
+      float* out = posteriors ? posteriors + i * C : scratch.data();
+      const float* row0 = leaf_posteriors + static_cast<int64_t>(r[0]) * C;
+      for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
+      for (int t = 1; t < T; ++t) {
+        const float* row = leaf_posteriors + static_cast<int64_t>(r[t]) * C;
+        for (int c = 0; c < C; ++c) out[c] += row[c];
+      }
+      for (int c = 0; c < C; ++c) out[c] = out[c] / num_trees;
+      if (labels) {
+        int best = 0;
+        for (int c = 1; c < C; ++c) best = out[c] > out[best] ? c : best;
+        labels[i] = static_cast<uint8_t>(best);
+      }
+    }
+  }
+}
 
 }  // namespace
 
@@ -99,123 +237,109 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
   num_classes_ = forest.num_classes;
   int32_t leaf_base = 0;
   for (const Tree& tree : forest.trees) {
-    const int32_t base = static_cast<int32_t>(nodes_.size());
-    roots_.push_back(base);
-    for (size_t i = 0; i < tree.nodes.size(); ++i) {
-      const Node& n = tree.nodes[i];
-      FastNode f{};
-      if (n.leaf >= 0) {
-        f.is_leaf = 1;
-        f.next = leaf_base + n.leaf;
-      } else {
-        f.is_leaf = 0;
-        f.next = base + n.left;
-        f.left_bins = n.left_bins;
-        for (int k = 0; k < kVoxelParamsPerNode; ++k) {
-          const int d = static_cast<int>(tree.params[i * kVoxelParamsPerNode + k]);
-          f.d[k] = static_cast<int8_t>(d);  // |d| <= kMaxWindowVox / 2 = 127, checked by Validate
-          pad_ = std::max(pad_, std::abs(d));
-        }
+    // Slots depth-first, left first: a split's left child, when a split, is the next slot.
+    std::vector<int32_t> slot(tree.nodes.size(), -1);
+    std::vector<int32_t> order;
+    if (tree.nodes[0].leaf < 0) {
+      std::vector<int32_t> stack{0};
+      const int32_t first = static_cast<int32_t>(splits_.size());
+      while (!stack.empty()) {
+        const int32_t node = stack.back();
+        stack.pop_back();
+        slot[node] = first + static_cast<int32_t>(order.size());
+        order.push_back(node);
+        const int32_t left = tree.nodes[node].left;
+        if (tree.nodes[left + 1].leaf < 0) stack.push_back(left + 1);
+        if (tree.nodes[left].leaf < 0) stack.push_back(left);
       }
-      nodes_.push_back(f);
+    }
+    auto ref = [&](int32_t node) { return tree.nodes[node].leaf >= 0 ? ~(leaf_base + tree.nodes[node].leaf) : slot[node]; };
+    roots_.push_back(ref(0));
+    for (const int32_t node : order) {
+      const Node& nd = tree.nodes[node];
+      Split s{};
+      s.left_bins = nd.left_bins;
+      for (int k = 0; k < kVoxelParamsPerNode; ++k) {
+        const int d = static_cast<int>(tree.params[static_cast<size_t>(node) * kVoxelParamsPerNode + k]);
+        s.d[k] = static_cast<int8_t>(d);  // |d| <= kMaxWindowVox / 2 = 127, checked by Validate
+        pad_ = std::max(pad_, std::abs(d));
+      }
+      s.child[0] = ref(nd.left);
+      s.child[1] = ref(nd.left + 1);
+      splits_.push_back(s);
     }
     leaf_posteriors_.insert(leaf_posteriors_.end(), tree.leaf_posteriors.begin(), tree.leaf_posteriors.end());
     leaf_base += static_cast<int32_t>(tree.NumLeaves(num_classes_));
   }
+  // Lanes on a leaf read split 0: there is always one.
+  if (splits_.empty()) splits_.push_back(Split{{}, ~0u, {-1, -1}});
 }
 
+namespace {
+
 template <class Grid>
-void VoxelForestPredictor::Run(const Grid& grid, const int32_t* indices, int64_t n, float* posteriors,
-                               uint8_t* labels, int threads) const {
-  const int C = num_classes_;
-  const float num_trees = static_cast<float>(roots_.size());
-  // Blocks of voxels go through one tree after the other, so that a tree's top levels stay
-  // in cache, and voxels that are neighbours in the grid follow similar paths together.
-  constexpr int64_t kBlock = 2048;
-  const int64_t blocks = (n + kBlock - 1) / kBlock;
-  const FastNode* nodes = nodes_.data();
-  // Each probe's offset in this grid's layout, once per call rather than once per probe.
-  std::vector<int64_t> linear(nodes_.size() * kVoxelFeatureTests);
-  for (size_t i = 0; i < nodes_.size(); ++i) {
-    for (int k = 0; k < kVoxelFeatureTests; ++k) {
-      const int8_t* d = nodes_[i].d + 3 * k;
-      linear[i * kVoxelFeatureTests + k] = grid.Linear(d[0], d[1], d[2]);
-    }
-  }
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (int64_t b = 0; b < blocks; ++b) {
-    const int64_t lo = b * kBlock, hi = std::min(n, lo + kBlock);
-    std::fill(posteriors + lo * C, posteriors + hi * C, 0.0f);
-    for (const int32_t root : roots_) {
-      // kLanes voxels descend together, one level a round: each descent is a chain of
-      // dependent loads (node, probes, next node), so interleaving independent chains
-      // hides their latency.
-      constexpr int kLanes = 16;
-      for (int64_t i0 = lo; i0 < hi; i0 += kLanes) {
-        const int lanes = static_cast<int>(std::min<int64_t>(kLanes, hi - i0));
-        typename Grid::At at[kLanes];
-        const FastNode* cur[kLanes];
-        for (int g = 0; g < lanes; ++g) {
-          const int32_t* v = indices + 3 * (i0 + g);
-          at[g] = grid.Voxel(v[0], v[1], v[2]);
-          cur[g] = nodes + root;
-        }
-        bool active = !nodes[root].is_leaf;
-        while (active) {
-          active = false;
-          for (int g = 0; g < lanes; ++g) {
-            const FastNode* node = cur[g];
-            if (node->is_leaf) continue;
-            const int8_t* d = node->d;
-            const int64_t* l = linear.data() + (node - nodes) * kVoxelFeatureTests;
-            const auto& a = at[g];
-            const int code = a(l[0], d[0], d[1], d[2]) | a(l[1], d[3], d[4], d[5]) << 1 |
-                             a(l[2], d[6], d[7], d[8]) << 2 | a(l[3], d[9], d[10], d[11]) << 3 |
-                             a(l[4], d[12], d[13], d[14]) << 4;
-            node = nodes + node->next + (((node->left_bins >> code) & 1u) ^ 1u);
-            cur[g] = node;
-            active |= !node->is_leaf;
-          }
-        }
-        for (int g = 0; g < lanes; ++g) {
-          const float* row = leaf_posteriors_.data() + static_cast<int64_t>(cur[g]->next) * C;
-          float* out = posteriors + (i0 + g) * C;
-          for (int c = 0; c < C; ++c) out[c] += row[c];
-        }
-      }
-    }
-    // The same operations in the same order as the reference: sum over trees, then divide.
-    for (int64_t i = lo; i < hi; ++i) {
-      float* out = posteriors + i * C;
-      int best = 0;
-      for (int c = 0; c < C; ++c) {
-        out[c] = out[c] / num_trees;
-        if (out[c] > out[best]) best = c;
-      }
-      labels[i] = static_cast<uint8_t>(best);
-    }
+void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSplit>& splits,
+              const std::vector<int32_t>& roots, const std::vector<float>& leaf_posteriors, int C,
+              const int32_t* indices, int64_t n, float* posteriors, uint8_t* labels, int threads) {
+  const int T = static_cast<int>(roots.size());
+  // Equal shares in voxel order: neighbouring voxels stay on one core.
+  threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 4096)));
+#pragma omp parallel num_threads(threads)
+  {
+    const int k = omp_get_thread_num(), m = omp_get_num_threads();
+    const int64_t lo = n * k / m, hi = n * (k + 1) / m;
+    RunRange(grid, frame, splits.data(), roots.data(), T, leaf_posteriors.data(), C, indices, lo, hi, posteriors,
+             labels);
   }
 }
+
+}  // namespace
 
 void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* indices, int64_t n, float* posteriors,
                                    uint8_t* labels, const PredictOptions& options) const {
   CheckPredictInputs(grid, indices, n);
   VOXMOCAP_CHECK(options.num_threads >= 0, "predict: num_threads must be >= 0");
   if (n == 0) return;
-  VOXMOCAP_CHECK(posteriors != nullptr && labels != nullptr, "predict: no output buffers");
+  VOXMOCAP_CHECK(posteriors != nullptr || labels != nullptr, "predict: no output buffers");
   const int threads = options.num_threads > 0 ? options.num_threads : std::max(1, omp_get_max_threads());
-  switch (options.layout) {
+  GridLayout layout = options.layout;
+  VOXMOCAP_CHECK(layout == GridLayout::kBitPacked || layout == GridLayout::kPaddedBytes ||
+                     layout == GridLayout::kDirect,
+                 "predict: unknown grid layout " << static_cast<int>(layout));
+  const Frame frame(grid, indices, n, pad_);
+  // Linear offsets are int32: a frame too large for them (never a person) probes in place.
+  if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;
+  Scratch& scratch = ThreadScratch();
+  auto compile = [&](auto offset) {
+    scratch.splits.resize(splits_.size());
+    for (size_t i = 0; i < splits_.size(); ++i) {
+      const Split& s = splits_[i];
+      CompiledSplit& c = scratch.splits[i];
+      for (int k = 0; k < kVoxelFeatureTests; ++k) c.off[k] = offset(frame, s.d[3 * k], s.d[3 * k + 1], s.d[3 * k + 2]);
+      c.left_bins = s.left_bins;
+      c.child[0] = s.child[0];
+      c.child[1] = s.child[1];
+    }
+  };
+  switch (layout) {
     case GridLayout::kBitPacked:
-      Run(BitGrid(grid, pad_, threads), indices, n, posteriors, labels, threads);
+      compile(BitGrid::Offset);
+      BitGrid::Fill(grid, frame, scratch.grid, threads);
+      Dispatch(BitGrid{scratch.grid.data()}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices,
+               n, posteriors, labels, threads);
       return;
     case GridLayout::kPaddedBytes:
-      Run(ByteGrid(grid, pad_, threads), indices, n, posteriors, labels, threads);
+      compile(ByteGrid::Offset);
+      ByteGrid::Fill(grid, frame, scratch.grid, threads);
+      Dispatch(ByteGrid{scratch.grid.data()}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices,
+               n, posteriors, labels, threads);
       return;
     case GridLayout::kDirect:
-      Run(DirectGrid{grid}, indices, n, posteriors, labels, threads);
+      compile(DirectGrid::Offset);
+      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices, n,
+               posteriors, labels, threads);
       return;
   }
-  VOXMOCAP_CHECK(false, "predict: unknown grid layout " << static_cast<int>(options.layout));
 }
 
 }  // namespace voxmocap::forest

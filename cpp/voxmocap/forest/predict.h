@@ -1,14 +1,19 @@
 // Forest inference on voxels: every given voxel through every tree, posteriors averaged.
 //
 // The fast predictor copies the occupancy once per call into a layout padded by the
-// forest's largest offset on every side, so that no probe needs a bounds check (outside
-// the grid reads as the zero padding, the same "empty" as the definition), and turns each
-// node's offsets into linear offsets of that layout once per call. Voxels descend 16 at a
-// time, interleaved, to hide the latency of each descent's dependent loads. Measured on a
-// carved person (tools/bench_forest.py, 100k voxels, 3 trees of depth 20), padded bytes
-// beat the bit-packed copy (one load a probe against load, shift and mask; the padded
-// person grid is ~3 MB, within L2 + L3) and the bounds-checked view (no copy), so bytes
-// are the default; the other two stay selectable for the benchmark.
+// forest's largest offset on every side of the indices' bounding box, so that no probe
+// needs a bounds check (outside the grid reads as the zero padding, the same "empty" as
+// the definition). Each split node is compiled, once per call, into 32 bytes: its five
+// probes as linear offsets into that layout, the 32-bit left set and its two children (a
+// negative child is a leaf row, ~row), so a node is half a cache line and a leaf is never
+// loaded. Voxels descend 16 at a time, interleaved and branch-free, to hide the latency of
+// each descent's dependent loads. Measured on a carved person (tools/bench_forest.py, 100k
+// voxels, 3 trees of depth 20, this 2-core EPYC): the descent is bound by instructions, not
+// by memory, so padded bytes (one load a probe, ~3 MB) beat the bit-packed copy (~0.4 MB,
+// which fits L2, but add, load, shift and mask a probe) by ~30% and are the default; the
+// bounds-checked view (no copy) is ~3x slower. Refilling a lane as soon as it reaches a
+// leaf (instead of waiting for the deepest of the 16) measured within noise, so it is not
+// done. The copy and the compiled nodes live in per-thread buffers reused between calls.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +26,7 @@ namespace voxmocap::forest {
 
 enum class GridLayout : int {
   kBitPacked = 0,    // padded, 1 bit a voxel
-  kPaddedBytes = 1,  // padded, 1 byte a voxel
+  kPaddedBytes = 1,  // padded, 1 byte a voxel (the default: fastest, see above)
   kDirect = 2,       // the caller's bytes, bounds-checked probes, no copy
 };
 
@@ -30,8 +35,9 @@ struct PredictOptions {
   GridLayout layout = GridLayout::kPaddedBytes;
 };
 
-// The forest compiled for fast inference (nodes of 24 bytes with int8 offsets, all trees
-// in one array). Build once per model; Predict is const and may run concurrently.
+// The forest compiled for fast inference (the split nodes of all trees in one array,
+// depth-first so that a left child follows its parent; leaves only as posterior rows).
+// Build once per model; Predict is const and may run concurrently (from several threads).
 class VoxelForestPredictor {
  public:
   // Validates the forest (std::invalid_argument), which must be of the voxel kind.
@@ -43,27 +49,22 @@ class VoxelForestPredictor {
 
   // indices: n voxels (ix, iy, iz) inside the grid (std::invalid_argument otherwise);
   // posteriors: n * num_classes floats, written; labels: n bytes, the argmax (first on ties).
+  // Either output may be null (not computed), but not both.
   void Predict(const OccupancyView& grid, const int32_t* indices, int64_t n, float* posteriors, uint8_t* labels,
                const PredictOptions& options = {}) const;
 
  private:
-  struct FastNode {
+  struct Split {
     int8_t d[kVoxelParamsPerNode];  // (dx, dy, dz) x 5
-    uint8_t is_leaf;
     uint32_t left_bins;
-    int32_t next;  // split: global index of the left child (right = next + 1); leaf: global leaf row
+    int32_t child[2];  // global split index, or ~(global leaf row) for a leaf
   };
-  static_assert(sizeof(FastNode) == 24, "FastNode is meant to be 24 bytes");
 
-  template <class Grid>
-  void Run(const Grid& grid, const int32_t* indices, int64_t n, float* posteriors, uint8_t* labels,
-           int threads) const;
-
-  std::vector<FastNode> nodes_;
-  std::vector<int32_t> roots_;
+  std::vector<Split> splits_;
+  std::vector<int32_t> roots_;  // per tree: its root split, or ~row when the tree is one leaf
   std::vector<float> leaf_posteriors_;
   int num_classes_ = 0;
-  int pad_ = 0;
+  int pad_ = 0;  // the largest |offset| component over all splits
 };
 
 // The reference: the definition read straight off the model, voxel by voxel, tree by

@@ -1,7 +1,8 @@
 // Forest training: one trainer for every feature kind.
 //
-// A feature kind is a class that the trainer is instantiated with (VoxelFeatureKind is the
-// first; the depth-pixel feature of Shotton et al. is meant to be the second). It owns the
+// A feature kind is a class that the trainer is instantiated with: VoxelFeatureKind
+// (voxel_feature.h) and PixelFeatureKind, the depth-pixel feature of Shotton et al.
+// (pixel_feature.h). It owns the
 // sample set and provides:
 //   static constexpr int  kNumBins;        // <= 256 small bins a candidate maps a sample to
 //   static constexpr int  kParamsPerNode;  // floats a split node stores for the feature
@@ -13,8 +14,9 @@
 //   size_t NumSamples() const; const uint8_t* Labels() const;
 //   Candidate Draw(SplitMix64&) const;     // a fresh random candidate
 //   void Evaluate(const Candidate&, const uint32_t* ids, size_t n, uint8_t* bins) const;
-//   void WriteParams(const Candidate&, float* params) const;  // (a continuous kind would
-//                                          // also take the chosen tau to store its threshold)
+//   categorical:  void WriteParams(const Candidate&, float* params) const;
+//   ordered:      void WriteParams(const Candidate&, int tau, float* params) const;
+//                                          // (stores the threshold that "bin < tau" stands for)
 //
 // Organisation, so that 10^7 samples fit a small machine: breadth-first, one level of the
 // tree at a time. A node's samples are a contiguous range of one id array (uint32 each),
@@ -39,6 +41,7 @@
 #include <vector>
 
 #include "voxmocap/forest/forest.h"
+#include "voxmocap/forest/pixel_feature.h"
 #include "voxmocap/forest/random.h"
 #include "voxmocap/forest/split_search.h"
 #include "voxmocap/forest/voxel_feature.h"
@@ -62,6 +65,13 @@ using ProgressFn = std::function<void(const TrainProgress&)>;
 // (std::invalid_argument). `progress` is called from the calling thread, once per tree level.
 Forest TrainVoxelForest(const std::vector<VoxelTrainingFrame>& frames, const TrainConfig& config,
                         const ProgressFn& progress = {});
+
+// Trains a forest on the depth-pixel feature with the same trainer. The shared parameters
+// are config's (window_vox and voxel_size_m are not used; the test family is always the
+// threshold: the bins are ordered); subsample_fraction draws each tree's share of every
+// image's pixels. The model records both configurations.
+Forest TrainPixelForest(const std::vector<PixelTrainingImage>& images, const TrainConfig& config,
+                        const PixelFeatureConfig& pixel_config, const ProgressFn& progress = {});
 
 namespace detail {
 
@@ -265,7 +275,11 @@ class TreeTrainer {
     o.family = choice.family;
     o.left_bins = choice.left_bins;
     o.params.resize(Kind::kParamsPerNode);
-    kind_.WriteParams(candidates[best], o.params.data());
+    if constexpr (Kind::kCategorical) {
+      kind_.WriteParams(candidates[best], o.params.data());
+    } else {
+      kind_.WriteParams(candidates[best], choice.tau, o.params.data());
+    }
     return o;
   }
 

@@ -102,6 +102,55 @@ TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
   }
 }
 
+// The padded copy covers only the indices' bounding box (plus the window), and the copy and
+// compiled nodes are per-thread buffers reused between calls: subsets of the voxels, one
+// voxel, alternating grids of other sizes, and each output alone must all stay exact.
+TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
+  SplitMix64 rng(5);
+  Forest f;
+  f.window_vox = 70;
+  f.num_classes = 27;
+  for (int t = 0; t < 3; ++t) f.trees.push_back(RandomTree(9, f.window_vox, f.num_classes, rng));
+  const VoxelForestPredictor predictor(f);
+  const SyntheticScene scenes[2] = {MakeBodyScene(7), MakeBoxScene(70)};
+  for (int round = 0; round < 2; ++round) {
+    for (const SyntheticScene& s : scenes) {
+      const OccupancyView g{s.occupancy.data(), s.size_vox};
+      const int64_t n = s.NumOccupied();
+      std::vector<std::vector<int32_t>> subsets;
+      subsets.push_back({s.indices.begin(), s.indices.begin() + 3});  // one voxel
+      subsets.push_back({s.indices.end() - 3, s.indices.end()});      // another, far away
+      std::vector<int32_t> middle, corners;
+      for (int64_t i = n / 3; i < n / 3 + 700 && i < n; ++i) middle.insert(middle.end(), &s.indices[3 * i], &s.indices[3 * i + 3]);
+      subsets.push_back(middle);
+      corners = {0, 0, 0, s.size_vox.x() - 1, s.size_vox.y() - 1, s.size_vox.z() - 1};
+      subsets.push_back(corners);
+      for (const std::vector<int32_t>& idx : subsets) {
+        const int64_t m = static_cast<int64_t>(idx.size() / 3);
+        std::vector<float> ref_post(m * f.num_classes);
+        std::vector<uint8_t> ref_labels(m);
+        PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
+        for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
+          for (int threads : {1, 2}) {
+            std::vector<float> post(m * f.num_classes, -1.0f);
+            std::vector<uint8_t> labels(m, 255);
+            predictor.Predict(g, idx.data(), m, post.data(), labels.data(), {threads, layout});
+            EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
+                << m << " voxels, layout " << static_cast<int>(layout) << ", " << threads << " threads";
+            EXPECT_EQ(labels, ref_labels) << m << " voxels, layout " << static_cast<int>(layout);
+            std::vector<uint8_t> only_labels(m, 255);
+            predictor.Predict(g, idx.data(), m, nullptr, only_labels.data(), {threads, layout});
+            EXPECT_EQ(only_labels, ref_labels);
+            std::vector<float> only_post(m * f.num_classes, -1.0f);
+            predictor.Predict(g, idx.data(), m, only_post.data(), nullptr, {threads, layout});
+            EXPECT_EQ(0, std::memcmp(only_post.data(), ref_post.data(), only_post.size() * sizeof(float)));
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(ForestPredict, ChecksItsInputs) {
   SplitMix64 rng(1);
   Forest f;
@@ -119,6 +168,9 @@ TEST(ForestPredict, ChecksItsInputs) {
   std::vector<int32_t> ok{0, 0, 0};
   EXPECT_THROW(p.Predict(empty, ok.data(), 1, post.data(), labels.data()), std::invalid_argument);
   p.Predict(g, ok.data(), 0, nullptr, nullptr);  // nothing to do is fine
+  EXPECT_THROW(p.Predict(g, ok.data(), 1, nullptr, nullptr), std::invalid_argument);  // something to do, nowhere to put it
+  EXPECT_THROW(p.Predict(g, ok.data(), 1, post.data(), labels.data(), {1, static_cast<GridLayout>(7)}),
+               std::invalid_argument);
   Forest broken = f;
   broken.trees[0].nodes[0].left = 0;  // a cycle
   EXPECT_THROW(VoxelForestPredictor{broken}, std::invalid_argument);
