@@ -29,14 +29,18 @@ def demo_configs(seed: int, quick: bool, sensors: int):
     from voxmocap.studio.simulate import SimulateConfig
 
     train_clips, test_clips = _clips(TRAIN_MOTIONS), _clips(TEST_MOTIONS)
-    scale = 0.15 if quick else 1.0
-    train = SimulateConfig(sequences=max(3, int(24 * scale)), frames=max(10, int(40 * scale)), frame_stride=2,
+    # Sized for 15 minutes on two cores: training is N samples x K candidates x depth
+    # evaluations per tree, so the demo keeps N near a million (2% of the voxels of 600
+    # frames) and K at 100; `voxmocap train` defaults to the paper's 15% and 1500.
+    scale = 0.1 if quick else 1.0
+    train = SimulateConfig(sequences=max(3, int(20 * scale)), frames=max(10, int(30 * scale)), frame_stride=3,
                            sensors=sensors, motions=train_clips or ["random"], random_pose_share=0.3,
                            seed=seed * 1000 + 1)
-    test = SimulateConfig(sequences=max(2, int(8 * scale)), frames=max(10, int(40 * scale)), frame_stride=2,
+    test = SimulateConfig(sequences=max(2, int(6 * scale)), frames=max(10, int(30 * scale)), frame_stride=3,
                           sensors=sensors, motions=test_clips or ["random"], random_pose_share=0.0,
                           seed=seed * 1000 + 2)
-    forest = ForestConfig(num_trees=3, max_depth=20, num_candidates=300 if not quick else 60, seed=seed)
+    forest = ForestConfig(num_trees=3, max_depth=20, num_candidates=100 if not quick else 40,
+                          subsample_fraction=0.02 if not quick else 0.01, seed=seed)
     return train, test, forest
 
 
