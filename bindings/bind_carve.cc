@@ -3,6 +3,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.h"
+#include "voxmocap/carve/canonical_pose.h"
 #include "voxmocap/carve/carver.h"
 
 namespace voxmocap::bindings {
@@ -119,6 +120,22 @@ void BindCarve(py::module_& m) {
       "rig"_a, "depths"_a, "labels"_a, "person"_a, "grid"_a, "config"_a = CarveConfig{}, "reference"_a = false,
       "Carves `grid` for label `person` from per-sensor (H, W) uint16 depths and uint8 labels "
       "(views, not copied). reference=True runs the slow reference carver.");
+
+  m.def(
+      "estimate_heading",
+      [](const CarveResult& carved) {
+        const Heading h = EstimateHeading(carved);
+        return py::make_tuple(h.yaw_rad, Eigen::Vector2d(h.pivot_m));
+      },
+      "carved"_a, "(yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).");
+  m.def(
+      "turn_to_heading",
+      [](const CarveResult& carved, double yaw_rad, const Eigen::Vector2d& pivot_m) {
+        py::gil_scoped_release release;
+        return TurnToHeading(carved, Heading{yaw_rad, pivot_m});
+      },
+      "carved"_a, "yaw_rad"_a, "pivot_m"_a,
+      "The carved person turned by -yaw about the vertical through pivot, resampled into a new grid.");
 
   m.def(
       "carve_persons",

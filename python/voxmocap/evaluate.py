@@ -15,7 +15,7 @@ from voxmocap.dataset import Dataset
 from voxmocap.evaluation import ORIENTATIONS, Summary, confusion_matrix, joint_errors, orientation_to_sensor
 from voxmocap.forest import ForestModel
 from voxmocap.progress import Progress
-from voxmocap.reconstruction import pelvis
+from voxmocap.reconstruction import pelvis, to_turned
 from voxmocap.skeleton import NUM_JOINTS, NUM_PARTS
 
 
@@ -88,7 +88,8 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
             best = min(result.skeletons, key=lambda s: _distance_to(s, target))
             estimate = best.joints_m
             if with_confusion and best.carved is not None:
-                parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth))
+                truth_grid = to_turned(truth, best.yaw_rad, best.pivot_m) if tracker.canonical_heading else truth
+                parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
                 confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
         return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion)
 

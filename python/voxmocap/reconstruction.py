@@ -61,3 +61,36 @@ def person_nearest(persons: list[CarvedPerson], point_m: np.ndarray, max_distanc
         if d <= best_d:
             best, best_d = p, d
     return best
+
+
+def _turn(points_m: np.ndarray, yaw_rad: float, pivot_m) -> np.ndarray:
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    p = np.array(points_m, dtype=np.float64, copy=True)
+    x, y = p[..., 0] - pivot_m[0], p[..., 1] - pivot_m[1]
+    p[..., 0] = c * x - s * y + pivot_m[0]
+    p[..., 1] = s * x + c * y + pivot_m[1]
+    return p
+
+
+def to_turned(points_m: np.ndarray, yaw_rad: float, pivot_m) -> np.ndarray:
+    """World points into the frame of a person turned to its canonical heading."""
+    return _turn(points_m, -yaw_rad, pivot_m)
+
+
+def from_turned(points_m: np.ndarray, yaw_rad: float, pivot_m) -> np.ndarray:
+    """Points of the turned frame back into the world."""
+    return _turn(points_m, yaw_rad, pivot_m)
+
+
+@dataclass
+class CanonicalPerson:
+    """A carved person turned so that its shoulder axis runs along x (see canonical_pose.h)."""
+
+    carved: _core.CarveResult
+    yaw_rad: float
+    pivot_m: np.ndarray
+
+
+def canonical(carved: _core.CarveResult) -> CanonicalPerson:
+    yaw, pivot = _core.estimate_heading(carved)
+    return CanonicalPerson(_core.turn_to_heading(carved, yaw, pivot), float(yaw), np.asarray(pivot))

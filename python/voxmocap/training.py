@@ -15,7 +15,8 @@ from voxmocap import _core
 from voxmocap.dataset import Dataset, Sequence
 from voxmocap.forest import ForestConfig, ForestModel, train_forest
 from voxmocap.progress import Progress
-from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct
+from voxmocap.reconstruction import (ReconstructionConfig, canonical, person_nearest, pelvis, reconstruct,
+                                     to_turned)
 
 log = logging.getLogger("voxmocap.training")
 
@@ -40,9 +41,10 @@ class LabelledFrame:
 
 
 def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
-                config: ReconstructionConfig | None = None) -> LabelledFrame | None:
+                config: ReconstructionConfig | None = None, canonical_heading: bool = True) -> LabelledFrame | None:
     """Carves one frame set and labels the person at the true pelvis; None when the frame
-    has no true skeleton or nobody was carved there."""
+    has no true skeleton or nobody was carved there. With canonical_heading the person is
+    first turned to its canonical heading (and the joints with it)."""
     if sequence.joints_m is None:
         return None
     truth = sequence.joints_m[frame]
@@ -52,13 +54,17 @@ def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
     person = person_nearest(rec.persons, pelvis(truth))
     if person is None:
         return None
-    parts, _, _ = _core.propagate_labels(person.carved, np.ascontiguousarray(truth))
-    return LabelledFrame(sequence.name, frame, person.carved, parts, truth)
+    carved = person.carved
+    if canonical_heading:
+        turned = canonical(carved)
+        carved, truth = turned.carved, to_turned(truth, turned.yaw_rad, turned.pivot_m)
+    parts, _, _ = _core.propagate_labels(carved, np.ascontiguousarray(truth))
+    return LabelledFrame(sequence.name, frame, carved, parts, truth)
 
 
 def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_step: int = 1,
                  config: ReconstructionConfig | None = None, progress: bool = True,
-                 threads: int = 2) -> list[LabelledFrame]:
+                 threads: int = 2, canonical_heading: bool = True) -> list[LabelledFrame]:
     """Every frame_step-th frame of the sequences, carved and labelled, on both cores
     (the engine releases the GIL)."""
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
@@ -68,7 +74,7 @@ def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_ste
     out: list[LabelledFrame | None] = []
 
     def one(job):
-        return label_frame(dataset, job[0], job[1], config)
+        return label_frame(dataset, job[0], job[1], config, canonical_heading)
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for result in pool.map(one, jobs):
@@ -82,7 +88,7 @@ def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_ste
 
 
 def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenance: dict | None = None,
-                    progress: bool = True) -> ForestModel:
+                    progress: bool = True, canonical_heading: bool = True) -> ForestModel:
     if not frames:
         raise ValueError("train: no labelled frames (no skeletons in the data, or nobody carved)")
     usable = [(f.occupancy, f.indices[f.labels > 0], f.labels[f.labels > 0]) for f in frames]
@@ -92,6 +98,8 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
     def report(p):
         bar.update(0 if getattr(p, "message", "") == "" else 1, getattr(p, "message", "")[:60])
 
+    # The capture must turn people the way training did: the model carries it.
+    provenance = {**(provenance or {}), "canonical_heading": canonical_heading}
     model = train_forest(usable, config, progress=report, provenance=provenance)
     bar.close()
     return model

@@ -1,0 +1,31 @@
+// A carved person turned about the vertical to a canonical heading, so the forest's
+// axis-aligned probes meet bodies in one orientation (up to a half turn) instead of all
+// of them: the voxel feature is not rotation invariant, and learning every heading from
+// data costs far more training than this resampling costs at run time.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "voxmocap/carve/carver.h"
+
+namespace voxmocap {
+
+struct Heading {
+  double yaw_rad = 0.0;                                // the body's principal horizontal axis, mod pi
+  Eigen::Vector2d pivot_m = Eigen::Vector2d::Zero();   // the horizontal centroid it turns about
+};
+
+// The heading of a standing person: the major horizontal axis of the voxels in the
+// shoulder band (55-85% of the person's height), which runs shoulder to shoulder.
+Heading EstimateHeading(const CarveResult& carved);
+
+// `carved` turned by -heading.yaw_rad about the vertical through heading.pivot_m, resampled
+// (nearest voxel, by inverse mapping, so no holes) into a new grid of the same voxel size:
+// in the result the shoulder axis runs along x.
+CarveResult TurnToHeading(const CarveResult& carved, const Heading& heading);
+
+// World point of a point in the turned frame, and back.
+Eigen::Vector3d FromTurned(const Eigen::Vector3d& p, const Heading& h);
+Eigen::Vector3d ToTurned(const Eigen::Vector3d& p, const Heading& h);
+
+}  // namespace voxmocap

@@ -1,0 +1,58 @@
+#include "voxmocap/carve/canonical_pose.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "voxmocap/render/analytic_scene.h"
+
+namespace voxmocap {
+namespace {
+
+// A crude standing body: legs, a wide shoulder bar at 65-80% height, a head; turned by yaw.
+CarveResult Body(double yaw) {
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d c(0.3, -0.2, 0);
+  const std::vector<Solid> solids = {
+      Solid::Box(c + r * Eigen::Vector3d(0, 0, 0.45), {0.15, 0.08, 0.45}, r, 1),
+      Solid::Box(c + r * Eigen::Vector3d(0, 0, 1.25), {0.25, 0.10, 0.15}, r, 1),
+      Solid::Sphere(c + Eigen::Vector3d(0, 0, 1.6), 0.1, 1)};
+  CarveResult out;
+  out.grid = GridSpec{{-0.3, -0.8, 0.0}, {120, 120, 175}, 0.01};
+  out.occupancy.assign(out.grid.NumVoxels(), 0);
+  for (int x = 0; x < 120; ++x)
+    for (int y = 0; y < 120; ++y)
+      for (int z = 0; z < 175; ++z)
+        for (const Solid& s : solids)
+          if (s.Contains(out.grid.Centre(x, y, z))) {
+            out.occupancy[out.grid.Linear(x, y, z)] = 1;
+            out.indices.insert(out.indices.end(), {x, y, z});
+            break;
+          }
+  return out;
+}
+
+TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
+  for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
+    const CarveResult body = Body(yaw);
+    const Heading h = EstimateHeading(body);
+    double expected = std::remainder(yaw, M_PI);
+    EXPECT_NEAR(std::remainder(h.yaw_rad - expected, M_PI), 0.0, 0.03) << yaw;
+    const CarveResult turned = TurnToHeading(body, h);
+    EXPECT_NEAR(double(turned.NumOccupied()) / body.NumOccupied(), 1.0, 0.03);
+    EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, M_PI), 0.0, 0.03) << yaw;
+    // A point and its round trip through the turned frame.
+    const Eigen::Vector3d p(0.7, -0.1, 1.0);
+    EXPECT_LT((FromTurned(ToTurned(p, h), h) - p).norm(), 1e-12);
+  }
+}
+
+TEST(CanonicalPose, EmptyPersonStaysEmpty) {
+  CarveResult empty;
+  empty.grid = GridSpec{{0, 0, 0}, {4, 4, 4}, 0.01};
+  empty.occupancy.assign(64, 0);
+  EXPECT_EQ(TurnToHeading(empty, EstimateHeading(empty)).NumOccupied(), 0);
+}
+
+}  // namespace
+}  // namespace voxmocap
