@@ -33,7 +33,7 @@ def demo_configs(seed: int, quick: bool, sensors: int):
     # evaluations per tree, so the demo keeps N near a million (2% of the voxels of 600
     # frames) and K at 100; `voxmocap train` defaults to the paper's 15% and 1500.
     scale = 0.1 if quick else 1.0
-    train = SimulateConfig(sequences=max(3, int(20 * scale)), frames=max(10, int(30 * scale)), frame_stride=3,
+    train = SimulateConfig(sequences=max(3, int(30 * scale)), frames=max(10, int(20 * scale)), frame_stride=4,
                            sensors=sensors, motions=train_clips or ["random"], random_pose_share=0.3,
                            seed=seed * 1000 + 1)
     test = SimulateConfig(sequences=max(2, int(6 * scale)), frames=max(10, int(30 * scale)), frame_stride=3,

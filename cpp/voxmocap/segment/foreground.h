@@ -15,8 +15,8 @@ namespace voxmocap {
 struct SegmentConfig {
   // A pixel is foreground when it reads nearer than the background by more than
   // margin_m + margin_per_m2 * depth^2 (structured-light noise grows as depth^2).
-  double margin_m = 0.05;
-  double margin_per_m2 = 0.01;
+  double margin_m = 0.03;
+  double margin_per_m2 = 0.005;
   // The working volume, a world-space box; what lies outside is never foreground.
   Eigen::Vector3d volume_min_m{-2.5, -2.5, -0.10};
   Eigen::Vector3d volume_max_m{2.5, 2.5, 2.50};
