@@ -48,9 +48,29 @@ Heading EstimateHeading(const CarveResult& carved) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
   const Eigen::Vector2d major = eig.eigenvectors().col(1);
   h.yaw_rad = std::atan2(major.y(), major.x());
-  // The axis has no sign: keep the angle in (-pi/2, pi/2].
-  if (h.yaw_rad <= -M_PI / 2) h.yaw_rad += M_PI;
-  if (h.yaw_rad > M_PI / 2) h.yaw_rad -= M_PI;
+  // The axis has no sign. The feet tell front from back: toes reach forward of the
+  // ankles, so the lowest band's centroid lies ahead of the shins'. After the turn the
+  // person should face -y (as anny's rest pose does): if the toes point along +n, where
+  // +n becomes +y, turn half a circle more.
+  Eigen::Vector2d feet = Eigen::Vector2d::Zero(), shins = Eigen::Vector2d::Zero();
+  int64_t n_feet = 0, n_shins = 0;
+  for (int64_t v = 0; v < n; ++v) {
+    const double z = carved.indices[3 * v + 2] - z_lo;
+    const Eigen::Vector2d p(carved.indices[3 * v], carved.indices[3 * v + 1]);
+    if (z <= 0.06 * (z_hi - z_lo)) {
+      feet += p;
+      ++n_feet;
+    } else if (z >= 0.12 * (z_hi - z_lo) && z <= 0.25 * (z_hi - z_lo)) {
+      shins += p;
+      ++n_shins;
+    }
+  }
+  if (n_feet > 20 && n_shins > 20) {
+    const Eigen::Vector2d toes = feet / n_feet - shins / n_shins;
+    const Eigen::Vector2d normal(-std::sin(h.yaw_rad), std::cos(h.yaw_rad));
+    if (toes.dot(normal) > 0) h.yaw_rad += M_PI;
+  }
+  h.yaw_rad = std::remainder(h.yaw_rad, 2 * M_PI);
   h.pivot_m = g.origin_m.head<2>() + (mean.array() + 0.5).matrix() * g.voxel_size_m;
   return h;
 }

@@ -11,12 +11,14 @@
 namespace voxmocap {
 
 struct Heading {
-  double yaw_rad = 0.0;                                // the body's principal horizontal axis, mod pi
+  double yaw_rad = 0.0;  // the shoulder axis's direction; turning by -yaw_rad makes the person face -y
   Eigen::Vector2d pivot_m = Eigen::Vector2d::Zero();   // the horizontal centroid it turns about
 };
 
 // The heading of a standing person: the major horizontal axis of the voxels in the
-// shoulder band (55-85% of the person's height), which runs shoulder to shoulder.
+// shoulder band (55-85% of the person's height), which runs shoulder to shoulder, with
+// front and back told apart by the feet (toes ahead of the shins). A pose without a clear
+// foot cue (feet off the floor, lying) keeps a half-turn ambiguity.
 Heading EstimateHeading(const CarveResult& carved);
 
 // `carved` turned by -heading.yaw_rad about the vertical through heading.pivot_m, resampled

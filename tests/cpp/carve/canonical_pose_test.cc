@@ -16,7 +16,9 @@ CarveResult Body(double yaw) {
   const std::vector<Solid> solids = {
       Solid::Box(c + r * Eigen::Vector3d(0, 0, 0.45), {0.15, 0.08, 0.45}, r, 1),
       Solid::Box(c + r * Eigen::Vector3d(0, 0, 1.25), {0.25, 0.10, 0.15}, r, 1),
-      Solid::Sphere(c + Eigen::Vector3d(0, 0, 1.6), 0.1, 1)};
+      Solid::Sphere(c + Eigen::Vector3d(0, 0, 1.6), 0.1, 1),
+      // Feet reaching forward (towards -y before the turn, as a body facing -y).
+      Solid::Box(c + r * Eigen::Vector3d(0, -0.12, 0.04), {0.14, 0.10, 0.04}, r, 1)};
   CarveResult out;
   out.grid = GridSpec{{-0.3, -0.8, 0.0}, {120, 120, 175}, 0.01};
   out.occupancy.assign(out.grid.NumVoxels(), 0);
@@ -36,11 +38,11 @@ TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
   for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
     const CarveResult body = Body(yaw);
     const Heading h = EstimateHeading(body);
-    double expected = std::remainder(yaw, M_PI);
-    EXPECT_NEAR(std::remainder(h.yaw_rad - expected, M_PI), 0.0, 0.03) << yaw;
+    // The full heading, front told from back by the feet.
+    EXPECT_NEAR(std::remainder(h.yaw_rad - yaw, 2 * M_PI), 0.0, 0.03) << yaw;
     const CarveResult turned = TurnToHeading(body, h);
     EXPECT_NEAR(double(turned.NumOccupied()) / body.NumOccupied(), 1.0, 0.03);
-    EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, M_PI), 0.0, 0.03) << yaw;
+    EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, 2 * M_PI), 0.0, 0.03) << yaw;
     // A point and its round trip through the turned frame.
     const Eigen::Vector3d p(0.7, -0.1, 1.0);
     EXPECT_LT((FromTurned(ToTurned(p, h), h) - p).norm(), 1e-12);
