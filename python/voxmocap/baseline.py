@@ -308,6 +308,10 @@ def load_pixel_model(path: str | os.PathLike) -> PixelModel:
     return PixelModel._from_core(_core.PixelForest.load(os.fspath(path)))
 
 
+MAX_PUSH_BACK_M = 0.15
+MAX_PUSH_FORWARD_M = 0.05
+
+
 def learn_joint_offsets(model: PixelModel, dataset_images: list[tuple[Dataset, TrainingImage]],
                         progress: bool = True, threads: int = 2) -> tuple[np.ndarray, dict]:
     """Per joint the median of (true joint depth - mode depth) along the viewing ray through
@@ -349,7 +353,10 @@ def learn_joint_offsets(model: PixelModel, dataset_images: list[tuple[Dataset, T
         v = diffs[:, j][np.isfinite(diffs[:, j])] if len(diffs) else np.zeros(0)
         counts[JOINT_NAMES[j]] = int(len(v))
         if len(v):
-            offsets[j] = float(np.median(v))
+            # A joint lies at most a body's half thickness behind the surface a sensor
+            # sees; a larger median comes from modes on the wrong part, and pushing those
+            # further back would only move them further off.
+            offsets[j] = float(np.clip(np.median(v), -MAX_PUSH_FORWARD_M, MAX_PUSH_BACK_M))
     return offsets, counts
 
 

@@ -15,7 +15,7 @@ from voxmocap.studio.deepmimic import (HUMANOID3D_JOINTS, DeepMimicError, load_c
                                        read_deepmimic)
 from voxmocap.studio.retarget import load_motion, resample
 
-MOCAP = Path(__file__).resolve().parents[2].parent / "shared" / "mocap"
+from shared_data import MOCAP  # noqa: E402
 
 
 def mocap_dir() -> Path:

@@ -17,7 +17,7 @@ from voxmocap.studio.retarget import (ANNY_BONES, NAMINGS, AnnyBody, RetargetErr
 pytest.importorskip("anny")
 pytest.importorskip("torch")
 
-MOCAP = Path(__file__).resolve().parents[2].parent / "shared" / "mocap"
+from shared_data import MOCAP  # noqa: E402
 # The bound this test holds every direction bone to (degrees). Bones take their source
 # segment's direction exactly (to round-off); the bound leaves room for nothing else.
 MAX_ANGLE_DEG = 1.0

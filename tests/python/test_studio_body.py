@@ -259,7 +259,9 @@ def test_pose_retargeted_motion_capture(female):
 
     from voxmocap.studio.retarget import load_motion, retarget
 
-    path = Path(__file__).resolve().parents[2].parent / "shared" / "mocap" / "cmu" / "12_03.bvh"
+    from shared_data import MOCAP
+
+    path = MOCAP / "cmu" / "12_03.bvh"
     if not path.is_file():
         pytest.skip(f"no shared motion capture file {path}")
     clip = retarget(load_motion(path), female.body, fps=30.0, rng=np.random.default_rng(5))
