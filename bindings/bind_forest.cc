@@ -86,6 +86,7 @@ void BindForest(py::module_& m) {
       .def_readwrite("num_candidates", &forest::TrainConfig::num_candidates)
       .def_readwrite("min_samples_leaf", &forest::TrainConfig::min_samples_leaf)
       .def_readwrite("max_split_samples", &forest::TrainConfig::max_split_samples)
+      .def_readwrite("level_split_samples", &forest::TrainConfig::level_split_samples)
       .def_readwrite("window_vox", &forest::TrainConfig::window_vox)
       .def_readwrite("test_family", &forest::TrainConfig::test_family)
       .def_readwrite("subsample_fraction", &forest::TrainConfig::subsample_fraction)

@@ -40,6 +40,7 @@ class ForestConfig:
     test_family: str = "subset"  # or "threshold" (code < tau), the paper's
     subsample_fraction: float = 0.15  # of each frame's voxels, drawn per tree
     max_split_samples: int = 10000  # a node chooses its split on at most this many samples
+    level_split_samples: int = 2_000_000  # the nodes of a level, all together (0 = no limit)
     min_gain_nats: float = 1e-6
     seed: int = 0
     num_classes: int = int(_core.NUM_PARTS)  # part ids 0..NUM_PARTS-1 (0 = background)

@@ -176,6 +176,7 @@ void TrainConfig::Validate() const {
   VOXMOCAP_CHECK(min_samples_leaf >= 1, "min_samples_leaf must be >= 1, got " << min_samples_leaf);
   VOXMOCAP_CHECK(max_split_samples >= 2 && max_split_samples <= (1 << 24),
                  "max_split_samples must be in [2, 2^24], got " << max_split_samples);
+  VOXMOCAP_CHECK(level_split_samples >= 0, "level_split_samples must be >= 0 (0 = no limit), got " << level_split_samples);
   VOXMOCAP_CHECK(window_vox >= 1 && window_vox <= kMaxWindowVox,
                  "window_vox must be in [1, " << kMaxWindowVox << "], got " << window_vox);
   VOXMOCAP_CHECK(test_family == TestFamily::kThreshold || test_family == TestFamily::kSubset,
@@ -197,6 +198,7 @@ std::string TrainConfig::ToJson() const {
   j["num_candidates"] = num_candidates;
   j["min_samples_leaf"] = min_samples_leaf;
   j["max_split_samples"] = max_split_samples;
+  j["level_split_samples"] = level_split_samples;
   j["window_vox"] = window_vox;
   j["test_family"] = TestFamilyName(test_family);
   j["subsample_fraction"] = subsample_fraction;

@@ -98,6 +98,10 @@ struct TrainConfig {
   int num_candidates = 1500;    // fresh random features per node (paper: 1500)
   int min_samples_leaf = 5;     // a split leaving fewer on either side is refused
   int max_split_samples = 10000;  // a node chooses its split on at most this many of its samples
+  // The nodes of one level choose their splits on at most this many samples in all (0 = no
+  // limit): a node gets its share of the budget, at least kMinSplitSubset (trainer.h). Deep
+  // levels otherwise cost every sample x every candidate, which makes 10^7 samples impractical.
+  int64_t level_split_samples = 2000000;
   int window_vox = 70;          // paper's 70 cm maximal offset at 1 cm voxels
   TestFamily test_family = TestFamily::kSubset;
   double subsample_fraction = 0.15;  // of each frame's training voxels, per tree (paper: 15%)

@@ -34,6 +34,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -98,6 +99,10 @@ void ParallelFor(int64_t n, int threads, int64_t chunk, Body&& body) {
   if (error) std::rethrow_exception(error);
 }
 
+// A node never chooses its split on fewer samples than this because of the level budget:
+// below it the choice becomes noise (27 classes, 32 bins).
+constexpr uint32_t kMinSplitSubset = 64;
+
 template <class Kind>
 class TreeTrainer {
  public:
@@ -127,11 +132,12 @@ class TreeTrainer {
       for (const Item& it : frontier) level_samples += it.end - it.begin;
       // Many nodes: one node per task. Few: each node's candidates shared between threads.
       const bool by_node = threads_ > 1 && frontier.size() >= static_cast<size_t>(4 * threads_);
+      const double budget_share = LevelBudgetShare(level_samples);
       if (by_node) {
         ParallelFor(static_cast<int64_t>(frontier.size()), threads_, 1,
-                    [&](int64_t i) { out[i] = ProcessNode(frontier[i], depth, 1); });
+                    [&](int64_t i) { out[i] = ProcessNode(frontier[i], depth, 1, budget_share); });
       } else {
-        for (size_t i = 0; i < frontier.size(); ++i) out[i] = ProcessNode(frontier[i], depth, threads_);
+        for (size_t i = 0; i < frontier.size(); ++i) out[i] = ProcessNode(frontier[i], depth, threads_, budget_share);
       }
       // Children get consecutive indices in frontier order: breadth-first, left then right.
       std::vector<Item> next;
@@ -183,7 +189,25 @@ class TreeTrainer {
     return o;
   }
 
-  Outcome ProcessNode(const Item& it, int depth, int threads) {
+  // The share of its samples a node of this level may choose its split on (1 = all, as far
+  // as max_split_samples allows).
+  double LevelBudgetShare(int64_t level_samples) const {
+    const int64_t budget = config_.level_split_samples;
+    if (budget <= 0 || level_samples <= budget) return 1.0;
+    return static_cast<double>(budget) / static_cast<double>(level_samples);
+  }
+
+  // The size of the subset a node of n samples chooses its split on.
+  uint32_t SplitSubsetSize(uint32_t n, double budget_share) const {
+    uint32_t s = std::min<uint32_t>(n, static_cast<uint32_t>(config_.max_split_samples));
+    if (budget_share < 1.0) {
+      const auto share = static_cast<uint32_t>(std::ceil(budget_share * n));
+      s = std::min(s, std::max(share, kMinSplitSubset));
+    }
+    return std::min(s, n);
+  }
+
+  Outcome ProcessNode(const Item& it, int depth, int threads, double budget_share) {
     const uint32_t n = it.end - it.begin;
     const uint8_t* labels = kind_.Labels();
     uint32_t* ids = ids_.data() + it.begin;
@@ -196,8 +220,9 @@ class TreeTrainer {
     if (depth >= config_.max_depth || n < 2 * min_leaf || num_present <= 1) return Leaf(counts, n);
 
     SplitMix64 rng(MixSeed(tree_seed_, static_cast<uint64_t>(it.node)));
-    // The split is chosen on at most max_split_samples of the node's samples.
-    const uint32_t s_max = static_cast<uint32_t>(config_.max_split_samples);
+    // The split is chosen on a random subset: at most max_split_samples, and the node's share
+    // of the level's budget.
+    const uint32_t s_max = SplitSubsetSize(n, budget_share);
     std::vector<uint32_t> subset_storage;
     const uint32_t* subset = ids;
     uint32_t n_sub = n;

@@ -38,6 +38,23 @@ void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int n
   }
 }
 
+OccupancyBits::OccupancyBits(const OccupancyView& grid)
+    : size_(grid.size_vox), words_per_column_((grid.size_vox.z() + 63) / 64) {
+  words_.assign(static_cast<size_t>(size_.x()) * size_.y() * words_per_column_, 0);
+  const int64_t columns = static_cast<int64_t>(size_.x()) * size_.y();
+  for (int64_t c = 0; c < columns; ++c) {
+    const uint8_t* column = grid.data + c * size_.z();
+    uint64_t* out = words_.data() + c * words_per_column_;
+    for (int z = 0; z < size_.z(); ++z) out[z >> 6] |= static_cast<uint64_t>(column[z] != 0) << (z & 63);
+  }
+}
+
+VoxelFeatureKind::VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox)
+    : frames_(frames), half_window_(window_vox / 2) {
+  bits_.reserve(frames.size());
+  for (const auto& f : frames) bits_.emplace_back(f.occupancy);
+}
+
 void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {
   samples_.clear();
   labels_.clear();

@@ -68,6 +68,28 @@ struct VoxelTrainingFrame {
 // outside the grid or on an empty voxel, a label >= num_classes.
 void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes);
 
+// An occupancy grid packed to one bit per voxel, z fastest in 64-bit words. Training probes
+// hundreds of grids at random: packed, they are 8x smaller and far more of them stay in
+// the caches, which is what training speed is bound by.
+class OccupancyBits {
+ public:
+  explicit OccupancyBits(const OccupancyView& grid);
+
+  bool Occupied(int x, int y, int z) const {
+    // Branch-free, as OccupancyView::Occupied: an outside probe reads word 0 and is masked off.
+    const bool inside = (static_cast<unsigned>(x) < static_cast<unsigned>(size_.x())) &
+                        (static_cast<unsigned>(y) < static_cast<unsigned>(size_.y())) &
+                        (static_cast<unsigned>(z) < static_cast<unsigned>(size_.z()));
+    const int64_t w = (static_cast<int64_t>(x) * size_.y() + y) * words_per_column_ + (z >> 6);
+    return inside & static_cast<bool>((words_[inside ? w : 0] >> (z & 63)) & 1u);
+  }
+
+ private:
+  Eigen::Vector3i size_;
+  int64_t words_per_column_;
+  std::vector<uint64_t> words_;
+};
+
 // The voxel feature as the trainer sees a feature kind (see trainer.h for the contract):
 // it owns the sample set (the voxels drawn from the frames), draws candidates and
 // evaluates them to bins.
@@ -82,8 +104,7 @@ class VoxelFeatureKind {
     std::array<int16_t, kVoxelParamsPerNode> d;
   };
 
-  VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox)
-      : frames_(frames), half_window_(window_vox / 2) {}
+  VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox);
 
   // Draws round(fraction * N_f) voxels of each frame f (at least one), in frame order.
   void BuildSamples(double fraction, uint64_t seed);
@@ -100,7 +121,12 @@ class VoxelFeatureKind {
   void Evaluate(const Candidate& c, const uint32_t* ids, size_t n, uint8_t* bins) const {
     for (size_t k = 0; k < n; ++k) {
       const Sample& s = samples_[ids[k]];
-      bins[k] = static_cast<uint8_t>(VoxelCode(frames_[s.frame].occupancy, s.x, s.y, s.z, c.d.data()));
+      const OccupancyBits& grid = bits_[s.frame];
+      int code = 0;
+      for (int i = 0; i < kVoxelFeatureTests; ++i) {
+        code |= static_cast<int>(grid.Occupied(s.x + c.d[3 * i], s.y + c.d[3 * i + 1], s.z + c.d[3 * i + 2])) << i;
+      }
+      bins[k] = static_cast<uint8_t>(code);  // = VoxelCode on the byte grid (tested)
     }
   }
 
@@ -115,6 +141,7 @@ class VoxelFeatureKind {
     int32_t x, y, z;
   };
   const std::vector<VoxelTrainingFrame>& frames_;
+  std::vector<OccupancyBits> bits_;  // frames_' grids, packed
   int half_window_;
   std::vector<Sample> samples_;
   std::vector<uint8_t> labels_;

@@ -50,6 +50,21 @@ TEST(ForestFeature, CodeBitsAndOutsideIsEmpty) {
   EXPECT_FALSE(g.Occupied(0, 4, 0));
 }
 
+TEST(ForestFeature, PackedBitsReadAsTheByteGridInsideAndOutside) {
+  // z sizes around the 64-bit word boundary, random occupancy, probes beyond every face.
+  for (int nz : {1, 63, 64, 65, 130}) {
+    const Eigen::Vector3i n(5, 3, nz);
+    std::vector<uint8_t> occ(static_cast<size_t>(n.prod()));
+    SplitMix64 rng(nz);
+    for (auto& b : occ) b = rng.Between(0, 2) == 0 ? static_cast<uint8_t>(rng.Between(1, 255)) : 0;
+    const OccupancyView g{occ.data(), n};
+    const OccupancyBits bits(g);
+    for (int x = -2; x < n.x() + 2; ++x)
+      for (int y = -2; y < n.y() + 2; ++y)
+        for (int z = -70; z < n.z() + 70; ++z) ASSERT_EQ(bits.Occupied(x, y, z), g.Occupied(x, y, z)) << x << " " << y << " " << z;
+  }
+}
+
 TEST(ForestFeature, DrawnOffsetsStayInTheWindowAndCoverIt) {
   SyntheticScene s = MakeBoxScene(1);
   std::vector<VoxelTrainingFrame> frames{FrameOf(s)};
@@ -143,6 +158,26 @@ TEST(ForestTrain, SameSeedSameBytesWithOneOrTwoThreads) {
   EXPECT_EQ(one, two);
   c.seed += 1;
   EXPECT_NE(one, SerializeForest(TrainVoxelForest(frames, c)));
+}
+
+TEST(ForestTrain, ALevelBudgetStillLearnsAndStaysDeterministic) {
+  // A budget far below the samples of a level: every node chooses its split on its share
+  // (at least kMinSplitSubset), the forest still learns the rule, and the result does not
+  // depend on the thread count.
+  std::vector<SyntheticScene> train, test;
+  for (int i = 0; i < 10; ++i) train.push_back(MakeBoxScene(100 + i));
+  for (int i = 0; i < 5; ++i) test.push_back(MakeBoxScene(900 + i));
+  std::vector<VoxelTrainingFrame> frames;
+  for (const auto& s : train) frames.push_back(FrameOf(s));
+  TrainConfig c = SmallConfig();
+  c.level_split_samples = 2000;
+  c.num_threads = 1;
+  const Forest budgeted = TrainVoxelForest(frames, c);
+  c.num_threads = 2;
+  EXPECT_EQ(SerializeForest(budgeted), SerializeForest(TrainVoxelForest(frames, c)));
+  c.level_split_samples = 0;
+  EXPECT_NE(SerializeForest(budgeted), SerializeForest(TrainVoxelForest(frames, c)));
+  EXPECT_GE(Accuracy(budgeted, test), 0.9);
 }
 
 TEST(ForestTrain, ProgressIsReportedPerLevel) {
