@@ -97,14 +97,7 @@ void BindCarve(py::module_& m) {
       .def_property_readonly(
           "centres_m",
           [](const CarveResult& r) {
-            std::vector<float> c(r.indices.size());
-            for (size_t i = 0; i < r.indices.size(); i += 3) {
-              const Eigen::Vector3d p = r.grid.Centre(r.indices[i], r.indices[i + 1], r.indices[i + 2]);
-              c[i] = static_cast<float>(p.x());
-              c[i + 1] = static_cast<float>(p.y());
-              c[i + 2] = static_cast<float>(p.z());
-            }
-            return ArrayFromVector(std::move(c), {static_cast<py::ssize_t>(r.NumOccupied()), 3});
+            return ArrayFromVector(OccupiedCentres(r), {static_cast<py::ssize_t>(r.NumOccupied()), 3});
           },
           "World centres (N, 3) float32 of the occupied voxels (new array).");
 

@@ -21,4 +21,5 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindIo(m);
   voxmocap::bindings::BindLabels(m);
   voxmocap::bindings::BindJoints(m);
+  voxmocap::bindings::BindPipeline(m);
 }

@@ -1,7 +1,7 @@
 """Skeletons from frame sets: reconstruction, the forest over every voxel, mean shift.
 
-The offline path of the pipeline; the per-stage times it returns are what a live capture
-would spend."""
+The offline path of the pipeline, run as one C++ call (_core.SkeletonPipeline, GIL
+released); the per-stage times it returns are what a live capture would spend."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.forest import ForestModel
+from voxmocap.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
 from voxmocap.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
 
 
@@ -35,7 +36,8 @@ class FrameSetSkeletons:
 
 
 class SkeletonTracker:
-    """The fused method: everything needed to turn a frame set into skeletons."""
+    """The fused method: everything needed to turn a frame set into skeletons. The settings
+    are read once, here: the engine keeps its own copy of the rig, backgrounds and model."""
 
     def __init__(self, rig: _core.Rig, backgrounds: list[np.ndarray], model: ForestModel,
                  reconstruction: ReconstructionConfig | None = None,
@@ -49,29 +51,56 @@ class SkeletonTracker:
         self.mean_shift = mean_shift or _core.MeanShiftConfig()
         self.keep_voxels = keep_voxels
         self.canonical_heading = bool(model.provenance.get("canonical_heading", False))
+        # Models from before the forest rule were trained, and so must be captured, with the feet cue.
+        self.heading_sign = model.provenance.get(HEADING_SIGN_KEY, FEET_SIGN)
+        if self.heading_sign not in (FEET_SIGN, FOREST_SIGN):
+            raise ValueError(f"the model's heading rule {self.heading_sign!r} is unknown to this version "
+                             f"(known: {FEET_SIGN!r}, {FOREST_SIGN!r})")
+        self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model.to_bytes(), self._pipeline_config())
+
+    def _pipeline_config(self) -> _core.PipelineConfig:
+        c = _core.PipelineConfig()
+        c.segment = self.reconstruction.segment
+        c.carve = self.reconstruction.carve
+        c.voxel_size_m = self.reconstruction.voxel_size_m
+        c.padding_m = self.reconstruction.padding_m
+        c.mean_shift = self.mean_shift
+        c.canonical_heading = self.canonical_heading
+        c.heading_sign = self.heading_sign
+        c.keep_voxels = self.keep_voxels
+        return c
 
     def process(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
+        """Skeletons of one frame set (a (H, W) uint16 depth image a sensor). ValueError for a
+        wrong number of images or a wrong size; nobody in view gives no skeletons."""
+        result = self._pipeline.process(list(depths))
+        skeletons = [Skeleton(s.person_id, s.joints_m, s.found, s.confidence, s.num_voxels, s.carved, s.posteriors,
+                              s.yaw_rad, np.asarray(s.pivot_m)) for s in result.skeletons]
+        return FrameSetSkeletons(skeletons, result.timings_ms)
+
+    def process_by_stages(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
+        """The same skeletons composed from the Python-visible stages, one crossing a stage
+        (what process did before the one-call pipeline): the reference that tests and
+        tools/bench_pipeline.py compare it with. Slower; total is the sum of the stages."""
         rec = reconstruct(self.rig, self.backgrounds, depths, self.reconstruction)
-        timings = dict(rec.timings_ms)
-        timings["turn"] = 0.0
-        timings["classify"] = 0.0
-        timings["joints"] = 0.0
+        timings = dict(rec.timings_ms, turn=0.0, classify=0.0, joints=0.0)
         skeletons = []
         for p in rec.persons:
             t0 = time.perf_counter()
             carved, yaw, pivot = p.carved, 0.0, np.zeros(2)
-            if self.canonical_heading:
+            if self.canonical_heading and self.heading_sign == FOREST_SIGN:
+                carved, yaw, pivot, _ = turn_by_forest(carved, self.model, mean_shift=self.mean_shift)
+            elif self.canonical_heading:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m
-            t_turn = time.perf_counter()
-            posteriors, _ = self.model.predict(carved.occupancy, carved.indices)
             t1 = time.perf_counter()
+            posteriors, _ = self.model.predict(carved.occupancy, carved.indices)
+            t2 = time.perf_counter()
             joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift)
             positions = from_turned(joints["positions_m"], yaw, pivot) if self.canonical_heading else joints["positions_m"]
-            t2 = time.perf_counter()
-            timings["turn"] += 1e3 * (t_turn - t0)
-            timings["classify"] += 1e3 * (t1 - t_turn)
-            timings["joints"] += 1e3 * (t2 - t1)
+            t3 = time.perf_counter()
+            for stage, dt in (("turn", t1 - t0), ("classify", t2 - t1), ("joints", t3 - t2)):
+                timings[stage] += 1e3 * dt
             skeletons.append(Skeleton(p.person.id, positions, joints["found"], joints["confidence"],
                                       p.carved.num_occupied, carved if self.keep_voxels else None,
                                       posteriors if self.keep_voxels else None, yaw, pivot))

@@ -15,8 +15,8 @@ from voxmocap import _core
 from voxmocap.dataset import Dataset, Sequence
 from voxmocap.forest import ForestConfig, ForestModel, train_forest
 from voxmocap.progress import Progress
-from voxmocap.reconstruction import (ReconstructionConfig, canonical, person_nearest, pelvis, reconstruct,
-                                     to_turned)
+from voxmocap.heading import FOREST_SIGN, HEADING_SIGN_KEY, turn_with_truth
+from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct, to_turned
 
 log = logging.getLogger("voxmocap.training")
 
@@ -44,7 +44,8 @@ def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
                 config: ReconstructionConfig | None = None, canonical_heading: bool = True) -> LabelledFrame | None:
     """Carves one frame set and labels the person at the true pelvis; None when the frame
     has no true skeleton or nobody was carved there. With canonical_heading the person is
-    first turned to its canonical heading (and the joints with it)."""
+    first turned to its canonical heading, facing -y by the true joints (heading.py), and
+    the joints with it."""
     if sequence.joints_m is None:
         return None
     truth = sequence.joints_m[frame]
@@ -56,8 +57,8 @@ def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
         return None
     carved = person.carved
     if canonical_heading:
-        turned = canonical(carved)
-        carved, truth = turned.carved, to_turned(truth, turned.yaw_rad, turned.pivot_m)
+        carved, yaw, pivot = turn_with_truth(carved, truth)
+        truth = to_turned(truth, yaw, pivot)
     parts, _, _ = _core.propagate_labels(carved, np.ascontiguousarray(truth))
     return LabelledFrame(sequence.name, frame, carved, parts, truth)
 
@@ -100,6 +101,8 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
 
     # The capture must turn people the way training did: the model carries it.
     provenance = {**(provenance or {}), "canonical_heading": canonical_heading}
+    if canonical_heading:
+        provenance[HEADING_SIGN_KEY] = FOREST_SIGN
     model = train_forest(usable, config, progress=report, provenance=provenance)
     bar.close()
     return model

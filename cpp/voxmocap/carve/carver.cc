@@ -231,6 +231,17 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   return result;
 }
 
+std::vector<float> OccupiedCentres(const CarveResult& carved) {
+  std::vector<float> c(carved.indices.size());
+  for (size_t i = 0; i < carved.indices.size(); i += 3) {
+    const Eigen::Vector3d p = carved.grid.Centre(carved.indices[i], carved.indices[i + 1], carved.indices[i + 2]);
+    c[i] = static_cast<float>(p.x());
+    c[i + 1] = static_cast<float>(p.y());
+    c[i + 2] = static_cast<float>(p.z());
+  }
+  return c;
+}
+
 std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorImages>& images,
                                       int num_persons, double voxel_size_m, double padding_m,
                                       const CarveConfig& config) {

@@ -53,6 +53,10 @@ struct CarveResult {
   int64_t NumOccupied() const { return static_cast<int64_t>(indices.size() / 3); }
 };
 
+// World centres of the occupied voxels as float (x, y, z) triples, in the order of indices:
+// the points that mean shift runs on.
+std::vector<float> OccupiedCentres(const CarveResult& carved);
+
 // The fast carver: blocks of voxels that one sensor sees entirely on background are
 // removed at once (an integral image of "certainly carving" pixels), the rest voxel by
 // voxel; blocks are shared between the cores. Agrees with CarveReference voxel for voxel.

@@ -15,6 +15,15 @@
 
 namespace voxmocap::forest {
 
+// The leaf rows that inference averages: the model's (every class) or a ClassSubset's
+// (some classes, each row padded to a cache line). Row r starts at rows + r * stride.
+struct LeafTable {
+  const float* rows;
+  int64_t num_rows;
+  int stride;   // floats from one row to the next
+  int columns;  // classes a row, and posteriors written a voxel
+};
+
 namespace {
 
 // A split compiled for one grid layout: half a cache line.
@@ -162,15 +171,29 @@ struct DirectGrid {
 };
 
 
-// Traverses voxels [lo, hi) through every tree and writes their averaged posteriors and labels.
-template <class Grid>
+// Asks for the cache lines of a leaf row ahead of its use.
+inline void PrefetchRow(const LeafTable& table, int32_t row) {
+  const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(row) * table.stride);
+  const int bytes = table.columns * static_cast<int>(sizeof(float));
+  for (int b = 0; b < bytes; b += 64) __builtin_prefetch(p + b);
+  __builtin_prefetch(p + bytes - 1);
+}
+
+// Traverses voxels [lo, hi) through every tree and writes their averaged posteriors (the
+// table's columns) and, if asked, labels (the argmax; only for a table of every class).
+// kPrefetch: ask for each lane's next node and the leaf rows ahead of use, which pays
+// for a forest far larger than the caches and costs a few % for a small one.
+template <class Grid, bool kPrefetch>
 void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits, const int32_t* roots, int T,
-              const float* leaf_posteriors, int C, const int32_t* indices, int64_t lo, int64_t hi,
-              float* posteriors, uint8_t* labels) {
+              const LeafTable& table, const int32_t* indices, int64_t lo, int64_t hi, float* posteriors,
+              uint8_t* labels) {
   // Blocks of voxels go through one tree after the other, so that a tree's top levels stay
   // in cache, and voxels that are neighbours in the grid follow similar paths together.
   constexpr int64_t kBlock = 1024;
   constexpr int kLanes = 16;
+  // Leaf rows are asked for this many voxels ahead of their averaging.
+  constexpr int64_t kRowsAhead = 8;
+  const int C = table.columns;
   std::vector<int32_t> rows(static_cast<size_t>(kBlock) * T);
   std::vector<float> scratch(static_cast<size_t>(C));
   const float num_trees = static_cast<float>(T);
@@ -203,6 +226,7 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
                              grid.Probe(p, nd.off[4]) << 4;
             const int32_t next = nd.child[((nd.left_bins >> code) & 1u) ^ 1u];
             s[g] = cur < 0 ? cur : next;
+            if (kPrefetch) __builtin_prefetch(&splits[next < 0 ? 0 : next]);  // wanted a round later
           }
         }
         for (int g = 0; g < lanes; ++g) rows[(i0 - b0 + g) * T + t] = ~s[g];
@@ -212,11 +236,14 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
     // then divided by the number of trees.
     for (int64_t i = b0; i < b1; ++i) {
       const int32_t* r = rows.data() + (i - b0) * T;
+      if (kPrefetch && i + kRowsAhead < b1) {
+        for (int t = 0; t < T; ++t) PrefetchRow(table, r[kRowsAhead * T + t]);
+      }
       float* out = posteriors ? posteriors + i * C : scratch.data();
-      const float* row0 = leaf_posteriors + static_cast<int64_t>(r[0]) * C;
+      const float* row0 = table.rows + static_cast<int64_t>(r[0]) * table.stride;
       for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
       for (int t = 1; t < T; ++t) {
-        const float* row = leaf_posteriors + static_cast<int64_t>(r[t]) * C;
+        const float* row = table.rows + static_cast<int64_t>(r[t]) * table.stride;
         for (int c = 0; c < C; ++c) out[c] += row[c];
       }
       for (int c = 0; c < C; ++c) out[c] = out[c] / num_trees;
@@ -235,6 +262,7 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
   forest.Validate();
   VOXMOCAP_CHECK(forest.feature_kind == FeatureKind::kVoxelOccupancy5, "predict: not a voxel-feature forest");
   num_classes_ = forest.num_classes;
+  voxel_size_m_ = forest.voxel_size_m;
   int32_t leaf_base = 0;
   for (const Tree& tree : forest.trees) {
     // Slots depth-first, left first: a split's left child, when a split, is the next slot.
@@ -277,19 +305,29 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
 
 namespace {
 
+// Past this many bytes of nodes and leaf rows the forest misses the caches enough for
+// prefetching to pay: measured +20% on a demo model (336k leaves, 47 MB), -4% on the
+// small forest of tools/bench_forest.py (5.5k leaves).
+constexpr int64_t kPrefetchAboveBytes = int64_t{4} << 20;
+
 template <class Grid>
 void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSplit>& splits,
-              const std::vector<int32_t>& roots, const std::vector<float>& leaf_posteriors, int C,
-              const int32_t* indices, int64_t n, float* posteriors, uint8_t* labels, int threads) {
+              const std::vector<int32_t>& roots, const LeafTable& table, const int32_t* indices, int64_t n,
+              float* posteriors, uint8_t* labels, int threads) {
   const int T = static_cast<int>(roots.size());
+  const int64_t leaf_rows = table.num_rows * table.stride * static_cast<int64_t>(sizeof(float));
+  const bool prefetch = static_cast<int64_t>(splits.size() * sizeof(CompiledSplit)) + leaf_rows > kPrefetchAboveBytes;
   // Equal shares in voxel order: neighbouring voxels stay on one core.
   threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 4096)));
 #pragma omp parallel num_threads(threads)
   {
     const int k = omp_get_thread_num(), m = omp_get_num_threads();
     const int64_t lo = n * k / m, hi = n * (k + 1) / m;
-    RunRange(grid, frame, splits.data(), roots.data(), T, leaf_posteriors.data(), C, indices, lo, hi, posteriors,
-             labels);
+    if (prefetch) {
+      RunRange<Grid, true>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels);
+    } else {
+      RunRange<Grid, false>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels);
+    }
   }
 }
 
@@ -297,6 +335,20 @@ void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSp
 
 void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* indices, int64_t n, float* posteriors,
                                    uint8_t* labels, const PredictOptions& options) const {
+  const int64_t num_rows = static_cast<int64_t>(leaf_posteriors_.size()) / num_classes_;
+  Run(grid, indices, n, {leaf_posteriors_.data(), num_rows, num_classes_, num_classes_}, posteriors, labels, options);
+}
+
+void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* indices, int64_t n,
+                                   const ClassSubset& subset, float* posteriors, const PredictOptions& options) const {
+  VOXMOCAP_CHECK(subset.owner_ == this, "predict: the class subset was made for another predictor");
+  VOXMOCAP_CHECK(posteriors != nullptr || n == 0, "predict: no output buffer");
+  Run(grid, indices, n, {subset.rows_, subset.num_rows_, subset.stride_, subset.num_classes()}, posteriors, nullptr,
+      options);
+}
+
+void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices, int64_t n, const LeafTable& table,
+                               float* posteriors, uint8_t* labels, const PredictOptions& options) const {
   CheckPredictInputs(grid, indices, n);
   VOXMOCAP_CHECK(options.num_threads >= 0, "predict: num_threads must be >= 0");
   if (n == 0) return;
@@ -312,6 +364,8 @@ void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* ind
   Scratch& scratch = ThreadScratch();
   auto compile = [&](auto offset) {
     scratch.splits.resize(splits_.size());
+    // ~2 ms for a 336k-split model: shared between the cores too.
+#pragma omp parallel for num_threads(threads) schedule(static)
     for (size_t i = 0; i < splits_.size(); ++i) {
       const Split& s = splits_[i];
       CompiledSplit& c = scratch.splits[i];
@@ -325,21 +379,42 @@ void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* ind
     case GridLayout::kBitPacked:
       compile(BitGrid::Offset);
       BitGrid::Fill(grid, frame, scratch.grid, threads);
-      Dispatch(BitGrid{scratch.grid.data()}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices,
-               n, posteriors, labels, threads);
+      Dispatch(BitGrid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels,
+               threads);
       return;
     case GridLayout::kPaddedBytes:
       compile(ByteGrid::Offset);
       ByteGrid::Fill(grid, frame, scratch.grid, threads);
-      Dispatch(ByteGrid{scratch.grid.data()}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices,
-               n, posteriors, labels, threads);
+      Dispatch(ByteGrid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels,
+               threads);
       return;
     case GridLayout::kDirect:
       compile(DirectGrid::Offset);
-      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, leaf_posteriors_, num_classes_, indices, n,
-               posteriors, labels, threads);
+      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads);
       return;
   }
+}
+
+ClassSubset::ClassSubset(const VoxelForestPredictor& predictor, std::vector<int> classes)
+    : owner_(&predictor), classes_(std::move(classes)) {
+  const int C = predictor.num_classes();
+  VOXMOCAP_CHECK(!classes_.empty(), "class subset: no classes");
+  for (size_t k = 0; k < classes_.size(); ++k) {
+    VOXMOCAP_CHECK(classes_[k] >= 0 && classes_[k] < C && (k == 0 || classes_[k] > classes_[k - 1]),
+                   "class subset: classes must be increasing ids below " << C);
+  }
+  constexpr int kLineFloats = 64 / sizeof(float);
+  stride_ = (num_classes() + kLineFloats - 1) / kLineFloats * kLineFloats;
+  const std::vector<float>& full = predictor.leaf_posteriors_;
+  num_rows_ = static_cast<int64_t>(full.size()) / C;
+  // One spare line so that the rows can start on a line boundary.
+  storage_.assign(num_rows_ * stride_ + kLineFloats, 0.0f);
+  const uintptr_t address = reinterpret_cast<uintptr_t>(storage_.data());
+  float* rows = storage_.data() + (64 - address % 64) % 64 / sizeof(float);
+  for (int64_t r = 0; r < num_rows_; ++r) {
+    for (int k = 0; k < num_classes(); ++k) rows[r * stride_ + k] = full[r * C + classes_[k]];
+  }
+  rows_ = rows;
 }
 
 }  // namespace voxmocap::forest

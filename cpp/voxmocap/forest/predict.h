@@ -14,6 +14,11 @@
 // bounds-checked view (no copy) is ~3x slower. Refilling a lane as soon as it reaches a
 // leaf (instead of waiting for the deepest of the 16) measured within noise, so it is not
 // done. The copy and the compiled nodes live in per-thread buffers reused between calls.
+// A trained model is another matter: the demo's (336k leaves, trees nearly full to depth
+// 20, ~18 levels a voxel against ~10 for the bench's forest; 47 MB of nodes and leaf rows,
+// beyond the 32 MB L3) costs ~2x the bench's forest a voxel, most of it waiting on deep
+// nodes, so for a forest that large each lane's next node and the leaf rows a few voxels
+// ahead are prefetched (~20% faster there).
 #pragma once
 
 #include <cstdint>
@@ -35,6 +40,9 @@ struct PredictOptions {
   GridLayout layout = GridLayout::kPaddedBytes;
 };
 
+class ClassSubset;
+struct LeafTable;
+
 // The forest compiled for fast inference (the split nodes of all trees in one array,
 // depth-first so that a left child follows its parent; leaves only as posterior rows).
 // Build once per model; Predict is const and may run concurrently (from several threads).
@@ -46,6 +54,7 @@ class VoxelForestPredictor {
   int num_classes() const { return num_classes_; }
   int num_trees() const { return static_cast<int>(roots_.size()); }
   int pad_vox() const { return pad_; }
+  double voxel_size_m() const { return voxel_size_m_; }  // the grid the model was trained on
 
   // indices: n voxels (ix, iy, iz) inside the grid (std::invalid_argument otherwise);
   // posteriors: n * num_classes floats, written; labels: n bytes, the argmax (first on ties).
@@ -53,7 +62,17 @@ class VoxelForestPredictor {
   void Predict(const OccupancyView& grid, const int32_t* indices, int64_t n, float* posteriors, uint8_t* labels,
                const PredictOptions& options = {}) const;
 
+  // The posteriors of a subset's classes only: n * subset.num_classes() floats, each the
+  // same float as that class's column of the full posteriors. The subset must be this
+  // predictor's (std::invalid_argument otherwise).
+  void Predict(const OccupancyView& grid, const int32_t* indices, int64_t n, const ClassSubset& subset,
+               float* posteriors, const PredictOptions& options = {}) const;
+
  private:
+  friend class ClassSubset;
+  void Run(const OccupancyView& grid, const int32_t* indices, int64_t n, const LeafTable& table, float* posteriors,
+           uint8_t* labels, const PredictOptions& options) const;
+
   struct Split {
     int8_t d[kVoxelParamsPerNode];  // (dx, dy, dz) x 5
     uint32_t left_bins;
@@ -65,6 +84,32 @@ class VoxelForestPredictor {
   std::vector<float> leaf_posteriors_;
   int num_classes_ = 0;
   int pad_ = 0;  // the largest |offset| component over all splits
+  double voxel_size_m_ = 0.0;
+};
+
+// Some classes of a predictor's model (ids increasing) for a caller that needs only those,
+// such as the parts that feed joints: their leaf rows, narrowed and padded to 64-byte lines,
+// cost one cache line a tree and voxel instead of the whole row (27 classes: 108 bytes,
+// two or three lines). Made once per predictor; valid while it lives; move-only.
+class ClassSubset {
+ public:
+  ClassSubset(const VoxelForestPredictor& predictor, std::vector<int> classes);
+  ClassSubset(ClassSubset&&) = default;
+  ClassSubset& operator=(ClassSubset&&) = default;
+  ClassSubset(const ClassSubset&) = delete;
+  ClassSubset& operator=(const ClassSubset&) = delete;
+
+  const std::vector<int>& classes() const { return classes_; }
+  int num_classes() const { return static_cast<int>(classes_.size()); }
+
+ private:
+  friend class VoxelForestPredictor;
+  const VoxelForestPredictor* owner_;
+  std::vector<int> classes_;
+  int64_t num_rows_ = 0;          // one a leaf of the model
+  int stride_ = 0;                // floats a row: the classes rounded up to a line
+  std::vector<float> storage_;
+  const float* rows_ = nullptr;  // inside storage_, on a 64-byte boundary
 };
 
 // The reference: the definition read straight off the model, voxel by voxel, tree by

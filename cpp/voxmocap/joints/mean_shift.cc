@@ -1,5 +1,8 @@
 #include "voxmocap/joints/mean_shift.h"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "voxmocap/core/check.h"
@@ -20,20 +23,117 @@ void MeanShiftConfig::Validate() const {
 
 namespace {
 
-// The candidate cells of one joint, copied together so the iterations stream through memory.
+// The candidate cells of one joint, copied together (one array a coordinate) so that the
+// iterations stream through memory.
 struct Cloud {
-  std::vector<Eigen::Vector3d> p;
-  std::vector<double> w;
+  std::vector<double> x, y, z, w;
+  size_t size() const { return w.size(); }
+  void Add(const float* p, double weight) {
+    x.push_back(p[0]);
+    y.push_back(p[1]);
+    z.push_back(p[2]);
+    w.push_back(weight);
+  }
+  void Set(size_t i, const float* p, double weight) {
+    x[i] = p[0];
+    y[i] = p[1];
+    z[i] = p[2];
+    w[i] = weight;
+  }
+  void Resize(size_t n) {
+    x.resize(n);
+    y.resize(n);
+    z.resize(n);
+    w.resize(n);
+  }
 };
+
+// Whether a cell takes part in a joint's mean shift; `&`, not `&&`: no branch.
+bool Usable(float weight, float min_weight) { return (weight >= min_weight) & (weight > 0); }
 
 Cloud Gather(const float* points, const float* weights, int64_t n, float min_weight) {
   Cloud c;
   for (int64_t i = 0; i < n; ++i) {
-    if (!(weights[i] >= min_weight) || weights[i] <= 0) continue;
-    c.p.emplace_back(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
-    c.w.push_back(weights[i]);
+    if (Usable(weights[i], min_weight)) c.Add(points + 3 * i, weights[i]);
   }
   return c;
+}
+
+// Which posterior columns feed each joint: column[s][j] is the s-th part of joint j (in part
+// order), -1 past its last one.
+struct JointColumns {
+  int slots = 0;
+  std::array<std::array<int, kNumJoints>, kNumParts> column;
+};
+
+// The joints a cell feeds (a bit each) and its weight for each. A joint's weight is the sum of
+// its parts' posteriors added in part order from 0 (a missing slot adds +0, which changes no
+// non-negative sum), so it is the same float as a per-joint sum. Bits rather than a branch a
+// joint, which would mispredict.
+uint32_t CellFeeds(const float* row, const JointColumns& feeds_from, float min_weight,
+                   std::array<float, kNumJoints>* w) {
+  w->fill(0.0f);
+  for (int s = 0; s < feeds_from.slots; ++s) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const int c = feeds_from.column[s][j];
+      (*w)[j] += c >= 0 ? row[c] : 0.0f;
+    }
+  }
+  uint32_t feeds = 0;
+  for (int j = 0; j < kNumJoints; ++j) feeds |= static_cast<uint32_t>(Usable((*w)[j], min_weight)) << j;
+  return feeds;
+}
+
+// Every joint's cloud, in cell order, from one read of the cells per pass: the cores count
+// their share of the cells, then write it where the counts say, so each cloud is allocated
+// once and its order does not depend on the number of cores.
+std::array<Cloud, kNumJoints> GatherJoints(const float* points, const float* posteriors, int64_t n, int columns,
+                                           const JointColumns& feeds_from, float min_weight) {
+  const int chunks = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(omp_get_max_threads(), n / 8192)));
+  std::vector<std::array<size_t, kNumJoints>> start(chunks + 1);
+#pragma omp parallel for num_threads(chunks) schedule(static, 1)
+  for (int k = 0; k < chunks; ++k) {
+    std::array<float, kNumJoints> w;
+    std::array<size_t, kNumJoints>& count = start[k + 1];
+    count.fill(0);
+    for (int64_t i = n * k / chunks; i < n * (k + 1) / chunks; ++i) {
+      const uint32_t feeds = CellFeeds(posteriors + i * columns, feeds_from, min_weight, &w);
+      for (int j = 0; j < kNumJoints; ++j) count[j] += (feeds >> j) & 1u;
+    }
+  }
+  start[0].fill(0);
+  for (int k = 0; k < chunks; ++k) {
+    for (int j = 0; j < kNumJoints; ++j) start[k + 1][j] += start[k][j];
+  }
+  std::array<Cloud, kNumJoints> clouds;
+  for (int j = 0; j < kNumJoints; ++j) clouds[j].Resize(start[chunks][j]);
+#pragma omp parallel for num_threads(chunks) schedule(static, 1)
+  for (int k = 0; k < chunks; ++k) {
+    std::array<float, kNumJoints> w;
+    std::array<size_t, kNumJoints> next = start[k];
+    for (int64_t i = n * k / chunks; i < n * (k + 1) / chunks; ++i) {
+      for (uint32_t feeds = CellFeeds(posteriors + i * columns, feeds_from, min_weight, &w); feeds != 0;
+           feeds &= feeds - 1) {
+        const int j = __builtin_ctz(feeds);
+        clouds[j].Set(next[j]++, points + 3 * i, w[j]);
+      }
+    }
+  }
+  return clouds;
+}
+
+// Squared distances of every cell to x, each computed as (dx^2 + dy^2) + dz^2 like Eigen's
+// squaredNorm (the reference's), in a loop the compiler vectorises.
+void SquaredDistances(const Cloud& c, const Eigen::Vector3d& x, std::vector<double>* d2) {
+  d2->resize(c.size());
+  double* out = d2->data();
+  const double* cx = c.x.data();
+  const double* cy = c.y.data();
+  const double* cz = c.z.data();
+  for (size_t i = 0; i < c.size(); ++i) {
+    const double dx = cx[i] - x.x(), dy = cy[i] - x.y(), dz = cz[i] - x.z();
+    out[i] = dx * dx + dy * dy + dz * dz;
+  }
 }
 
 // One weighted mean-shift step with the Epanechnikov kernel (1 - d^2 / r^2) in the window:
@@ -44,39 +144,86 @@ struct Step {
 };
 
 Step Shift(const Cloud& c, const Eigen::Vector3d& x, double r) {
+  thread_local std::vector<double> d2;
+  SquaredDistances(c, x, &d2);
   const double r2 = r * r;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  double ksum = 0, wsum = 0;
-  for (size_t i = 0; i < c.p.size(); ++i) {
-    const double d2 = (c.p[i] - x).squaredNorm();
-    if (d2 >= r2) continue;
-    const double k = c.w[i] * (1.0 - d2 / r2);
-    sum += k * c.p[i];
+  double sx = 0, sy = 0, sz = 0, ksum = 0, wsum = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (d2[i] >= r2) continue;
+    const double k = c.w[i] * (1.0 - d2[i] / r2);
+    sx += k * c.x[i];
+    sy += k * c.y[i];
+    sz += k * c.z[i];
     ksum += k;
     wsum += c.w[i];
   }
-  return {ksum > 0 ? Eigen::Vector3d(sum / ksum) : x, ksum, wsum};
+  return {ksum > 0 ? Eigen::Vector3d(sx / ksum, sy / ksum, sz / ksum) : x, ksum, wsum};
 }
+
+// The cells of a cloud that windows near a point can reach: those within reach_ of anchor_,
+// in the cloud's order. A cell outside a window adds nothing to its sums, so a shift over
+// this subset gives the same result, bit for bit, as over the whole cloud, at the cost of
+// the subset. It is rebuilt when a window leaves it or has become much smaller than it.
+class Neighbourhood {
+ public:
+  explicit Neighbourhood(const Cloud& all) : all_(all) {}
+
+  const Cloud& Around(const Eigen::Vector3d& x, double r) {
+    const double offset = built_ ? (x - anchor_).norm() : 0.0;
+    if (built_ && offset + r <= reach_ && reach_ <= kTight * r) return near_;
+    // Narrow the current subset in place when the new ball lies inside it; else start over.
+    const bool inside = built_ && offset + kSlack * r <= reach_;
+    const Cloud& from = inside ? near_ : all_;
+    anchor_ = x;
+    reach_ = kSlack * r;
+    // Far more margin than rounding needs (1e-16 m here), so no cell of a window is lost.
+    const double keep = reach_ + 1e-9;
+    SquaredDistances(from, x, &d2_);
+    if (!inside) near_.Resize(all_.size());
+    size_t k = 0;
+    for (size_t i = 0; i < from.size(); ++i) {
+      if (d2_[i] > keep * keep) continue;
+      near_.x[k] = from.x[i];
+      near_.y[k] = from.y[i];
+      near_.z[k] = from.z[i];
+      near_.w[k] = from.w[i];
+      ++k;
+    }
+    near_.Resize(k);
+    built_ = true;
+    return near_;
+  }
+
+ private:
+  static constexpr double kSlack = 1.3;  // a new subset's reach, in windows (measured best of 1.2-1.5)
+  static constexpr double kTight = 1.6;  // a subset wider than this many windows is rebuilt
+  const Cloud& all_;
+  Cloud near_;
+  std::vector<double> d2_;
+  Eigen::Vector3d anchor_ = Eigen::Vector3d::Zero();
+  double reach_ = 0.0;
+  bool built_ = false;
+};
 
 JointEstimate Run(const Cloud& c, const MeanShiftConfig& cfg) {
   JointEstimate out;
   double total = 0;
   Eigen::Vector3d x = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < c.p.size(); ++i) {
+  for (size_t i = 0; i < c.size(); ++i) {
     total += c.w[i];
-    x += c.w[i] * c.p[i];
+    x += c.w[i] * Eigen::Vector3d(c.x[i], c.y[i], c.z[i]);
   }
   if (total <= 0) return out;
   x /= total;  // the weighted barycentre, as in the paper's Figure 5
+  Neighbourhood near(c);
   auto converge = [&](Eigen::Vector3d start, double r, double* window_weight) {
-    Step s{start, 0, 0};
     for (int it = 0; it < cfg.max_iterations; ++it) {
-      s = Shift(c, start, r);
+      const Step s = Shift(near.Around(start, r), start, r);
       const bool done = (s.centre - start).norm() < cfg.tolerance_m;
       start = s.centre;
       if (done) break;
     }
-    *window_weight = Shift(c, start, r).window_weight;
+    *window_weight = Shift(near.Around(start, r), start, r).window_weight;
     return start;
   };
   double r = cfg.start_radius_m, weight = 0;
@@ -111,22 +258,50 @@ JointEstimate MeanShiftMode(const float* points, const float* weights, int64_t n
   return Run(Gather(points, weights, n, cfg.min_weight), cfg);
 }
 
+namespace {
+
+std::array<JointEstimate, kNumJoints> JointsOf(const std::array<Cloud, kNumJoints>& clouds, const MeanShiftConfig& cfg) {
+  // Largest clouds first, so that the cores finish together.
+  std::array<int, kNumJoints> order;
+  for (int j = 0; j < kNumJoints; ++j) order[j] = j;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return clouds[a].size() > clouds[b].size(); });
+  std::array<JointEstimate, kNumJoints> out;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < kNumJoints; ++k) out[order[k]] = Run(clouds[order[k]], cfg);
+  return out;
+}
+
+}  // namespace
+
 std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points, const float* posteriors, int64_t n,
                                                      int num_parts, const MeanShiftConfig& cfg) {
   cfg.Validate();
   VOXMOCAP_CHECK(num_parts == kNumParts, "estimate_joints: posteriors have " << num_parts << " parts, the table has "
                                                                            << kNumParts);
-  std::array<JointEstimate, kNumJoints> out;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int j = 0; j < kNumJoints; ++j) {
-    std::vector<float> w(n, 0.0f);
-    for (int part = 0; part < kNumParts; ++part) {
-      if (kBodyParts[part].feeds_joint != j) continue;
-      for (int64_t i = 0; i < n; ++i) w[i] += posteriors[i * num_parts + part];
-    }
-    out[j] = Run(Gather(points, w.data(), n, cfg.min_weight), cfg);
+  std::vector<int> parts(kNumParts);
+  for (int p = 0; p < kNumParts; ++p) parts[p] = p;
+  return EstimateJointsFromParts(points, posteriors, n, parts, cfg);
+}
+
+std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points, const float* posteriors, int64_t n,
+                                                              const std::vector<int>& parts,
+                                                              const MeanShiftConfig& cfg) {
+  cfg.Validate();
+  VOXMOCAP_CHECK(n >= 0, "estimate_joints: negative cell count");
+  JointColumns feeds_from;
+  for (auto& slot : feeds_from.column) slot.fill(-1);
+  std::array<int, kNumJoints> used{};
+  for (size_t c = 0; c < parts.size(); ++c) {
+    VOXMOCAP_CHECK(parts[c] >= 0 && parts[c] < kNumParts && (c == 0 || parts[c] > parts[c - 1]),
+                   "estimate_joints: parts must be increasing part ids below " << kNumParts);
+    const int joint = kBodyParts[parts[c]].feeds_joint;
+    if (joint < 0) continue;
+    feeds_from.column[used[joint]++][joint] = static_cast<int>(c);
+    feeds_from.slots = std::max(feeds_from.slots, used[joint]);
   }
-  return out;
+  const int columns = static_cast<int>(parts.size());
+  return JointsOf(GatherJoints(points, posteriors, n, columns, feeds_from, cfg.min_weight), cfg);
 }
 
 JointEstimate MeanShiftModeReference(const float* points, const float* weights, int64_t n,

@@ -2,7 +2,10 @@
 // shrinking window: start from the weighted barycentre with the largest window, shrink it
 // by a fraction while the cloud under it grows more compact, and step back when
 // compactness drops, until the target size. Works on voxels (the fused method) and on
-// back-projected pixels (the single-sensor baseline) alike.
+// back-projected pixels (the single-sensor baseline) alike. The fast version iterates each
+// window over the cells near it only (a subset in the cloud's order, rebuilt as the window
+// moves or shrinks): the same cells summed in the same order, so the reference's result to
+// the bit, about half the time on a carved person.
 #pragma once
 
 #include <array>
@@ -45,9 +48,17 @@ struct JointEstimate {
 JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t n, const MeanShiftConfig& config);
 
 // All 13 joints from cells with part posteriors (N x num_parts, rows summing to ~1): joint j
-// is fed by the parts of the table whose feeds_joint is j. Joints are shared between the cores.
+// is fed by the parts of the table whose feeds_joint is j. The cells are read once, each
+// joint's candidates (weight >= min_weight) gathered, and joints shared between the cores.
 std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points_m, const float* posteriors, int64_t n,
                                                      int num_parts, const MeanShiftConfig& config = {});
+
+// The same from the posteriors of some parts only (N x parts.size(); column c is part
+// parts[c], ids increasing): parts left out weigh nothing, so the joints equal
+// EstimateJoints' whenever every part that feeds a joint is among them.
+std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points_m, const float* posteriors,
+                                                              int64_t n, const std::vector<int>& parts,
+                                                              const MeanShiftConfig& config = {});
 
 // The plain implementation the fast one is tested against: every cell every iteration.
 JointEstimate MeanShiftModeReference(const float* points_m, const float* weights, int64_t n,

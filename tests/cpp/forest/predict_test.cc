@@ -151,6 +151,50 @@ TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
   }
 }
 
+// A class subset gives the same floats as those columns of the full posteriors, for every
+// layout and thread count, and belongs to the predictor that made it. The forest is large
+// enough (98k leaves, ~12 MB) for the prefetching path.
+TEST(ForestPredict, ClassSubsetEqualsThoseColumnsOfTheFullPosteriors) {
+  SplitMix64 rng(9);
+  Forest f;
+  f.num_classes = 27;
+  for (int t = 0; t < 3; ++t) f.trees.push_back(RandomTree(15, f.window_vox, f.num_classes, rng));
+  const VoxelForestPredictor predictor(f);
+  const SyntheticScene s = MakeBodyScene(4);
+  const OccupancyView g{s.occupancy.data(), s.size_vox};
+  const int64_t n = s.NumOccupied();
+  std::vector<float> full(n * f.num_classes), ref(n * f.num_classes);
+  std::vector<uint8_t> labels(n), ref_labels(n);
+  predictor.Predict(g, s.indices.data(), n, full.data(), labels.data());
+  PredictVoxelsReference(f, g, s.indices.data(), n, ref.data(), ref_labels.data());
+  EXPECT_EQ(0, std::memcmp(full.data(), ref.data(), full.size() * sizeof(float)));
+  EXPECT_EQ(labels, ref_labels);
+  const std::vector<std::vector<int>> subsets = {{0}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13},
+                                                 {2, 5, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26}};
+  for (const std::vector<int>& classes : subsets) {
+    const ClassSubset subset(predictor, classes);
+    const int k = subset.num_classes();
+    for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
+      for (int threads : {1, 2}) {
+        std::vector<float> part(n * k, -1.0f);
+        predictor.Predict(g, s.indices.data(), n, subset, part.data(), {threads, layout});
+        bool same = true;
+        for (int64_t i = 0; i < n; ++i) {
+          for (int c = 0; c < k; ++c) same &= std::memcmp(&part[i * k + c], &full[i * f.num_classes + classes[c]], 4) == 0;
+        }
+        EXPECT_TRUE(same) << k << " classes, layout " << static_cast<int>(layout) << ", " << threads << " threads";
+      }
+    }
+  }
+  EXPECT_THROW(ClassSubset(predictor, {}), std::invalid_argument);
+  EXPECT_THROW(ClassSubset(predictor, {3, 27}), std::invalid_argument);
+  EXPECT_THROW(ClassSubset(predictor, {5, 2}), std::invalid_argument);  // not increasing
+  const VoxelForestPredictor other(f);
+  const ClassSubset foreign(other, {1, 2});
+  std::vector<float> out(n * 2);
+  EXPECT_THROW(predictor.Predict(g, s.indices.data(), n, foreign, out.data()), std::invalid_argument);
+}
+
 TEST(ForestPredict, ChecksItsInputs) {
   SplitMix64 rng(1);
   Forest f;

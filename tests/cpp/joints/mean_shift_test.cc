@@ -121,5 +121,41 @@ TEST(MeanShift, EstimateJointsUsesEachJointsOwnPart) {
   EXPECT_THROW(EstimateJoints(points.data(), posteriors.data(), n, 5), std::invalid_argument);
 }
 
+TEST(MeanShift, JointsFromSomePartsEqualJointsFromAll) {
+  // Posteriors spread over every part, and the same joints from the columns that feed joints.
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::normal_distribution<double> g(0, 0.15);
+  const int64_t n = 6000;
+  std::vector<float> points, all, fed;
+  std::vector<int> parts;
+  for (int p = 0; p < kNumParts; ++p) {
+    if (kBodyParts[p].feeds_joint >= 0) parts.push_back(p);
+  }
+  for (int64_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(g(rng) + (a == 2 ? 1.0 : 0.0)));
+    std::vector<float> row(kNumParts);
+    float sum = 0;
+    for (float& v : row) sum += (v = u(rng) * u(rng) * u(rng));
+    for (float& v : row) all.push_back(v / sum);
+    for (int p : parts) fed.push_back(all[i * kNumParts + p]);
+  }
+  MeanShiftConfig c;
+  c.min_support = 1.0;
+  const auto a = EstimateJoints(points.data(), all.data(), n, kNumParts, c);
+  const auto b = EstimateJointsFromParts(points.data(), fed.data(), n, parts, c);
+  int found = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_EQ(a[j].found, b[j].found);
+    found += a[j].found;
+    if (a[j].found) EXPECT_EQ(a[j].position_m, b[j].position_m) << kJointNames[j];
+    EXPECT_EQ(a[j].support, b[j].support);
+    EXPECT_EQ(a[j].confidence, b[j].confidence);
+  }
+  EXPECT_EQ(found, kNumJoints);
+  EXPECT_THROW(EstimateJointsFromParts(points.data(), fed.data(), n, {3, 2}, c), std::invalid_argument);
+  EXPECT_THROW(EstimateJointsFromParts(points.data(), fed.data(), n, {1, kNumParts}, c), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace voxmocap

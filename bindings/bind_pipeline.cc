@@ -1,0 +1,182 @@
+// The offline pipeline in one call: frame set in, skeletons and stage timings out.
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+
+#include "bindings.h"
+#include "voxmocap/forest/model_io.h"
+#include "voxmocap/pipeline/skeleton_pipeline.h"
+
+namespace voxmocap::bindings {
+
+using namespace pybind11::literals;
+
+namespace {
+
+std::vector<std::vector<uint16_t>> BackgroundsOf(const Rig& rig, const py::list& backgrounds) {
+  if (backgrounds.size() != rig.sensors.size()) {
+    throw py::value_error("SkeletonPipeline: need one background per sensor (" + std::to_string(rig.sensors.size()) +
+                          "), got " + std::to_string(backgrounds.size()));
+  }
+  std::vector<std::vector<uint16_t>> out;
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    const auto& k = rig.sensors[s].intrinsics;
+    auto b = RequireArray<uint16_t>(backgrounds[s], "backgrounds[" + std::to_string(s) + "]", {k.height, k.width});
+    out.emplace_back(b.data(), b.data() + b.size());
+  }
+  return out;
+}
+
+// The model from its file's bytes (ForestModel.to_bytes()), compiled for inference.
+std::shared_ptr<const forest::VoxelForestPredictor> PredictorOf(const py::bytes& model) {
+  const std::string data = model;
+  py::gil_scoped_release release;
+  const forest::Forest f = forest::DeserializeForest(reinterpret_cast<const uint8_t*>(data.data()), data.size());
+  return std::make_shared<const forest::VoxelForestPredictor>(f);
+}
+
+py::dict TimingsDict(const StageTimings& t) {
+  py::dict d;
+  d["segment"] = t.segment_ms;
+  d["carve"] = t.carve_ms;
+  d["turn"] = t.turn_ms;
+  d["classify"] = t.classify_ms;
+  d["joints"] = t.joints_ms;
+  d["total"] = t.total_ms;
+  return d;
+}
+
+// One value a joint, (13,) new array.
+template <typename T, typename F>
+py::array JointArray(const PersonSkeleton& s, F value) {
+  std::vector<T> v(kNumJoints);
+  for (int j = 0; j < kNumJoints; ++j) v[j] = value(s.joints[j]);
+  return ArrayFromVector(std::move(v), {kNumJoints});
+}
+
+}  // namespace
+
+void BindPipeline(py::module_& m) {
+  py::class_<PipelineConfig>(m, "PipelineConfig", "Everything the one-call pipeline runs with, but the model.")
+      .def(py::init<>())
+      .def_readwrite("segment", &PipelineConfig::segment)
+      .def_readwrite("carve", &PipelineConfig::carve)
+      .def_readwrite("voxel_size_m", &PipelineConfig::voxel_size_m)
+      .def_readwrite("padding_m", &PipelineConfig::padding_m)
+      .def_readwrite("mean_shift", &PipelineConfig::mean_shift)
+      .def_readwrite("canonical_heading", &PipelineConfig::canonical_heading,
+                     "Turn each person to its canonical heading before the forest (as the model was trained).")
+      .def_property(
+          "heading_sign",
+          [](const PipelineConfig& c) { return c.heading_sign == PipelineConfig::HeadingSign::kForest ? "forest" : "feet"; },
+          [](PipelineConfig& c, const std::string& v) {
+            if (v == "forest") {
+              c.heading_sign = PipelineConfig::HeadingSign::kForest;
+            } else if (v == "feet") {
+              c.heading_sign = PipelineConfig::HeadingSign::kFeet;
+            } else {
+              throw py::value_error("heading_sign: expected 'feet' or 'forest', got '" + v + "'");
+            }
+          },
+          "How the half turn of the shoulder axis is decided: 'feet' or 'forest' (see heading.py).")
+      .def_readwrite("sign_sample_every", &PipelineConfig::sign_sample_every)
+      .def_readwrite("refine_heading", &PipelineConfig::refine_heading)
+      .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
+                     "Keep each person's grid and full posteriors (diagnostics).")
+      .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")
+      .def("validate", &PipelineConfig::Validate);
+
+  py::class_<PersonSkeleton>(m, "PersonSkeleton", "One person's skeleton from the pipeline.")
+      .def_readonly("person_id", &PersonSkeleton::person_id)
+      .def_readonly("num_voxels", &PersonSkeleton::num_voxels)
+      .def_property_readonly("joints_m",
+                             [](const PersonSkeleton& s) {
+                               std::vector<double> p(kNumJoints * 3);
+                               for (int j = 0; j < kNumJoints; ++j) {
+                                 for (int a = 0; a < 3; ++a) p[3 * j + a] = s.joints[j].position_m[a];
+                               }
+                               return ArrayFromVector(std::move(p), {kNumJoints, 3});
+                             },
+                             "(13, 3) world metres, NaN where missing (new array).")
+      .def_property_readonly("found",
+                             [](const PersonSkeleton& s) {
+                               return JointArray<uint8_t>(s, [](const JointEstimate& j) { return j.found; })
+                                   .attr("astype")("bool");
+                             })
+      .def_property_readonly("confidence", [](const PersonSkeleton& s) {
+        return JointArray<double>(s, [](const JointEstimate& j) { return j.confidence; });
+      })
+      .def_property_readonly("support", [](const PersonSkeleton& s) {
+        return JointArray<double>(s, [](const JointEstimate& j) { return j.support; });
+      })
+      .def_property_readonly("yaw_rad", [](const PersonSkeleton& s) { return s.heading.yaw_rad; })
+      .def_property_readonly("pivot_m", [](const PersonSkeleton& s) { return Eigen::Vector2d(s.heading.pivot_m); })
+      .def_property_readonly(
+          "carved",
+          [](py::object self) -> py::object {
+            const PersonSkeleton& s = self.cast<const PersonSkeleton&>();
+            if (!s.grid) return py::none();
+            return py::cast(&*s.grid, py::return_value_policy::reference_internal, self);
+          },
+          "The grid the forest saw (keep_voxels only, else None); a view into this skeleton.")
+      .def_property_readonly(
+          "posteriors",
+          [](py::object self) -> py::object {
+            const PersonSkeleton& s = self.cast<const PersonSkeleton&>();
+            if (!s.grid) return py::none();
+            return ReadOnlyView(s.posteriors.data(), {static_cast<py::ssize_t>(s.grid->NumOccupied()), kNumParts}, self);
+          },
+          "Read-only view (N, NUM_PARTS) float32 of the carved voxels' posteriors (keep_voxels only, else None).");
+
+  py::class_<PipelineResult>(m, "PipelineResult", "One frame set's skeletons and stage timings.")
+      .def_property_readonly(
+          "skeletons",
+          [](py::object self) {
+            const PipelineResult& r = self.cast<const PipelineResult&>();
+            py::list out;
+            for (const PersonSkeleton& s : r.skeletons) {
+              out.append(py::cast(&s, py::return_value_policy::reference_internal, self));
+            }
+            return out;
+          },
+          "The people's skeletons, in the segmentation's order (views into this result, not copies).")
+      .def_property_readonly("timings_ms", [](const PipelineResult& r) { return TimingsDict(r.timings); },
+                             "Milliseconds of segment, carve, turn, classify, joints (summed over people) and total.");
+
+  py::class_<SkeletonPipeline>(m, "SkeletonPipeline",
+                               "Frame set to skeletons in one call: segment, carve, turn, classify, joints.")
+      .def(py::init([](const Rig& rig, const py::list& backgrounds, const py::bytes& model,
+                       const PipelineConfig& config) {
+             auto b = BackgroundsOf(rig, backgrounds);
+             return std::make_unique<SkeletonPipeline>(rig, std::move(b), PredictorOf(model), config);
+           }),
+           "rig"_a, "backgrounds"_a, "model"_a, "config"_a = PipelineConfig{},
+           "backgrounds: a (H, W) uint16 array a sensor (copied); model: the model file's bytes "
+           "(ForestModel.to_bytes()). ValueError for any mismatch (sizes, voxel size, part count).")
+      .def(
+          "process",
+          [](const SkeletonPipeline& p, const py::list& depths) {
+            const Rig& rig = p.rig();
+            if (depths.size() != rig.sensors.size()) {
+              throw py::value_error("SkeletonPipeline.process: need one depth image per sensor (" +
+                                    std::to_string(rig.sensors.size()) + "), got " + std::to_string(depths.size()));
+            }
+            std::vector<py::array_t<uint16_t, py::array::c_style>> keep;
+            std::vector<DepthView> views;
+            for (size_t s = 0; s < rig.sensors.size(); ++s) {
+              const auto& k = rig.sensors[s].intrinsics;
+              keep.push_back(RequireArray<uint16_t>(depths[s], "depths[" + std::to_string(s) + "]", {k.height, k.width}));
+              views.push_back({keep.back().data(), k.width, k.height});
+            }
+            py::gil_scoped_release release;
+            return p.Process(views);
+          },
+          "depths"_a,
+          "Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). "
+          "The GIL is released while it runs.")
+      .def_property_readonly("config", &SkeletonPipeline::config);
+}
+
+}  // namespace voxmocap::bindings

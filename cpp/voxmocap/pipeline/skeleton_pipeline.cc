@@ -1,0 +1,221 @@
+#include "voxmocap/pipeline/skeleton_pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "voxmocap/core/check.h"
+
+namespace voxmocap {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+const forest::VoxelForestPredictor& CheckedForest(const std::shared_ptr<const forest::VoxelForestPredictor>& f) {
+  VOXMOCAP_CHECK(f != nullptr, "pipeline: no forest");
+  // EstimateJoints reads posteriors through the body-part table.
+  VOXMOCAP_CHECK(f->num_classes() == kNumParts,
+                 "pipeline: the model has " << f->num_classes() << " classes, the body-part table " << kNumParts);
+  return *f;
+}
+
+// The parts that feed some joint: all that mean shift reads of the posteriors.
+forest::ClassSubset JointParts(const forest::VoxelForestPredictor& f) {
+  std::vector<int> parts;
+  for (int p = 0; p < kNumParts; ++p) {
+    if (kBodyParts[p].feeds_joint >= 0) parts.push_back(p);
+  }
+  return forest::ClassSubset(f, parts);
+}
+
+// The right-to-left axis of a skeleton (shoulders and hips together), as heading.py's
+// side_axis_yaw; false when a joint is missing.
+bool SideAxisYaw(const std::array<JointEstimate, kNumJoints>& j, double* yaw) {
+  for (int k : {kLShoulder, kRShoulder, kLHip, kRHip}) {
+    if (!j[k].found) return false;
+  }
+  const Eigen::Vector3d side =
+      (j[kLShoulder].position_m - j[kRShoulder].position_m) + (j[kLHip].position_m - j[kRHip].position_m);
+  if (!(std::hypot(side.x(), side.y()) >= 1e-6)) return false;
+  *yaw = std::atan2(side.y(), side.x());
+  return true;
+}
+
+}  // namespace
+
+void PipelineConfig::Validate() const {
+  segment.Validate();
+  carve.Validate();
+  mean_shift.Validate();
+  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
+  VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
+  VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
+  VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
+}
+
+SkeletonPipeline::SkeletonPipeline(Rig rig, std::vector<std::vector<uint16_t>> backgrounds_mm,
+                                   std::shared_ptr<const forest::VoxelForestPredictor> forest, PipelineConfig config)
+    : rig_(std::move(rig)),
+      backgrounds_mm_(std::move(backgrounds_mm)),
+      forest_(std::move(forest)),
+      joint_parts_(JointParts(CheckedForest(forest_))),
+      config_(std::move(config)) {
+  rig_.Validate();
+  config_.Validate();
+  VOXMOCAP_CHECK(std::abs(forest_->voxel_size_m() - config_.voxel_size_m) <= 1e-9,
+                 "pipeline: the model was trained on " << forest_->voxel_size_m() << " m voxels, the pipeline carves "
+                                                       << config_.voxel_size_m << " m");
+  VOXMOCAP_CHECK(backgrounds_mm_.size() == rig_.sensors.size(),
+                 "pipeline: got " << backgrounds_mm_.size() << " backgrounds for " << rig_.sensors.size() << " sensors");
+  for (size_t s = 0; s < rig_.sensors.size(); ++s) {
+    const Intrinsics& k = rig_.sensors[s].intrinsics;
+    VOXMOCAP_CHECK(backgrounds_mm_[s].size() == static_cast<size_t>(k.width) * k.height,
+                   "pipeline: background of sensor '" << rig_.sensors[s].name << "' has " << backgrounds_mm_[s].size()
+                                                      << " pixels, the sensor " << k.width << "x" << k.height);
+  }
+}
+
+PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) const {
+  const Clock::time_point start = Clock::now();
+  VOXMOCAP_CHECK(depths.size() == rig_.sensors.size(),
+                 "pipeline: got " << depths.size() << " depth frames for " << rig_.sensors.size() << " sensors");
+  std::vector<DepthView> backgrounds;
+  for (size_t s = 0; s < rig_.sensors.size(); ++s) {
+    VOXMOCAP_CHECK(depths[s].data != nullptr, "pipeline: no depth frame for sensor '" << rig_.sensors[s].name << "'");
+    CheckImageSize(rig_.sensors[s], depths[s].width, depths[s].height, "pipeline depth");
+    const Intrinsics& k = rig_.sensors[s].intrinsics;
+    backgrounds.push_back({backgrounds_mm_[s].data(), k.width, k.height});
+  }
+  PipelineResult out;
+
+  Clock::time_point t = Clock::now();
+  const Segmentation seg = SegmentFrameSet(rig_, depths, backgrounds, config_.segment);
+  out.timings.segment_ms = MillisecondsSince(t);
+
+  t = Clock::now();
+  std::vector<SensorImages> images;
+  for (size_t s = 0; s < depths.size(); ++s) {
+    images.push_back({depths[s], {seg.labels[s].data(), seg.widths[s], seg.heights[s]}});
+  }
+  std::vector<CarveResult> carved = CarvePersons(rig_, images, static_cast<int>(seg.persons.size()),
+                                                 config_.voxel_size_m, config_.padding_m, config_.carve);
+  out.timings.carve_ms = MillisecondsSince(t);
+
+  for (size_t p = 0; p < seg.persons.size(); ++p) {
+    if (carved[p].NumOccupied() == 0) continue;  // seen, but nothing survived carving
+    out.skeletons.push_back(ProcessPerson(seg.persons[p].id, std::move(carved[p]), &out.timings));
+  }
+  out.timings.total_ms = MillisecondsSince(start);
+  return out;
+}
+
+std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult& carved) const {
+  const Heading axis = EstimateHeading(carved);
+  const int every = config_.sign_sample_every;
+  const forest::PredictOptions options{config_.num_threads, forest::GridLayout::kPaddedBytes};
+  struct Candidate {
+    Heading heading;
+    CarveResult turned;
+    std::vector<int32_t> sample;  // every `every`-th occupied voxel
+    std::vector<float> posteriors;
+    double score = 0;
+  };
+  std::optional<Candidate> best;
+  for (int half = 0; half < 2; ++half) {
+    Candidate c;
+    c.heading = axis;
+    if (half == 1) c.heading.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
+    c.turned = TurnToHeading(carved, c.heading);
+    const int64_t n = c.turned.NumOccupied();
+    for (int64_t v = 0; v < n; v += every) c.sample.insert(c.sample.end(), &c.turned.indices[3 * v], &c.turned.indices[3 * v + 3]);
+    const int64_t m = static_cast<int64_t>(c.sample.size() / 3);
+    if (m > 0) {
+      c.posteriors.resize(static_cast<size_t>(m) * kNumParts);
+      const forest::OccupancyView grid{c.turned.occupancy.data(), c.turned.grid.size_vox};
+      forest_->Predict(grid, c.sample.data(), m, c.posteriors.data(), nullptr, options);
+      double sum = 0;
+      for (int64_t v = 0; v < m; ++v) {
+        const float* row = &c.posteriors[static_cast<size_t>(v) * kNumParts];
+        sum += *std::max_element(row, row + kNumParts);
+      }
+      c.score = sum / static_cast<double>(m);
+    }
+    if (!best || c.score > best->score) best = std::move(c);
+  }
+  if (config_.refine_heading && !best->sample.empty()) {
+    const int64_t m = static_cast<int64_t>(best->sample.size() / 3);
+    const std::vector<float> all = OccupiedCentres(best->turned);
+    std::vector<float> centres;
+    centres.reserve(static_cast<size_t>(m) * 3);
+    for (int64_t v = 0; v < m; ++v) centres.insert(centres.end(), &all[3 * v * every], &all[3 * v * every + 3]);
+    const auto joints = EstimateJoints(centres.data(), best->posteriors.data(), m, kNumParts, config_.mean_shift);
+    double correction = 0;
+    if (SideAxisYaw(joints, &correction) && std::abs(correction) < M_PI / 2) {
+      Heading refined = best->heading;
+      refined.yaw_rad = std::remainder(best->heading.yaw_rad + correction, 2 * M_PI);
+      return {refined, TurnToHeading(carved, refined)};
+    }
+  }
+  return {best->heading, std::move(best->turned)};
+}
+
+PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const {
+  PersonSkeleton out;
+  out.person_id = person_id;
+  out.num_voxels = carved.NumOccupied();
+
+  if (config_.canonical_heading) {
+    const Clock::time_point t = Clock::now();
+    if (config_.heading_sign == PipelineConfig::HeadingSign::kForest) {
+      auto [heading, turned] = TurnByForest(carved);
+      out.heading = heading;
+      carved = std::move(turned);
+    } else {
+      out.heading = EstimateHeading(carved);
+      carved = TurnToHeading(carved, out.heading);
+    }
+    timings->turn_ms += MillisecondsSince(t);
+  }
+
+  Clock::time_point t = Clock::now();
+  const forest::OccupancyView grid{carved.occupancy.data(), carved.grid.size_vox};
+  const int64_t n = carved.NumOccupied();
+  const forest::PredictOptions options{config_.num_threads, forest::GridLayout::kPaddedBytes};
+  std::vector<float> posteriors;
+  if (config_.keep_voxels) {
+    posteriors.resize(static_cast<size_t>(n) * kNumParts);
+    forest_->Predict(grid, carved.indices.data(), n, posteriors.data(), nullptr, options);
+  } else {
+    posteriors.resize(static_cast<size_t>(n) * joint_parts_.num_classes());
+    forest_->Predict(grid, carved.indices.data(), n, joint_parts_, posteriors.data(), options);
+  }
+  timings->classify_ms += MillisecondsSince(t);
+
+  t = Clock::now();
+  const std::vector<float> centres = OccupiedCentres(carved);
+  out.joints = config_.keep_voxels
+                   ? EstimateJoints(centres.data(), posteriors.data(), n, kNumParts, config_.mean_shift)
+                   : EstimateJointsFromParts(centres.data(), posteriors.data(), n, joint_parts_.classes(),
+                                             config_.mean_shift);
+  if (config_.canonical_heading) {
+    for (JointEstimate& j : out.joints) {
+      if (j.found) j.position_m = FromTurned(j.position_m, out.heading);
+    }
+  }
+  timings->joints_ms += MillisecondsSince(t);
+
+  if (config_.keep_voxels) {
+    out.grid = std::move(carved);
+    out.posteriors = std::move(posteriors);
+  }
+  return out;
+}
+
+}  // namespace voxmocap

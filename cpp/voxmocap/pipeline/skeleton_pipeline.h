@@ -1,0 +1,102 @@
+// The offline pipeline in one call: depth frames of every sensor in, one skeleton a person
+// out. Segment every sensor against its background and match people, carve a grid a person,
+// turn it to its canonical heading (when the model was trained so), the forest over its
+// voxels, mean shift a joint, back to world coordinates. The stages are the same functions
+// a caller would compose (SegmentFrameSet, CarvePersons, EstimateHeading, TurnToHeading,
+// VoxelForestPredictor, EstimateJoints) and give the same results; the pipeline saves the
+// crossings in between and reads only the posteriors the joints need.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "voxmocap/carve/canonical_pose.h"
+#include "voxmocap/carve/carver.h"
+#include "voxmocap/core/rig.h"
+#include "voxmocap/forest/predict.h"
+#include "voxmocap/joints/mean_shift.h"
+#include "voxmocap/segment/person_matching.h"
+
+namespace voxmocap {
+
+struct PipelineConfig {
+  SegmentConfig segment;
+  CarveConfig carve;
+  double voxel_size_m = 0.01;  // must be the model's
+  double padding_m = 0.05;     // around each person's fused points
+  MeanShiftConfig mean_shift;
+  // Turn each person so its shoulder axis runs along x before the forest: must match how
+  // the model was trained (its provenance says).
+  bool canonical_heading = false;
+  // How the half turn of that axis is decided (python/voxmocap/heading.py says why):
+  //   feet:   EstimateHeading's toes-ahead-of-shins cue (models trained with it);
+  //   forest: the half turn the forest is surer of (mean largest posterior over every
+  //           sign_sample_every-th voxel), for models trained facing -y by the true joints;
+  //           with refine_heading the axis is then corrected to the right-to-left axis of
+  //           the forest's shoulders and hips on those same voxels.
+  enum class HeadingSign { kFeet, kForest };
+  HeadingSign heading_sign = HeadingSign::kFeet;
+  int sign_sample_every = 4;
+  bool refine_heading = true;
+  // Keep each person's grid (as the forest saw it) and its full posteriors, for diagnostics;
+  // without, the forest computes only the parts that feed joints.
+  bool keep_voxels = false;
+  int num_threads = 0;  // the forest's; 0 = every core
+
+  void Validate() const;  // std::invalid_argument naming the field
+};
+
+struct PersonSkeleton {
+  int person_id = 0;  // the segmentation's label
+  std::array<JointEstimate, kNumJoints> joints;  // positions in world metres, NaN when not found
+  int64_t num_voxels = 0;                        // occupied voxels carved for the person
+  Heading heading;  // the turn from the world to the forest's grid (zero when not turned)
+  // With keep_voxels only: the grid the forest saw and its posteriors (N x kNumParts).
+  std::optional<CarveResult> grid;
+  std::vector<float> posteriors;
+};
+
+// Wall time of each stage, summed over people where a stage runs per person.
+struct StageTimings {
+  double segment_ms = 0, carve_ms = 0, turn_ms = 0, classify_ms = 0, joints_ms = 0;
+  double total_ms = 0;  // the whole call
+};
+
+struct PipelineResult {
+  std::vector<PersonSkeleton> skeletons;  // in the segmentation's person order
+  StageTimings timings;
+};
+
+class SkeletonPipeline {
+ public:
+  // Throws std::invalid_argument for an invalid rig or config, backgrounds that do not match
+  // the sensors (one a sensor, of its image size, in mm), a model of another voxel size or of
+  // another part count than the body table's.
+  SkeletonPipeline(Rig rig, std::vector<std::vector<uint16_t>> backgrounds_mm,
+                   std::shared_ptr<const forest::VoxelForestPredictor> forest, PipelineConfig config);
+
+  // One frame set: a depth view a sensor, in rig order. Throws std::invalid_argument for a
+  // wrong number of frames or a wrong image size. Nobody in view: no skeletons. Const and
+  // free of shared state, so frame sets may be processed concurrently.
+  PipelineResult Process(const std::vector<DepthView>& depths) const;
+
+  const Rig& rig() const { return rig_; }
+  const PipelineConfig& config() const { return config_; }
+
+ private:
+  PersonSkeleton ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const;
+  // The heading rule "forest": the heading and the grid turned by it.
+  std::pair<Heading, CarveResult> TurnByForest(const CarveResult& carved) const;
+
+  Rig rig_;
+  std::vector<std::vector<uint16_t>> backgrounds_mm_;
+  std::shared_ptr<const forest::VoxelForestPredictor> forest_;
+  forest::ClassSubset joint_parts_;  // the parts that feed a joint
+  PipelineConfig config_;
+};
+
+}  // namespace voxmocap

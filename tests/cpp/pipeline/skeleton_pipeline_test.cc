@@ -1,0 +1,217 @@
+// The one-call pipeline against the stages composed one by one, on a small rendered scene.
+#include "voxmocap/pipeline/skeleton_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "test_scenes.h"
+#include "voxmocap/forest/random.h"
+
+namespace voxmocap {
+namespace {
+
+using forest::Forest;
+using forest::VoxelForestPredictor;
+using testing::RenderScene;
+using testing::RingRig;
+using testing::Room;
+
+std::vector<Solid> Person(double x, double y, uint8_t id) {
+  return {Solid::Box({x - 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
+          Solid::Box({x + 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
+          Solid::Box({x, y, 1.15}, {0.2, 0.11, 0.3}, Eigen::Matrix3d::Identity(), id),
+          Solid::Cylinder({x - 0.22, y, 1.4}, {x - 0.5, y - 0.1, 1.1}, 0.05, id),
+          Solid::Cylinder({x + 0.22, y, 1.4}, {x + 0.45, y + 0.1, 1.0}, 0.05, id),
+          Solid::Sphere({x, y, 1.6}, 0.11, id)};
+}
+
+// A full tree of random tests whose leaves each lean to one part, so that every joint gets
+// voxels of some weight: enough to compare two routes through the same stages.
+forest::Tree LeaningTree(int depth, int num_classes, forest::SplitMix64& rng) {
+  forest::Tree t;
+  const int num_nodes = (1 << (depth + 1)) - 1;
+  t.nodes.resize(num_nodes);
+  t.params.assign(static_cast<size_t>(num_nodes) * forest::kVoxelParamsPerNode, 0.0f);
+  for (int i = 0, leaves = 0; i < num_nodes; ++i) {
+    if (2 * i + 1 < num_nodes) {
+      t.nodes[i].left = 2 * i + 1;
+      t.nodes[i].left_bins = static_cast<uint32_t>(rng.Next());
+      for (int k = 0; k < forest::kVoxelParamsPerNode; ++k) {
+        t.params[static_cast<size_t>(i) * forest::kVoxelParamsPerNode + k] = static_cast<float>(rng.Between(-10, 10));
+      }
+      continue;
+    }
+    t.nodes[i].leaf = leaves++;
+    std::vector<float> row(num_classes, 0.02f);
+    row[rng.Below(num_classes)] += 1.0f;
+    float sum = 0;
+    for (float v : row) sum += v;
+    for (float v : row) t.leaf_posteriors.push_back(v / sum);
+  }
+  return t;
+}
+
+Forest LeaningForest(double voxel_size_m = 0.01, int num_classes = kNumParts) {
+  forest::SplitMix64 rng(7);
+  Forest f;
+  f.window_vox = 20;
+  f.voxel_size_m = voxel_size_m;
+  f.num_classes = num_classes;
+  for (int t = 0; t < 3; ++t) f.trees.push_back(LeaningTree(8, num_classes, rng));
+  f.Validate();
+  return f;
+}
+
+struct Scene {
+  Rig rig = RingRig(3);
+  std::vector<std::vector<uint16_t>> backgrounds;
+  std::vector<std::vector<uint16_t>> depths;
+
+  explicit Scene(const std::vector<Solid>& people) {
+    backgrounds = RenderScene(rig, {Room()}).depth;
+    std::vector<Solid> all = Room();
+    all.insert(all.end(), people.begin(), people.end());
+    depths = RenderScene(rig, {all}).depth;
+  }
+  std::vector<DepthView> Views(const std::vector<std::vector<uint16_t>>& images) const {
+    std::vector<DepthView> v;
+    for (size_t s = 0; s < images.size(); ++s) {
+      v.push_back({images[s].data(), rig.sensors[s].intrinsics.width, rig.sensors[s].intrinsics.height});
+    }
+    return v;
+  }
+};
+
+Scene TwoPeople() {
+  std::vector<Solid> people = Person(-0.55, 0.1, 1);
+  const std::vector<Solid> second = Person(0.6, -0.2, 2);
+  people.insert(people.end(), second.begin(), second.end());
+  return Scene(people);
+}
+
+// What a caller composing the stages gets (SkeletonTracker.process_by_stages in Python).
+PipelineResult Composed(const Scene& scene, const VoxelForestPredictor& forest, const PipelineConfig& c) {
+  const auto depths = scene.Views(scene.depths);
+  const Segmentation seg = SegmentFrameSet(scene.rig, depths, scene.Views(scene.backgrounds), c.segment);
+  std::vector<SensorImages> images;
+  for (size_t s = 0; s < depths.size(); ++s) {
+    images.push_back({depths[s], {seg.labels[s].data(), seg.widths[s], seg.heights[s]}});
+  }
+  const std::vector<CarveResult> carved =
+      CarvePersons(scene.rig, images, static_cast<int>(seg.persons.size()), c.voxel_size_m, c.padding_m, c.carve);
+  PipelineResult out;
+  for (size_t p = 0; p < carved.size(); ++p) {
+    if (carved[p].NumOccupied() == 0) continue;
+    PersonSkeleton s;
+    s.person_id = seg.persons[p].id;
+    s.num_voxels = carved[p].NumOccupied();
+    CarveResult grid = carved[p];
+    if (c.canonical_heading) {
+      s.heading = EstimateHeading(grid);
+      grid = TurnToHeading(grid, s.heading);
+    }
+    const int64_t n = grid.NumOccupied();
+    std::vector<float> post(static_cast<size_t>(n) * kNumParts);
+    forest.Predict({grid.occupancy.data(), grid.grid.size_vox}, grid.indices.data(), n, post.data(), nullptr);
+    const std::vector<float> centres = OccupiedCentres(grid);
+    s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
+    for (JointEstimate& j : s.joints) {
+      if (c.canonical_heading && j.found) j.position_m = FromTurned(j.position_m, s.heading);
+    }
+    s.grid = std::move(grid);
+    s.posteriors = std::move(post);
+    out.skeletons.push_back(std::move(s));
+  }
+  return out;
+}
+
+void ExpectSameSkeletons(const PipelineResult& a, const PipelineResult& b, bool compare_voxels) {
+  ASSERT_EQ(a.skeletons.size(), b.skeletons.size());
+  for (size_t p = 0; p < a.skeletons.size(); ++p) {
+    const PersonSkeleton &x = a.skeletons[p], &y = b.skeletons[p];
+    EXPECT_EQ(x.person_id, y.person_id);
+    EXPECT_EQ(x.num_voxels, y.num_voxels);
+    EXPECT_EQ(x.heading.yaw_rad, y.heading.yaw_rad);
+    EXPECT_EQ(x.heading.pivot_m, y.heading.pivot_m);
+    int found = 0;
+    for (int j = 0; j < kNumJoints; ++j) {
+      EXPECT_EQ(x.joints[j].found, y.joints[j].found) << kJointNames[j];
+      found += x.joints[j].found;
+      if (x.joints[j].found) EXPECT_EQ(x.joints[j].position_m, y.joints[j].position_m) << kJointNames[j];
+      EXPECT_EQ(x.joints[j].support, y.joints[j].support) << kJointNames[j];
+      EXPECT_EQ(x.joints[j].confidence, y.joints[j].confidence) << kJointNames[j];
+      EXPECT_EQ(x.joints[j].radius_m, y.joints[j].radius_m) << kJointNames[j];
+    }
+    EXPECT_GT(found, 6) << "a comparison of missing joints proves little";
+    if (!compare_voxels) continue;
+    ASSERT_TRUE(x.grid && y.grid);
+    EXPECT_EQ(x.grid->indices, y.grid->indices);
+    EXPECT_EQ(x.grid->occupancy, y.grid->occupancy);
+    ASSERT_EQ(x.posteriors.size(), y.posteriors.size());
+    EXPECT_EQ(0, std::memcmp(x.posteriors.data(), y.posteriors.data(), x.posteriors.size() * sizeof(float)));
+  }
+}
+
+TEST(SkeletonPipeline, OneCallEqualsComposingTheStages) {
+  const Scene scene = TwoPeople();
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  for (const bool canonical : {false, true}) {
+    for (const bool keep : {false, true}) {
+      PipelineConfig c;
+      c.canonical_heading = canonical;
+      c.keep_voxels = keep;
+      const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
+      const PipelineResult got = pipeline.Process(scene.Views(scene.depths));
+      SCOPED_TRACE(::testing::Message() << "canonical " << canonical << ", keep_voxels " << keep);
+      EXPECT_EQ(got.skeletons.size(), 2u);
+      ExpectSameSkeletons(got, Composed(scene, *forest, c), keep);
+      if (!keep) EXPECT_FALSE(got.skeletons[0].grid.has_value());
+      const StageTimings& t = got.timings;
+      EXPECT_GE(t.total_ms, t.segment_ms + t.carve_ms + t.turn_ms + t.classify_ms + t.joints_ms);
+      EXPECT_GT(t.classify_ms, 0.0);
+      EXPECT_EQ(t.turn_ms > 0, canonical);
+    }
+  }
+}
+
+TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
+  const Scene scene({});
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
+                                  std::make_shared<const VoxelForestPredictor>(LeaningForest()), {});
+  const PipelineResult r = pipeline.Process(scene.Views(scene.backgrounds));
+  EXPECT_TRUE(r.skeletons.empty());
+  EXPECT_GE(r.timings.total_ms, r.timings.segment_ms);
+  EXPECT_EQ(r.timings.classify_ms, 0.0);
+}
+
+TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
+  const Scene scene({});
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, {});
+  auto views = scene.Views(scene.depths);
+  views.pop_back();
+  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);  // a frame short
+  views = scene.Views(scene.depths);
+  views[1].width = 320;
+  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);  // wrong image size
+  views[1] = {nullptr, 640, 480};
+  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);
+
+  auto short_backgrounds = scene.backgrounds;
+  short_backgrounds[2].resize(100);
+  EXPECT_THROW(SkeletonPipeline(scene.rig, short_backgrounds, forest, {}), std::invalid_argument);
+  EXPECT_THROW(SkeletonPipeline(scene.rig, {scene.backgrounds[0]}, forest, {}), std::invalid_argument);
+  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, nullptr, {}), std::invalid_argument);
+  PipelineConfig bad;
+  bad.padding_m = -1;
+  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad), std::invalid_argument);
+  // A model of another voxel size, or of another part table.
+  auto coarse = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.02));
+  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}), std::invalid_argument);
+  auto other_parts = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.01, 9));
+  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, other_parts, {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap
