@@ -83,6 +83,30 @@ void BindPipeline(py::module_& m) {
           "How the half turn of the shoulder axis is decided: 'feet' or 'forest' (see heading.py).")
       .def_readwrite("sign_sample_every", &PipelineConfig::sign_sample_every)
       .def_readwrite("refine_heading", &PipelineConfig::refine_heading)
+      .def_property(
+          "joint_constant_m",
+          [](const PipelineConfig& c) {
+            std::vector<double> v(kNumJoints * 3);
+            for (int j = 0; j < kNumJoints; ++j)
+              for (int a = 0; a < 3; ++a) v[3 * j + a] = c.joint_constant_m[j][a];
+            return ArrayFromVector(std::move(v), {kNumJoints, 3});
+          },
+          [](PipelineConfig& c, const py::object& value) {
+            auto a = RequireArray<double>(value, "joint_constant_m", {kNumJoints, 3});
+            for (int j = 0; j < kNumJoints; ++j)
+              for (int k = 0; k < 3; ++k) c.joint_constant_m[j][k] = a.data()[3 * j + k];
+          },
+          "(13, 3) float64: each mode's constant correction in the turned frame (joint_offsets.py).")
+      .def_property(
+          "joint_pull_m",
+          [](const PipelineConfig& c) {
+            return ArrayFromVector(std::vector<double>(c.joint_pull_m.begin(), c.joint_pull_m.end()), {kNumJoints});
+          },
+          [](PipelineConfig& c, const py::object& value) {
+            auto a = RequireArray<double>(value, "joint_pull_m", {kNumJoints});
+            std::copy(a.data(), a.data() + kNumJoints, c.joint_pull_m.begin());
+          },
+          "(13,) float64: each mode's pull towards its parent joint, in metres (joint_offsets.py).")
       .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
                      "Keep each person's grid and full posteriors (diagnostics).")
       .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")

@@ -13,6 +13,7 @@ import numpy as np
 from voxmocap import _core
 from voxmocap.forest import ForestModel
 from voxmocap.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
+from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, offset_arrays
 from voxmocap.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
 
 
@@ -56,6 +57,9 @@ class SkeletonTracker:
         if self.heading_sign not in (FEET_SIGN, FOREST_SIGN):
             raise ValueError(f"the model's heading rule {self.heading_sign!r} is unknown to this version "
                              f"(known: {FEET_SIGN!r}, {FOREST_SIGN!r})")
+        # Learnt mode-to-joint corrections (joint_offsets.py), in the turned frame only.
+        self.joint_offsets = model.provenance.get(OFFSETS_KEY) if self.canonical_heading else None
+        offset_arrays(self.joint_offsets)  # refuses a malformed entry here, not mid-capture
         self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model.to_bytes(), self._pipeline_config())
 
     def _pipeline_config(self) -> _core.PipelineConfig:
@@ -67,6 +71,7 @@ class SkeletonTracker:
         c.mean_shift = self.mean_shift
         c.canonical_heading = self.canonical_heading
         c.heading_sign = self.heading_sign
+        c.joint_constant_m, c.joint_pull_m = offset_arrays(self.joint_offsets)
         c.keep_voxels = self.keep_voxels
         return c
 
@@ -97,7 +102,9 @@ class SkeletonTracker:
             posteriors, _ = self.model.predict(carved.occupancy, carved.indices)
             t2 = time.perf_counter()
             joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift)
-            positions = from_turned(joints["positions_m"], yaw, pivot) if self.canonical_heading else joints["positions_m"]
+            positions = joints["positions_m"]
+            if self.canonical_heading:
+                positions = from_turned(apply_joint_offsets(positions, self.joint_offsets), yaw, pivot)
             t3 = time.perf_counter()
             for stage, dt in (("turn", t1 - t0), ("classify", t2 - t1), ("joints", t3 - t2)):
                 timings[stage] += 1e3 * dt

@@ -16,6 +16,7 @@ from voxmocap.dataset import Dataset, Sequence
 from voxmocap.forest import ForestConfig, ForestModel, train_forest
 from voxmocap.progress import Progress
 from voxmocap.heading import FOREST_SIGN, HEADING_SIGN_KEY, turn_with_truth
+from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets, modes_of_frames
 from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct, to_turned
 
 log = logging.getLogger("voxmocap.training")
@@ -105,6 +106,11 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
         provenance[HEADING_SIGN_KEY] = FOREST_SIGN
     model = train_forest(usable, config, progress=report, provenance=provenance)
     bar.close()
+    if canonical_heading:
+        # The mode-to-joint corrections, on the training frames (joint_offsets.py).
+        modes, truths = modes_of_frames(model, frames)
+        provenance[OFFSETS_KEY] = fit_joint_offsets(modes, truths)
+        model._core.provenance_json = json.dumps(provenance, sort_keys=True)
     return model
 
 

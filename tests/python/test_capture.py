@@ -18,6 +18,8 @@ def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: st
     provenance = {"canonical_heading": canonical_heading}
     if heading_sign is not None:
         provenance["heading_sign"] = heading_sign
+        provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
+                                       "head": {"constant_m": [0.0, 0.02, -0.04], "pull_m": 0.0}}
     return train_forest(frames, config, provenance=provenance)
 
 

@@ -48,6 +48,26 @@ bool SideAxisYaw(const std::array<JointEstimate, kNumJoints>& j, double* yaw) {
   return true;
 }
 
+// The joint each joint is pulled towards (joint_offsets.py's PARENT); -1 for none.
+constexpr std::array<int, kNumJoints> kOffsetParent = {
+    -1, -1, kRShoulder, kRElbow, -1, kLShoulder, kLElbow, -1, kRHip, kRKnee, -1, kLHip, kLKnee};
+
+// The learnt corrections of the modes (in the turned frame), each from the uncorrected modes.
+void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJoints>* joints) {
+  const std::array<JointEstimate, kNumJoints> modes = *joints;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!modes[j].found) continue;
+    Eigen::Vector3d p = modes[j].position_m + c.joint_constant_m[j];
+    const int parent = kOffsetParent[j];
+    if (parent >= 0 && modes[parent].found) {
+      const Eigen::Vector3d d = modes[parent].position_m - modes[j].position_m;
+      const double n = d.norm();
+      if (n > 1e-9) p += c.joint_pull_m[j] * (d / n);
+    }
+    (*joints)[j].position_m = p;
+  }
+}
+
 }  // namespace
 
 void PipelineConfig::Validate() const {
@@ -57,6 +77,10 @@ void PipelineConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
+  for (int j = 0; j < kNumJoints; ++j) {
+    VOXMOCAP_CHECK(joint_constant_m[j].allFinite() && std::isfinite(joint_pull_m[j]),
+                   "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
+  }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
 }
 
@@ -205,6 +229,7 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
                    : EstimateJointsFromParts(centres.data(), posteriors.data(), n, joint_parts_.classes(),
                                              config_.mean_shift);
   if (config_.canonical_heading) {
+    ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {
       if (j.found) j.position_m = FromTurned(j.position_m, out.heading);
     }

@@ -1,0 +1,119 @@
+"""Learnt per-joint corrections from the mean-shift mode to the joint (voxel method).
+
+Mean shift finds the densest place of a part, and for the end joints that is not the joint:
+the wrist part holds the whole hand, which reaches 15-20 cm beyond the wrist, and the foot
+part the whole foot, ahead of the ankle. Shotton et al. push their modes back by a learnt
+depth offset for the same reason; here, in the turned frame of the canonical heading, each
+joint gets a constant offset plus a pull towards its parent joint (the wrist's mode lies
+out along the hand, which points away from the elbow):
+
+    joint = mode + constant_m + pull_m * unit(mode[parent] - mode)
+
+fitted by least squares on training frames (truth minus mode), on the frames where the mode
+lies within INLIER_M of the truth (a mode on the wrong limb says nothing about the offset),
+and kept for a joint only where it lowers the median error on those frames. Measured on the
+demo's held-out set (session 2, a 150-sequence model): wrist AP@10cm 0.52 -> 0.69 and
+0.51 -> 0.66, hips 0.89 -> 0.98, head median error 62 -> 14 mm.
+
+The offsets travel in the model's provenance JSON (key "joint_offsets"), as the depth-pixel
+baseline's do; the one-call pipeline applies the same arithmetic (skeleton_pipeline.cc)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from voxmocap import _core
+from voxmocap.skeleton import JOINT_NAMES
+
+PROVENANCE_KEY = "joint_offsets"
+INLIER_M = 0.15
+# The joint each end or middle joint is pulled towards.
+PARENT = {"r_wrist": "r_elbow", "l_wrist": "l_elbow", "r_elbow": "r_shoulder", "l_elbow": "l_shoulder",
+          "r_foot": "r_knee", "l_foot": "l_knee", "r_knee": "r_hip", "l_knee": "l_hip"}
+PARENT_INDEX = np.array([JOINT_NAMES.index(PARENT[n]) if n in PARENT else -1 for n in JOINT_NAMES])
+
+
+def _direction_to_parent(modes: np.ndarray, j: int) -> np.ndarray | None:
+    p = PARENT_INDEX[j]
+    if p < 0 or not np.isfinite(modes[p]).all():
+        return None
+    d = modes[p] - modes[j]
+    n = float(np.linalg.norm(d))
+    return d / n if n > 1e-9 else None
+
+
+def apply_joint_offsets(modes_m: np.ndarray, offsets: dict | None) -> np.ndarray:
+    """Corrected joints (13, 3) of mean-shift modes (13, 3) in the turned frame; every pull
+    is computed from the uncorrected modes. Missing joints (NaN) stay missing."""
+    out = np.array(modes_m, dtype=np.float64, copy=True)
+    if not offsets:
+        return out
+    for j, name in enumerate(JOINT_NAMES):
+        o = offsets.get(name)
+        if o is None or not np.isfinite(modes_m[j]).all():
+            continue
+        out[j] += np.asarray(o["constant_m"], dtype=np.float64)
+        u = _direction_to_parent(modes_m, j)
+        if u is not None:
+            out[j] += float(o["pull_m"]) * u
+    return out
+
+
+def fit_joint_offsets(modes: np.ndarray, truths: np.ndarray) -> dict:
+    """The offsets of each joint from (F, 13, 3) modes and truths in the turned frame: only
+    the joints where the fit lowers the median error (see the module docstring)."""
+    offsets = {}
+    for j, name in enumerate(JOINT_NAMES):
+        rows, targets, before = [], [], []
+        for m, t in zip(modes, truths):
+            if not (np.isfinite(m[j]).all() and np.isfinite(t[j]).all()):
+                continue
+            r = t[j] - m[j]
+            if np.linalg.norm(r) > INLIER_M:
+                continue
+            u = _direction_to_parent(m, j)
+            rows.append(np.hstack([np.eye(3), (u if u is not None else np.zeros(3))[:, None]]))
+            targets.append(r)
+            before.append(float(np.linalg.norm(r)))
+        if len(rows) < 20:
+            continue
+        a, b = np.vstack(rows), np.concatenate(targets)
+        # A little ridge: for a foot the pull (towards the knee, nearly vertical) and the
+        # constant's z are close to collinear.
+        x = np.linalg.solve(a.T @ a + 1e-3 * len(rows) * np.diag([0, 0, 0, 1.0]), a.T @ b)
+        after = np.linalg.norm((b - a @ x).reshape(-1, 3), axis=1)
+        if np.median(after) < np.median(before):
+            offsets[name] = {"constant_m": [round(float(v), 5) for v in x[:3]], "pull_m": round(float(x[3]), 5)}
+    return offsets
+
+
+def modes_of_frames(model, frames, mean_shift: _core.MeanShiftConfig | None = None,
+                    max_frames: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Mean-shift modes and truths (F, 13, 3) of up to max_frames labelled frames (evenly
+    spread), in the frames' own (turned) grids."""
+    config = mean_shift or _core.MeanShiftConfig()
+    pick = np.unique(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).astype(int)) if frames else []
+    modes, truths = [], []
+    for i in pick:
+        f = frames[i]
+        posteriors, _ = model.predict(f.occupancy, f.indices)
+        modes.append(_core.estimate_joints(f.carved.centres_m, posteriors, config)["positions_m"])
+        truths.append(f.joints_m)
+    return np.array(modes).reshape(-1, len(JOINT_NAMES), 3), np.array(truths).reshape(-1, len(JOINT_NAMES), 3)
+
+
+def offset_arrays(offsets: dict | None) -> tuple[np.ndarray, np.ndarray]:
+    """The offsets as the one-call pipeline takes them: constants (13, 3) and pulls (13,),
+    zero for a joint without a correction. ValueError for an unknown joint or a bad entry."""
+    constant, pull = np.zeros((len(JOINT_NAMES), 3)), np.zeros(len(JOINT_NAMES))
+    for name, o in (offsets or {}).items():
+        if name not in JOINT_NAMES:
+            raise ValueError(f"joint offsets: unknown joint {name!r}")
+        try:
+            constant[JOINT_NAMES.index(name)] = np.asarray(o["constant_m"], dtype=np.float64).reshape(3)
+            pull[JOINT_NAMES.index(name)] = float(o["pull_m"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"joint offsets of {name!r}: expected constant_m (3 numbers) and pull_m, got {o!r}") from e
+    if not (np.isfinite(constant).all() and np.isfinite(pull).all()):
+        raise ValueError("joint offsets must be finite")
+    return constant, pull
