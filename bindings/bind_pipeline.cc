@@ -182,20 +182,9 @@ void BindPipeline(py::module_& m) {
       .def(
           "process",
           [](const SkeletonPipeline& p, const py::list& depths) {
-            const Rig& rig = p.rig();
-            if (depths.size() != rig.sensors.size()) {
-              throw py::value_error("SkeletonPipeline.process: need one depth image per sensor (" +
-                                    std::to_string(rig.sensors.size()) + "), got " + std::to_string(depths.size()));
-            }
-            std::vector<py::array_t<uint16_t, py::array::c_style>> keep;
-            std::vector<DepthView> views;
-            for (size_t s = 0; s < rig.sensors.size(); ++s) {
-              const auto& k = rig.sensors[s].intrinsics;
-              keep.push_back(RequireArray<uint16_t>(depths[s], "depths[" + std::to_string(s) + "]", {k.height, k.width}));
-              views.push_back({keep.back().data(), k.width, k.height});
-            }
+            const RigDepths d = RigDepthsOf(p.rig(), depths, "SkeletonPipeline.process");
             py::gil_scoped_release release;
-            return p.Process(views);
+            return p.Process(d.views);
           },
           "depths"_a,
           "Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). "

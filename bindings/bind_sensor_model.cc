@@ -106,20 +106,11 @@ void BindSensorModel(py::module_& m) {
   m.def(
       "apply_sensor_model_rig",
       [](const Rig& rig, const py::list& depths, const SensorModelConfig& config, const std::vector<uint64_t>& seeds) {
-        if (depths.size() != rig.sensors.size()) {
-          throw py::value_error("apply_sensor_model_rig: need one depth image per sensor");
-        }
-        std::vector<py::array_t<uint16_t, py::array::c_style>> keep;
-        std::vector<DepthView> views;
-        for (size_t s = 0; s < rig.sensors.size(); ++s) {
-          const auto& k = rig.sensors[s].intrinsics;
-          keep.push_back(RequireArray<uint16_t>(depths[s], "depths[" + std::to_string(s) + "]", {k.height, k.width}));
-          views.push_back({keep.back().data(), k.width, k.height});
-        }
+        const RigDepths d = RigDepthsOf(rig, depths, "apply_sensor_model_rig");
         std::vector<std::vector<uint16_t>> out;
         {
           py::gil_scoped_release release;
-          out = ApplySensorModelRig(rig, views, config, seeds);
+          out = ApplySensorModelRig(rig, d.views, config, seeds);
         }
         py::list result;
         for (size_t s = 0; s < out.size(); ++s) {
@@ -134,19 +125,11 @@ void BindSensorModel(py::module_& m) {
   m.def(
       "overlap_mask",
       [](const Rig& rig, int index, const py::list& depths, double tolerance_m) {
-        VOXMOCAP_CHECK(depths.size() == rig.sensors.size(),
-                       "overlap_mask: " << depths.size() << " depth images for " << rig.sensors.size() << " sensors");
-        std::vector<py::array_t<uint16_t, py::array::c_style>> keep;
-        std::vector<DepthView> views;
-        for (size_t s = 0; s < depths.size(); ++s) {
-          const Intrinsics& k = rig.sensors[s].intrinsics;
-          keep.push_back(RequireArray<uint16_t>(depths[s], "depths[" + std::to_string(s) + "]", {k.height, k.width}));
-          views.push_back({keep.back().data(), k.width, k.height});
-        }
+        const RigDepths d = RigDepthsOf(rig, depths, "overlap_mask");
         std::vector<uint8_t> mask;
         {
           py::gil_scoped_release release;
-          mask = OverlapMask(rig, index, views, tolerance_m);
+          mask = OverlapMask(rig, index, d.views, tolerance_m);
         }
         const Intrinsics& k = rig.sensors.at(index).intrinsics;
         return ArrayFromVector(std::move(mask), {k.height, k.width});

@@ -10,6 +10,9 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include "voxmocap/core/depth_frame.h"
+#include "voxmocap/core/rig.h"
+
 namespace voxmocap::bindings {
 
 namespace py = pybind11;
@@ -78,6 +81,27 @@ py::array ArrayFromVector(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
   auto* heap = new std::vector<T>(std::move(v));
   py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<T>*>(p); });
   return py::array(py::dtype::of<T>(), shape, {}, heap->data(), owner);
+}
+
+// One (H, W) uint16 depth image a sensor of the rig, each checked against its sensor's size;
+// `arrays` keeps them alive while the views are in use. ValueError for a wrong count.
+struct RigDepths {
+  std::vector<py::array_t<uint16_t, py::array::c_style>> arrays;
+  std::vector<DepthView> views;
+};
+
+inline RigDepths RigDepthsOf(const Rig& rig, const py::list& depths, const std::string& what) {
+  if (depths.size() != rig.sensors.size()) {
+    throw py::value_error(what + ": " + std::to_string(depths.size()) + " depth images for " +
+                          std::to_string(rig.sensors.size()) + " sensors (need one depth image per sensor)");
+  }
+  RigDepths out;
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    const auto& k = rig.sensors[s].intrinsics;
+    out.arrays.push_back(RequireArray<uint16_t>(depths[s], "depths[" + std::to_string(s) + "]", {k.height, k.width}));
+    out.views.push_back({out.arrays.back().data(), k.width, k.height});
+  }
+  return out;
 }
 
 }  // namespace voxmocap::bindings

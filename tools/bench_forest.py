@@ -10,7 +10,14 @@
 (c) threshold vs subset tests: held-out accuracy on the known-answer (box) scenes and the
     body-like scenes, same seeds and budgets.
 
+(d) with --large DATASET: one tree on at least --large-samples training voxels of a dataset
+    folder (carved and labelled as `voxmocap train` does), with the per-level log: the
+    seconds a level costs under the level budget (ForestConfig.level_split_samples), and the
+    same tree's time extrapolated to more candidates (the split search scales with them,
+    the routing of every sample does not).
+
     PYTHONPATH=<folder with voxmocap and its _core> python tools/bench_forest.py [--quick]
+        [--large DATASET --large-samples 10000000 --candidates 100]
 """
 
 from __future__ import annotations
@@ -154,10 +161,35 @@ def bench_test_families(quick: bool) -> None:
                   f"train {dt:.1f} s ({n_train} frames, {k} candidates, window 70)")
 
 
+def bench_large(dataset: str, samples: int, candidates: int) -> None:
+    from voxmocap.dataset import Dataset
+    from voxmocap.training import label_frames
+
+    frames = label_frames(Dataset(dataset))
+    voxels = sum(int((f.labels > 0).sum()) for f in frames)
+    fraction = min(1.0, samples / max(1, voxels))
+    levels = []
+    config = ForestConfig(num_trees=1, max_depth=20, num_candidates=candidates, subsample_fraction=fraction, seed=0)
+    t0 = time.perf_counter()
+    model = train_forest([(f.occupancy, f.indices[f.labels > 0], f.labels[f.labels > 0]) for f in frames], config,
+                         progress=lambda p: levels.append((p.depth, p.level_nodes, p.level_samples, p.elapsed_s)))
+    seconds = time.perf_counter() - t0
+    drawn = levels[0][2]
+    print(f"(d) one tree of depth 20 on {drawn:,} samples ({len(frames)} frames, {fraction:.3%} of {voxels:,} voxels), "
+          f"{candidates} candidates, level budget {config.level_split_samples:,}: {seconds:.0f} s, {model.metadata['num_nodes']:,} nodes")
+    previous = 0.0
+    for depth, nodes, level_samples, elapsed in levels:
+        print(f"    depth {depth:2d}: {nodes:8,} nodes {level_samples:11,} samples {elapsed - previous:6.1f} s")
+        previous = elapsed
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller training runs")
     ap.add_argument("--skip", default="", help="comma list of a,b,c to skip")
+    ap.add_argument("--large", default="", help="(d): a dataset folder to train one large tree on")
+    ap.add_argument("--large-samples", type=int, default=10_000_000)
+    ap.add_argument("--candidates", type=int, default=100, help="(d): candidates per node")
     args = ap.parse_args()
     skip = set(args.skip.split(",")) - {""}
     print(f"voxmocap forest benchmark, {os.cpu_count()} cores")
@@ -167,6 +199,8 @@ def main() -> None:
         bench_training(num_frames=3 if args.quick else 6, num_candidates=50 if args.quick else 100, max_depth=20)
     if "c" not in skip:
         bench_test_families(args.quick)
+    if args.large:
+        bench_large(args.large, args.large_samples, args.candidates)
 
 
 if __name__ == "__main__":
