@@ -27,6 +27,7 @@ import os
 import shlex
 import sys
 import time
+import zlib
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -36,7 +37,8 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.dataset import Dataset, Sequence
-from voxmocap.evaluation import ORIENTATIONS, Summary, joint_errors, mean_average_precision, orientation_to_sensor
+from voxmocap.evaluation import (ORIENTATIONS, Summary, angle_to_sensor_deg, joint_errors, mean_average_precision,
+                                 orientation_to_sensor)
 from voxmocap.progress import Progress
 from voxmocap.skeleton import JOINT_NAMES, NUM_JOINTS, NUM_PARTS
 
@@ -69,6 +71,11 @@ class PixelConfig:
     unary_probability: float = 0.25
     frame_step: int = 1                # every frame_step-th frame of each training sequence
     offset_images: int = 400           # images used to learn the per-joint depth offsets
+    # Train only on views where the subject faces the sensor within this angle (180 = every
+    # view). From one depth view front and back look alike but swap left and right, so a
+    # forest trained on every heading must guess which it sees; Shotton et al. (and NiTE)
+    # trained and ran on users facing the sensor.
+    facing_within_deg: float = 180.0
 
     def forest_config(self) -> "_core.ForestTrainConfig":
         c = _core.ForestTrainConfig()
@@ -168,6 +175,8 @@ def training_images(dataset: Dataset, config: PixelConfig, progress: bool = True
                     threads: int = 2) -> list[TrainingImage]:
     """Every frame_step-th frame of every sequence with labels and joints, every sensor: the
     person's pixels (segmentation mask and a part label > 0), pixels_per_image drawn at random."""
+    if not 0.0 < config.facing_within_deg <= 180.0:
+        raise ValueError(f"facing_within_deg must be in (0, 180], got {config.facing_within_deg}")
     seqs = [s for s in dataset.sequences() if s.info.has_labels and s.joints_m is not None]
     if not seqs:
         raise ValueError(f"{dataset.path}: no sequence with per-pixel labels and joints to train the baseline on")
@@ -184,11 +193,16 @@ def training_images(dataset: Dataset, config: PixelConfig, progress: bool = True
         masks = person_masks(dataset, depths, _pelvis(truth))
         out = []
         for s, (d, m, p) in enumerate(zip(depths, masks, parts)):
+            if config.facing_within_deg < 180.0:
+                angle = angle_to_sensor_deg(truth[None], np.asarray(dataset.rig.sensors[s].centre_m))[0]
+                if not angle <= config.facing_within_deg:
+                    continue
             keep = (m != 0) & (d != 0)
             rc = np.argwhere(keep & (p > 0))
             if len(rc) < 50:
                 continue
-            rng = np.random.default_rng([config.seed, abs(hash(seq.name)) % (2 ** 31), f, s])
+            # crc32, not hash(): str hashes change from process to process.
+            rng = np.random.default_rng([config.seed, zlib.crc32(seq.name.encode()), f, s])
             if len(rc) > config.pixels_per_image:
                 rc = rc[np.sort(rng.choice(len(rc), config.pixels_per_image, replace=False))]
             dc, mc, origin = _crop(d, keep.astype(np.uint8), np.argwhere(keep))
@@ -563,6 +577,9 @@ def add_train_baseline_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--max-offset", type=float, default=d.max_offset_px_m, dest="max_offset_px_m",
                    help="largest offset component in pixel metres")
     p.add_argument("--frame-step", type=int, default=d.frame_step, dest="frame_step")
+    p.add_argument("--facing-within", type=float, default=d.facing_within_deg, dest="facing_within_deg",
+                   help="train only on views where the subject faces the sensor within this many degrees "
+                        "(default 180: every view; Shotton et al. trained on frontal users)")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cli_train_baseline)
@@ -572,7 +589,7 @@ def add_train_baseline_parser(sub) -> argparse.ArgumentParser:
 def cli_train_baseline(args: argparse.Namespace) -> int:
     config = PixelConfig(num_trees=args.trees, max_depth=args.depth, num_candidates=args.candidates,
                          pixels_per_image=args.pixels_per_image, max_offset_px_m=args.max_offset_px_m,
-                         frame_step=args.frame_step, seed=args.seed)
+                         frame_step=args.frame_step, seed=args.seed, facing_within_deg=args.facing_within_deg)
     model = train_pixel_forest(args.datasets, config, progress=not args.quiet,
                                provenance={"command": "voxmocap train-baseline " + shlex.join(sys.argv[2:])})
     model.save(args.out)

@@ -90,16 +90,22 @@ def facing_direction(joints_m: np.ndarray) -> np.ndarray:
         return facing / norm
 
 
-def orientation_to_sensor(joints_m: np.ndarray, sensor_centre_m: np.ndarray) -> np.ndarray:
-    """(F,) 'facing', 'side' or 'back': the angle between where the subject faces and the
-    direction to the sensor, under 45 degrees, 45 to 135, or beyond."""
+def angle_to_sensor_deg(joints_m: np.ndarray, sensor_centre_m: np.ndarray) -> np.ndarray:
+    """(F,) degrees between where the subject faces and the direction to the sensor (0 =
+    facing it, 180 = back to it); NaN where the skeleton has no facing direction."""
     j = np.asarray(joints_m, dtype=np.float64)
     pelvis = (j[:, JOINT_NAMES.index("l_hip")] + j[:, JOINT_NAMES.index("r_hip")]) / 2
     to_sensor = np.asarray(sensor_centre_m)[None, :2] - pelvis[:, :2]
     to_sensor /= np.linalg.norm(to_sensor, axis=1, keepdims=True)
     cos = np.sum(facing_direction(j) * to_sensor, axis=1)
-    angle = np.degrees(np.arccos(np.clip(cos, -1, 1)))
-    out = np.full(len(j), "side", dtype=object)
+    return np.degrees(np.arccos(np.clip(cos, -1, 1)))
+
+
+def orientation_to_sensor(joints_m: np.ndarray, sensor_centre_m: np.ndarray) -> np.ndarray:
+    """(F,) 'facing', 'side' or 'back': the angle between where the subject faces and the
+    direction to the sensor, under 45 degrees, 45 to 135, or beyond."""
+    angle = angle_to_sensor_deg(joints_m, sensor_centre_m)
+    out = np.full(len(angle), "side", dtype=object)
     out[angle < 45] = "facing"
     out[angle > 135] = "back"
     out[np.isnan(angle)] = "unknown"

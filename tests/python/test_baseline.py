@@ -139,3 +139,21 @@ def test_occluded_share():
     assert occluded_share(sensor, depth, joints) == 0
     joints[:4, 2] = 2.5  # well behind: hidden
     assert occluded_share(sensor, depth, joints) == pytest.approx(4 / NUM_JOINTS)
+
+
+def test_facing_only_training_keeps_the_frontal_views_and_is_reproducible(tiny_dataset):
+    from voxmocap.baseline import training_images
+    from voxmocap.evaluation import angle_to_sensor_deg
+
+    every = training_images(tiny_dataset, PixelConfig(pixels_per_image=100, seed=1), progress=False)
+    frontal = training_images(tiny_dataset, PixelConfig(pixels_per_image=100, seed=1, facing_within_deg=90),
+                              progress=False)
+    centres = [np.asarray(s.centre_m) for s in tiny_dataset.rig.sensors]
+    angles = [angle_to_sensor_deg(im.truth_m[None], centres[im.sensor])[0] for im in every]
+    assert len(frontal) == sum(a <= 90 for a in angles) and 0 < len(frontal) < len(every)
+    assert all(angle_to_sensor_deg(im.truth_m[None], centres[im.sensor])[0] <= 90 for im in frontal)
+    # The same pixels in another run: the draw is seeded by a stable hash of the sequence name.
+    again = training_images(tiny_dataset, PixelConfig(pixels_per_image=100, seed=1), progress=False)
+    assert all(np.array_equal(a.pixels, b.pixels) for a, b in zip(every, again))
+    with pytest.raises(ValueError, match="facing_within_deg"):
+        training_images(tiny_dataset, PixelConfig(facing_within_deg=0), progress=False)
