@@ -86,15 +86,12 @@ void BindPipeline(py::module_& m) {
       .def_property(
           "joint_constant_m",
           [](const PipelineConfig& c) {
-            std::vector<double> v(kNumJoints * 3);
-            for (int j = 0; j < kNumJoints; ++j)
-              for (int a = 0; a < 3; ++a) v[3 * j + a] = c.joint_constant_m[j][a];
-            return ArrayFromVector(std::move(v), {kNumJoints, 3});
+            return ArrayFromVector(std::vector<double>(c.joint_constant_m.begin(), c.joint_constant_m.end()),
+                                   {kNumJoints, 3});
           },
           [](PipelineConfig& c, const py::object& value) {
             auto a = RequireArray<double>(value, "joint_constant_m", {kNumJoints, 3});
-            for (int j = 0; j < kNumJoints; ++j)
-              for (int k = 0; k < 3; ++k) c.joint_constant_m[j][k] = a.data()[3 * j + k];
+            std::copy(a.data(), a.data() + 3 * kNumJoints, c.joint_constant_m.begin());
           },
           "(13, 3) float64: each mode's constant correction in the turned frame (joint_offsets.py).")
       .def_property(

@@ -57,7 +57,8 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
   const std::array<JointEstimate, kNumJoints> modes = *joints;
   for (int j = 0; j < kNumJoints; ++j) {
     if (!modes[j].found) continue;
-    Eigen::Vector3d p = modes[j].position_m + c.joint_constant_m[j];
+    Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.joint_constant_m[3 * j], c.joint_constant_m[3 * j + 1],
+                                                              c.joint_constant_m[3 * j + 2]);
     const int parent = kOffsetParent[j];
     if (parent >= 0 && modes[parent].found) {
       const Eigen::Vector3d d = modes[parent].position_m - modes[j].position_m;
@@ -78,7 +79,8 @@ void PipelineConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
   for (int j = 0; j < kNumJoints; ++j) {
-    VOXMOCAP_CHECK(joint_constant_m[j].allFinite() && std::isfinite(joint_pull_m[j]),
+    VOXMOCAP_CHECK(std::isfinite(joint_constant_m[3 * j]) && std::isfinite(joint_constant_m[3 * j + 1]) &&
+                       std::isfinite(joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),
                    "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);

@@ -45,8 +45,9 @@ struct PipelineConfig {
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + joint_constant_m + joint_pull_m * unit(mode of
   // the parent joint - mode) (python/voxmocap/joint_offsets.py fits them and says why).
-  // Zero leaves a mode as it is.
-  std::array<Eigen::Vector3d, kNumJoints> joint_constant_m{};
+  // Zero leaves a mode as it is. (Plain doubles: {} zeroes them, where Eigen vectors would
+  // be left uninitialised.) joint_constant_m holds (x, y, z) a joint.
+  std::array<double, 3 * kNumJoints> joint_constant_m{};
   std::array<double, kNumJoints> joint_pull_m{};
   // Keep each person's grid (as the forest saw it) and its full posteriors, for diagnostics;
   // without, the forest computes only the parts that feed joints.
