@@ -10,6 +10,9 @@
 (c) threshold vs subset tests: held-out accuracy on the known-answer (box) scenes and the
     body-like scenes, same seeds and budgets.
 
+(e) with --model FILE --dataset DIR: a trained model (the demo's, say) on 70,000 voxels of
+    the largest carved person of the dataset's first frames, 1 and 2 threads: the issue's
+    70k-voxel target on a really trained forest, not (a)'s stand-in one.
 (d) with --large DATASET: one tree on at least --large-samples training voxels of a dataset
     folder (carved and labelled as `voxmocap train` does), with the per-level log: the
     seconds a level costs under the level budget (ForestConfig.level_split_samples), and the
@@ -17,7 +20,7 @@
     the routing of every sample does not).
 
     PYTHONPATH=<folder with voxmocap and its _core> python tools/bench_forest.py [--quick]
-        [--large DATASET --large-samples 10000000 --candidates 100]
+        [--large DATASET --large-samples 10000000 --candidates 100] [--model FILE --dataset DIR]
 """
 
 from __future__ import annotations
@@ -183,6 +186,31 @@ def bench_large(dataset: str, samples: int, candidates: int) -> None:
         previous = elapsed
 
 
+def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, repeats: int = 15) -> None:
+    from voxmocap.dataset import Dataset
+    from voxmocap.forest import load_forest
+    from voxmocap.training import label_frames
+
+    model = load_forest(model_path)
+    ds = Dataset(dataset)
+    frames = label_frames(ds, sequences=ds.sequence_names[:3], frame_step=10, progress=False)
+    if not frames:
+        print("(e) no carved person in the dataset's first sequences: skipped")
+        return
+    f = max(frames, key=lambda fr: len(fr.indices))
+    pick = np.linspace(0, len(f.indices) - 1, min(voxels, len(f.indices))).astype(int)
+    indices = np.ascontiguousarray(f.indices[pick])
+    print(f"(e) {model!r} on {len(indices):,} voxels of a carved person ({len(f.indices):,} in all), "
+          f"load average {os.getloadavg()[0]:.2f}")
+    for threads in (1, 2):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            model.predict(f.occupancy, indices, num_threads=threads)
+            times.append(time.perf_counter() - t0)
+        print(f"    {threads} thread{'s' if threads > 1 else ' '}: median {1e3 * statistics.median(times):.1f} ms over {repeats}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller training runs")
@@ -190,6 +218,8 @@ def main() -> None:
     ap.add_argument("--large", default="", help="(d): a dataset folder to train one large tree on")
     ap.add_argument("--large-samples", type=int, default=10_000_000)
     ap.add_argument("--candidates", type=int, default=100, help="(d): candidates per node")
+    ap.add_argument("--model", default="", help="(e): a trained voxel model file")
+    ap.add_argument("--dataset", default="", help="(e): a dataset folder to carve a person from")
     args = ap.parse_args()
     skip = set(args.skip.split(",")) - {""}
     print(f"voxmocap forest benchmark, {os.cpu_count()} cores")
@@ -201,6 +231,10 @@ def main() -> None:
         bench_test_families(args.quick)
     if args.large:
         bench_large(args.large, args.large_samples, args.candidates)
+    if args.model or args.dataset:
+        if not (args.model and args.dataset):
+            ap.error("(e) needs both --model and --dataset")
+        bench_trained_model(args.model, args.dataset)
 
 
 if __name__ == "__main__":
