@@ -145,6 +145,7 @@ void BindCore(py::module_& m) {
 
   m.attr("JOINT_NAMES") = py::cast(std::vector<std::string>(kJointNames.begin(), kJointNames.end()));
   m.attr("NUM_PARTS") = kNumParts;
+  m.attr("JOINT_PARENTS") = py::cast(std::vector<int>(kJointParent.begin(), kJointParent.end()));
   m.def("body_tables_json", &BodyTablesToJson, "The joint and body-part tables as JSON.");
 }
 

@@ -27,10 +27,8 @@ from voxmocap.skeleton import JOINT_NAMES
 
 PROVENANCE_KEY = "joint_offsets"
 INLIER_M = 0.15
-# The joint each end or middle joint is pulled towards.
-PARENT = {"r_wrist": "r_elbow", "l_wrist": "l_elbow", "r_elbow": "r_shoulder", "l_elbow": "l_shoulder",
-          "r_foot": "r_knee", "l_foot": "l_knee", "r_knee": "r_hip", "l_knee": "l_hip"}
-PARENT_INDEX = np.array([JOINT_NAMES.index(PARENT[n]) if n in PARENT else -1 for n in JOINT_NAMES])
+# The joint each end or middle joint is pulled towards (the engine's table, kJointParent).
+PARENT_INDEX = np.array(_core.JOINT_PARENTS)
 
 
 def _direction_to_parent(modes: np.ndarray, j: int) -> np.ndarray | None:

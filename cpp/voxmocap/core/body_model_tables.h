@@ -27,6 +27,12 @@ enum Joint : int {
 constexpr int kNumJoints = 13;
 extern const std::array<const char*, kNumJoints> kJointNames;
 
+// The next joint up each limb (elbow for a wrist, knee for a foot, shoulder or hip for an
+// elbow or knee); -1 for the head, shoulders and hips. The learnt joint corrections pull
+// a mode towards it (pipeline/skeleton_pipeline.h, python/voxmocap/joint_offsets.py).
+constexpr std::array<int, kNumJoints> kJointParent = {
+    -1, -1, kRShoulder, kRElbow, -1, kLShoulder, kLElbow, -1, kRHip, kRKnee, -1, kLHip, kLKnee};
+
 // A point of the skeleton from which a part's labels grow: the joint `a` itself
 // (b == a, t == 0) or the point a + t (b - a) on the segment between two joints.
 struct SkeletonPoint {

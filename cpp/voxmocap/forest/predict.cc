@@ -26,6 +26,12 @@ struct LeafTable {
 
 namespace {
 
+// Names a type as a value, for a generic lambda to be told which grid to use.
+template <class T>
+struct TypeTag {
+  using type = T;
+};
+
 // A split compiled for one grid layout: half a cache line.
 struct alignas(32) CompiledSplit {
   int32_t off[kVoxelFeatureTests];  // each probe's offset in the layout (Grid::Offset)
@@ -375,18 +381,19 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
       c.child[1] = s.child[1];
     }
   };
+  // The padded layouts differ only in their grid type: fill the copy, then descend.
+  auto padded = [&](auto tag) {
+    using Grid = typename decltype(tag)::type;
+    compile(Grid::Offset);
+    Grid::Fill(grid, frame, scratch.grid, threads);
+    Dispatch(Grid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads);
+  };
   switch (layout) {
     case GridLayout::kBitPacked:
-      compile(BitGrid::Offset);
-      BitGrid::Fill(grid, frame, scratch.grid, threads);
-      Dispatch(BitGrid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels,
-               threads);
+      padded(TypeTag<BitGrid>{});
       return;
     case GridLayout::kPaddedBytes:
-      compile(ByteGrid::Offset);
-      ByteGrid::Fill(grid, frame, scratch.grid, threads);
-      Dispatch(ByteGrid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels,
-               threads);
+      padded(TypeTag<ByteGrid>{});
       return;
     case GridLayout::kDirect:
       compile(DirectGrid::Offset);

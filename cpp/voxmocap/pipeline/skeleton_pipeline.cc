@@ -48,10 +48,6 @@ bool SideAxisYaw(const std::array<JointEstimate, kNumJoints>& j, double* yaw) {
   return true;
 }
 
-// The joint each joint is pulled towards (joint_offsets.py's PARENT); -1 for none.
-constexpr std::array<int, kNumJoints> kOffsetParent = {
-    -1, -1, kRShoulder, kRElbow, -1, kLShoulder, kLElbow, -1, kRHip, kRKnee, -1, kLHip, kLKnee};
-
 // The learnt corrections of the modes (in the turned frame), each from the uncorrected modes.
 void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJoints>* joints) {
   const std::array<JointEstimate, kNumJoints> modes = *joints;
@@ -59,7 +55,7 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
     if (!modes[j].found) continue;
     Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.joint_constant_m[3 * j], c.joint_constant_m[3 * j + 1],
                                                               c.joint_constant_m[3 * j + 2]);
-    const int parent = kOffsetParent[j];
+    const int parent = kJointParent[j];
     if (parent >= 0 && modes[parent].found) {
       const Eigen::Vector3d d = modes[parent].position_m - modes[j].position_m;
       const double n = d.norm();
@@ -177,10 +173,12 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
   }
   if (config_.refine_heading && !best->sample.empty()) {
     const int64_t m = static_cast<int64_t>(best->sample.size() / 3);
-    const std::vector<float> all = OccupiedCentres(best->turned);
-    std::vector<float> centres;
-    centres.reserve(static_cast<size_t>(m) * 3);
-    for (int64_t v = 0; v < m; ++v) centres.insert(centres.end(), &all[3 * v * every], &all[3 * v * every + 3]);
+    // The sampled voxels' centres, as OccupiedCentres writes them (float of GridSpec::Centre).
+    std::vector<float> centres(best->sample.size());
+    for (size_t i = 0; i < best->sample.size(); i += 3) {
+      const Eigen::Vector3d p = best->turned.grid.Centre(best->sample[i], best->sample[i + 1], best->sample[i + 2]);
+      for (int a = 0; a < 3; ++a) centres[i + a] = static_cast<float>(p[a]);
+    }
     const auto joints = EstimateJoints(centres.data(), best->posteriors.data(), m, kNumParts, config_.mean_shift);
     double correction = 0;
     if (SideAxisYaw(joints, &correction) && std::abs(correction) < M_PI / 2) {
