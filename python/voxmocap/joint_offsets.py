@@ -12,8 +12,8 @@ out along the hand, which points away from the elbow):
 fitted by least squares on training frames (truth minus mode), on the frames where the mode
 lies within INLIER_M of the truth (a mode on the wrong limb says nothing about the offset),
 and kept for a joint only where it lowers the median error on those frames. Measured on the
-demo's held-out set (session 2, a 150-sequence model): wrist AP@10cm 0.52 -> 0.69 and
-0.51 -> 0.66, hips 0.89 -> 0.98, head median error 62 -> 14 mm.
+demo's held-out set (`voxmocap demo`, session 2): mAP@10cm 0.763 -> 0.816, wrist AP 0.44 /
+0.38 -> 0.62 / 0.63, hips 0.85 -> 0.96 / 0.97.
 
 The offsets travel in the model's provenance JSON (key "joint_offsets"), as the depth-pixel
 baseline's do; the one-call pipeline applies the same arithmetic (skeleton_pipeline.cc)."""

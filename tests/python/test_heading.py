@@ -55,8 +55,8 @@ def test_training_turns_the_carved_body_to_face_minus_y(rig3, yaw_deg):
     turned, turn_yaw, pivot = turn_with_truth(rec.persons[0].carved, truth)
     in_grid = to_turned(truth, turn_yaw, pivot)
     assert faces_minus_y(in_grid)
-    # And the shoulders now run along x, as the estimated axis promised (within the carving's
-    # few degrees).
+    # Turned by the skeleton's own right-to-left axis (shoulders and hips), the shoulders of
+    # this square-shouldered skeleton run along x.
     side = in_grid[JOINT_NAMES.index("l_shoulder")] - in_grid[JOINT_NAMES.index("r_shoulder")]
     assert abs(math.degrees(math.atan2(side[1], side[0]))) < 5
     assert turned.num_occupied == pytest.approx(rec.persons[0].carved.num_occupied, rel=0.05)
