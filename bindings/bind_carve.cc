@@ -121,6 +121,10 @@ void BindCarve(py::module_& m) {
         return py::make_tuple(h.yaw_rad, Eigen::Vector2d(h.pivot_m));
       },
       "carved"_a, "(yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).");
+  m.def("position_reference", [](const CarveResult& carved) { return Eigen::Vector3i(PositionReference(carved)); },
+        "carved"_a,
+        "(ix, iy, iz) int: the voxel that the forest's position tests measure from: the occupied voxels' "
+        "centroid across, the floor (world z = 0) up.");
   m.def(
       "turn_to_heading",
       [](const CarveResult& carved, double yaw_rad, const Eigen::Vector2d& pivot_m) {

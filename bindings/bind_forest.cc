@@ -37,10 +37,26 @@ void CheckGridShape(const py::array& a, const std::string& name) {
   }
 }
 
+// A position reference from Python: None (none) or three ints.
+void SetReference(forest::OccupancyView& view, const py::object& reference, const std::string& name) {
+  if (reference.is_none()) return;
+  std::vector<int> r;
+  try {
+    r = reference.cast<std::vector<int>>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(name + ": expected three ints (ix, iy, iz) or None");
+  }
+  if (r.size() != 3) throw py::value_error(name + ": expected three ints (ix, iy, iz), got " + std::to_string(r.size()));
+  view.has_reference = true;
+  view.reference_vox = Eigen::Vector3i(r[0], r[1], r[2]);
+}
+
 py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py::object& indices, int num_threads,
-                    forest::GridLayout layout, bool reference) {
+                    forest::GridLayout layout, bool reference, const py::object& position_reference) {
   auto occ = RequireArray<uint8_t>(occupancy, "occupancy", {-1, -1, -1});
   CheckGridShape(occ, "occupancy");
+  forest::OccupancyView view = OccupancyOf(occ);
+  SetReference(view, position_reference, "position_reference");
   auto idx = RequireArray<int32_t>(indices, "indices", {-1, 3});
   const int64_t n = idx.shape(0);
   const int C = h.forest.num_classes;
@@ -52,9 +68,9 @@ py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py
   {
     py::gil_scoped_release release;
     if (reference) {
-      forest::PredictVoxelsReference(h.forest, OccupancyOf(occ), idx.data(), n, p, l);
+      forest::PredictVoxelsReference(h.forest, view, idx.data(), n, p, l);
     } else {
-      h.predictor.Predict(OccupancyOf(occ), idx.data(), n, p, l, {num_threads, layout});
+      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout});
     }
   }
   return py::make_tuple(post, labels);
@@ -88,6 +104,7 @@ void BindForest(py::module_& m) {
       .def_readwrite("max_split_samples", &forest::TrainConfig::max_split_samples)
       .def_readwrite("level_split_samples", &forest::TrainConfig::level_split_samples)
       .def_readwrite("window_vox", &forest::TrainConfig::window_vox)
+      .def_readwrite("position_share", &forest::TrainConfig::position_share)
       .def_readwrite("test_family", &forest::TrainConfig::test_family)
       .def_readwrite("subsample_fraction", &forest::TrainConfig::subsample_fraction)
       .def_readwrite("min_gain_nats", &forest::TrainConfig::min_gain_nats)
@@ -116,6 +133,8 @@ void BindForest(py::module_& m) {
       .def_property_readonly("voxel_size_m", [](const ForestHandle& h) { return h.forest.voxel_size_m; })
       .def_property_readonly("feature_kind", [](const ForestHandle& h) { return forest::FeatureKindName(h.forest.feature_kind); })
       .def_property_readonly("max_depth", [](const ForestHandle& h) { return h.forest.MaxDepth(); })
+      .def_property_readonly("uses_position", [](const ForestHandle& h) { return h.forest.UsesPosition(); },
+                             "Whether the model has position tests: predict then needs position_reference.")
       .def_property_readonly("num_nodes", [](const ForestHandle& h) { return h.forest.NumNodes(); })
       .def_property_readonly("num_leaves", [](const ForestHandle& h) { return h.forest.NumLeaves(); })
       .def_property_readonly("part_table_json", [](const ForestHandle& h) { return h.forest.part_table_json; })
@@ -124,10 +143,12 @@ void BindForest(py::module_& m) {
                     [](ForestHandle& h, const std::string& s) { h.forest.provenance_json = s; },
                     "What the data was (JSON object); checked when saved.")
       .def("predict", &PredictPy, "occupancy"_a, "indices"_a, "num_threads"_a = 0,
-           "layout"_a = forest::GridLayout::kPaddedBytes, "reference"_a = false,
+           "layout"_a = forest::GridLayout::kPaddedBytes, "reference"_a = false, "position_reference"_a = py::none(),
            "Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels "
            "`indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). "
-           "reference=True runs the plain reference implementation.")
+           "reference=True runs the plain reference implementation. position_reference: the grid's "
+           "(ix, iy, iz) that position tests measure from (position_reference(carved)); a model with "
+           "position tests refuses None.")
       .def("to_bytes", [](const ForestHandle& h) {
              const std::vector<uint8_t> b = forest::SerializeForest(h.forest);
              return py::bytes(reinterpret_cast<const char*>(b.data()), b.size());
@@ -158,14 +179,18 @@ void BindForest(py::module_& m) {
           try {
             t = frames[f].cast<py::tuple>();
           } catch (const py::cast_error&) {
-            throw py::type_error(name + ": expected a tuple (occupancy, indices, labels)");
+            throw py::type_error(name + ": expected a tuple (occupancy, indices, labels[, position_reference])");
           }
-          if (t.size() != 3) throw py::value_error(name + ": expected (occupancy, indices, labels)");
+          if (t.size() != 3 && t.size() != 4) {
+            throw py::value_error(name + ": expected (occupancy, indices, labels[, position_reference])");
+          }
           auto occ = RequireArray<uint8_t>(t[0], name + ".occupancy", {-1, -1, -1});
           CheckGridShape(occ, name + ".occupancy");
           auto idx = RequireArray<int32_t>(t[1], name + ".indices", {-1, 3});
           auto lab = RequireArray<uint8_t>(t[2], name + ".labels", {idx.shape(0)});
-          views.push_back({OccupancyOf(occ), idx.data(), lab.data(), idx.shape(0)});
+          forest::OccupancyView view = OccupancyOf(occ);
+          if (t.size() == 4) SetReference(view, t[3], name + ".position_reference");
+          views.push_back({view, idx.data(), lab.data(), idx.shape(0)});
           keep.push_back(occ);
           keep.push_back(idx);
           keep.push_back(lab);
@@ -185,8 +210,8 @@ void BindForest(py::module_& m) {
         return std::make_shared<ForestHandle>(std::move(f));
       },
       "frames"_a, "config"_a, "progress"_a = py::none(),
-      "Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8)], read "
-      "in place (views). progress(ForestTrainProgress) is called with the GIL held, once per tree level.");
+      "Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8"
+      "[, position_reference (ix, iy, iz)])], read in place (views); position tests need the references. progress(ForestTrainProgress) is called with the GIL held, once per tree level.");
 
   m.def(
       "voxel_feature_codes",

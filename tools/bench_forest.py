@@ -202,11 +202,12 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
     indices = np.ascontiguousarray(f.indices[pick])
     print(f"(e) {model!r} on {len(indices):,} voxels of a carved person ({len(f.indices):,} in all), "
           f"load average {os.getloadavg()[0]:.2f}")
+    ref = f.position_reference if model.uses_position else None
     for threads in (1, 2):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            model.predict(f.occupancy, indices, num_threads=threads)
+            model.predict(f.occupancy, indices, num_threads=threads, position_reference=ref)
             times.append(time.perf_counter() - t0)
         print(f"    {threads} thread{'s' if threads > 1 else ' '}: median {1e3 * statistics.median(times):.1f} ms over {repeats}")
 

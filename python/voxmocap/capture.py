@@ -99,7 +99,7 @@ class SkeletonTracker:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m
             t1 = time.perf_counter()
-            posteriors, _ = self.model.predict(carved.occupancy, carved.indices)
+            posteriors, _ = self.model.predict_carved(carved)
             t2 = time.perf_counter()
             joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift)
             positions = joints["positions_m"]

@@ -45,7 +45,8 @@ def _forest_config(args: argparse.Namespace):
     from voxmocap.forest import ForestConfig
 
     config = ForestConfig.from_json(Path(args.forest_config).read_text()) if args.forest_config else ForestConfig()
-    for key in ("num_trees", "max_depth", "num_candidates", "seed"):
+    for key in ("num_trees", "max_depth", "num_candidates", "seed", "subsample_fraction", "min_samples_leaf",
+                "position_share"):
         value = getattr(args, key, None)
         if value is not None:
             setattr(config, key, value)
@@ -66,11 +67,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
         frames += label_frames(ds, frame_step=args.frame_step, progress=not args.quiet)
         sources.append({"dataset": str(Path(path).resolve()), "sequences": ds.sequence_names})
     if args.folds > 1:
-        cv = cross_validate(frames, config, folds=args.folds, progress=not args.quiet)
+        cv = cross_validate(frames, config, folds=args.folds, progress=not args.quiet, mirror=args.mirror)
         print(json.dumps(cv, indent=2))
     provenance = {"datasets": sources, "frame_step": args.frame_step, "frames": len(frames),
                   "command": "voxmocap " + shlex.join(sys.argv[1:])}
-    model = train_on_frames(frames, config, provenance, progress=not args.quiet)
+    model = train_on_frames(frames, config, provenance, progress=not args.quiet, mirror=args.mirror)
     model.save(args.out)
     print(f"model written: {args.out} ({model})")
     return 0
@@ -156,6 +157,13 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--depth", type=int, dest="max_depth")
     train.add_argument("--candidates", type=int, dest="num_candidates")
     train.add_argument("--test-family", choices=["subset", "threshold"])
+    train.add_argument("--subsample", type=float, dest="subsample_fraction",
+                       help="share of each frame's voxels a tree trains on (paper: 0.15)")
+    train.add_argument("--min-samples-leaf", type=int, dest="min_samples_leaf")
+    train.add_argument("--position-share", type=float, dest="position_share",
+                       help="share of candidates that test the voxel's place in the person's frame (0 = none)")
+    train.add_argument("--mirror", action="store_true",
+                       help="also train on every frame reflected left to right (twice the poses)")
     train.add_argument("--seed", type=int)
     train.add_argument("--frame-step", type=int, default=1, help="use every k-th frame")
     train.add_argument("--folds", type=int, default=1, help="k-fold cross-validation by sequence first")

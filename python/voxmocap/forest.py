@@ -5,8 +5,9 @@
     posteriors, labels = model.predict(occupancy, indices)
     model.save("body.forest"); model = load_forest("body.forest")
 
-Frames are (occupancy (nx, ny, nz) uint8, indices (N, 3) int32, labels (N,) uint8): the
-carved grid, the voxels to learn from (occupied ones) and their part ids. C++ reads them in
+Frames are (occupancy (nx, ny, nz) uint8, indices (N, 3) int32, labels (N,) uint8[,
+position_reference (ix, iy, iz)]): the carved grid, the voxels to learn from (occupied ones)
+and their part ids, and for position tests the voxel they measure from. C++ reads them in
 place; no copies are made."""
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ class ForestConfig:
     num_candidates: int = 1500  # fresh random offset sets per node
     min_samples_leaf: int = 5
     window_vox: int = 70  # offsets within +-window_vox/2 per axis: the paper's 70 cm at 1 cm voxels
+    # Share of each node's candidates that test the voxel's position in the person's frame
+    # (across from the pivot, up from the floor) instead of the occupancy code; 0 = the
+    # paper's feature alone. Frames then need their position reference (4-tuples).
+    position_share: float = 0.0
     test_family: str = "subset"  # or "threshold" (code < tau), the paper's
     subsample_fraction: float = 0.15  # of each frame's voxels, drawn per tree
     max_split_samples: int = 10000  # a node chooses its split on at most this many samples
@@ -73,11 +78,27 @@ class ForestModel:
         self._core = core
 
     def predict(self, occupancy: np.ndarray, indices: np.ndarray, num_threads: int = 0,
-                reference: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                reference: bool = False, position_reference=None) -> tuple[np.ndarray, np.ndarray]:
         """Posteriors (N, num_classes) float32 (mean over trees) and argmax labels (N,) uint8
         of the voxels `indices` (N, 3) int32 of `occupancy` (nx, ny, nz) uint8. The inputs are
-        read in place; the outputs are new arrays. reference=True runs the slow reference."""
-        return self._core.predict(occupancy, indices, num_threads=num_threads, reference=reference)
+        read in place; the outputs are new arrays. reference=True runs the slow reference.
+        position_reference: the grid's (ix, iy, iz) that position tests measure from
+        (_core.position_reference of the carving); a model with position tests needs it."""
+        return self._core.predict(occupancy, indices, num_threads=num_threads, reference=reference,
+                                  position_reference=position_reference)
+
+    def predict_carved(self, carved: "_core.CarveResult", indices: np.ndarray | None = None,
+                       num_threads: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """predict on a carving: its voxels (or `indices` of its grid), with its position
+        reference when the model tests positions."""
+        ref = _core.position_reference(carved) if self.uses_position else None
+        return self.predict(carved.occupancy, carved.indices if indices is None else indices,
+                            num_threads=num_threads, position_reference=ref)
+
+    @property
+    def uses_position(self) -> bool:
+        """Whether the model has position tests (then predict needs position_reference)."""
+        return self._core.uses_position
 
     def save(self, path: str | os.PathLike) -> None:
         self._core.save(os.fspath(path))
@@ -127,10 +148,11 @@ def _frame_tuple(frame: Any) -> tuple:
     if isinstance(frame, tuple):
         return frame
     if all(hasattr(frame, a) for a in ("occupancy", "indices", "labels")):
-        return (frame.occupancy, frame.indices, frame.labels)
-    if isinstance(frame, list) and len(frame) == 3:
+        ref = getattr(frame, "position_reference", None)
+        return (frame.occupancy, frame.indices, frame.labels) + (() if ref is None else (tuple(ref),))
+    if isinstance(frame, list) and len(frame) in (3, 4):
         return tuple(frame)
-    raise TypeError(f"a training frame is (occupancy, indices, labels), got {type(frame).__name__}")
+    raise TypeError(f"a training frame is (occupancy, indices, labels[, position_reference]), got {type(frame).__name__}")
 
 
 def train_forest(frames: Iterable[Any], config: ForestConfig | None = None,

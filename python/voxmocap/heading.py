@@ -88,7 +88,7 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 4, refi
     for candidate in (float(yaw), math.remainder(yaw + math.pi, 2 * math.pi)):
         turned = _core.turn_to_heading(carved, candidate, pivot)
         sample = np.ascontiguousarray(turned.indices[::sample_every])
-        posteriors = model.predict(turned.occupancy, sample)[0] if len(sample) else np.zeros((0, _core.NUM_PARTS), np.float32)
+        posteriors = model.predict_carved(turned, sample)[0] if len(sample) else np.zeros((0, _core.NUM_PARTS), np.float32)
         score = sign_score(posteriors)
         scores.append(score)
         if best is None or score > best["score"]:

@@ -94,7 +94,7 @@ def modes_of_frames(model, frames, mean_shift: _core.MeanShiftConfig | None = No
     modes, truths = [], []
     for i in pick:
         f = frames[i]
-        posteriors, _ = model.predict(f.occupancy, f.indices)
+        posteriors, _ = model.predict_carved(f.carved)
         modes.append(_core.estimate_joints(f.carved.centres_m, posteriors, config)["positions_m"])
         truths.append(f.joints_m)
     return np.array(modes).reshape(-1, len(JOINT_NAMES), 3), np.array(truths).reshape(-1, len(JOINT_NAMES), 3)

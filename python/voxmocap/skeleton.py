@@ -56,3 +56,19 @@ BACKGROUND_PART = 0
 def tables_json() -> str:
     """Both tables as JSON (the form the model file embeds)."""
     return _core.body_tables_json()
+
+
+def _mirror_name(name: str) -> str:
+    for a, b in (("r_", "l_"), ("l_", "r_")):
+        if name.startswith(a):
+            return b + name[len(a):]
+    for a, b in (("_right", "_left"), ("_left", "_right")):
+        if name.endswith(a):
+            return name[: -len(a)] + b
+    return name
+
+
+# The part each part becomes in a body reflected left to right (r_knee <-> l_knee,
+# torso_upper_right <-> torso_upper_left; head, neck and background stay), by id.
+MIRRORED_PART: tuple[int, ...] = tuple(PART_NAMES.index(_mirror_name(n)) for n in PART_NAMES)
+MIRRORED_JOINT: tuple[int, ...] = tuple(JOINT_NAMES.index(_mirror_name(n)) for n in JOINT_NAMES)

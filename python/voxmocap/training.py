@@ -18,6 +18,7 @@ from voxmocap.progress import Progress
 from voxmocap.heading import FOREST_SIGN, HEADING_SIGN_KEY, turn_with_truth
 from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets, modes_of_frames
 from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct, to_turned
+from voxmocap.skeleton import MIRRORED_PART
 
 log = logging.getLogger("voxmocap.training")
 
@@ -39,6 +40,10 @@ class LabelledFrame:
     @property
     def indices(self) -> np.ndarray:
         return self.carved.indices
+
+    @property
+    def position_reference(self) -> tuple[int, int, int]:
+        return tuple(int(v) for v in _core.position_reference(self.carved))
 
 
 def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
@@ -89,19 +94,42 @@ def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_ste
     return frames
 
 
+def mirrored(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray, position_reference=None):
+    """A training frame of the turned frame reflected left to right: x -> -x (the body faces
+    -y there, so x runs from its right to its left), each label swapped for its mirror part
+    (and the position reference reflected with the grid). The reflection of a carving is the
+    carving of the reflected scene, so this doubles the poses without rendering and gives
+    each side the other's."""
+    nx = occupancy.shape[0]
+    occ = np.ascontiguousarray(occupancy[::-1])
+    idx = np.array(indices, dtype=np.int32, copy=True)
+    idx[:, 0] = nx - 1 - idx[:, 0]
+    out = (occ, idx, np.asarray(MIRRORED_PART, dtype=np.uint8)[labels])
+    if position_reference is None:
+        return out
+    rx, ry, rz = position_reference
+    return out + ((nx - 1 - int(rx), int(ry), int(rz)),)
+
+
 def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenance: dict | None = None,
-                    progress: bool = True, canonical_heading: bool = True) -> ForestModel:
+                    progress: bool = True, canonical_heading: bool = True, mirror: bool = False) -> ForestModel:
+    """mirror: also train on every frame reflected left to right (`mirrored`); only in the
+    canonical heading, where x is the body's left-right axis."""
     if not frames:
         raise ValueError("train: no labelled frames (no skeletons in the data, or nobody carved)")
-    usable = [(f.occupancy, f.indices[f.labels > 0], f.labels[f.labels > 0]) for f in frames]
+    if mirror and not canonical_heading:
+        raise ValueError("train: mirroring needs the canonical heading (x must be the body's left-right axis)")
+    usable = [(f.occupancy, f.indices[f.labels > 0], f.labels[f.labels > 0], f.position_reference) for f in frames]
     usable = [u for u in usable if len(u[2]) > 0]
+    if mirror:
+        usable += [mirrored(*u) for u in usable]
     bar = Progress(config.num_trees * config.max_depth, "train", enabled=progress)
 
     def report(p):
         bar.update(0 if getattr(p, "message", "") == "" else 1, getattr(p, "message", "")[:60])
 
     # The capture must turn people the way training did: the model carries it.
-    provenance = {**(provenance or {}), "canonical_heading": canonical_heading}
+    provenance = {**(provenance or {}), "canonical_heading": canonical_heading, "mirrored": mirror}
     if canonical_heading:
         provenance[HEADING_SIGN_KEY] = FOREST_SIGN
     model = train_forest(usable, config, progress=report, provenance=provenance)
@@ -139,13 +167,13 @@ def voxel_accuracy(model: ForestModel, frames: list[LabelledFrame]) -> tuple[flo
     total = np.zeros((_core.NUM_PARTS, _core.NUM_PARTS), dtype=np.int64)
     for f in frames:
         keep = f.labels > 0
-        _, predicted = model.predict(f.occupancy, np.ascontiguousarray(f.indices[keep]))
+        _, predicted = model.predict_carved(f.carved, np.ascontiguousarray(f.indices[keep]))
         total += confusion_matrix(f.labels[keep], predicted)
     return float(np.trace(total) / max(1, total.sum())), total
 
 
 def cross_validate(frames: list[LabelledFrame], config: ForestConfig, folds: int = 3,
-                   progress: bool = True) -> dict:
+                   progress: bool = True, mirror: bool = False) -> dict:
     """k-fold cross-validation by sequence (the paper used 3 folds): each fold trains on
     the other sequences and tests on its own; returns per-fold accuracy and the best fold."""
     sequences = sorted({f.sequence for f in frames})
@@ -156,7 +184,7 @@ def cross_validate(frames: list[LabelledFrame], config: ForestConfig, folds: int
     for k, held_out in enumerate(groups):
         train = [f for f in frames if f.sequence not in held_out]
         test = [f for f in frames if f.sequence in held_out]
-        model = train_on_frames(train, config, {"fold": k, "held_out": held_out}, progress)
+        model = train_on_frames(train, config, {"fold": k, "held_out": held_out}, progress, mirror=mirror)
         accuracy, _ = voxel_accuracy(model, test)
         results.append({"fold": k, "held_out": held_out, "voxel_accuracy": accuracy})
         log.info("fold %d: voxel accuracy %.4f on %s", k, accuracy, held_out)

@@ -75,6 +75,19 @@ Heading EstimateHeading(const CarveResult& carved) {
   return h;
 }
 
+Eigen::Vector3i PositionReference(const CarveResult& carved) {
+  const GridSpec& g = carved.grid;
+  const int64_t n = carved.NumOccupied();
+  double sx = 0, sy = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    sx += carved.indices[3 * i];
+    sy += carved.indices[3 * i + 1];
+  }
+  const int floor_z = static_cast<int>(std::lround(-g.origin_m.z() / g.voxel_size_m));
+  if (n == 0) return {0, 0, floor_z};
+  return {static_cast<int>(std::floor(sx / n + 0.5)), static_cast<int>(std::floor(sy / n + 0.5)), floor_z};
+}
+
 CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
   const GridSpec& g = carved.grid;
   g.Validate();

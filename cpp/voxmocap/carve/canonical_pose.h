@@ -26,6 +26,13 @@ Heading EstimateHeading(const CarveResult& carved);
 // in the result the shoulder axis runs along x.
 CarveResult TurnToHeading(const CarveResult& carved, const Heading& heading);
 
+// The grid index that the forest's position tests measure from (forest.h, kPositionTest):
+// x and y the centroid of the occupied voxels, rounded (for a turned carving, the pivot it was
+// turned about, up to resampling), z the floor (world z = 0). Training and capture both take
+// it from the grid the forest sees, so that it means the same in both. (0, 0, floor) for an
+// empty carving.
+Eigen::Vector3i PositionReference(const CarveResult& carved);
+
 // World point of a point in the turned frame, and back.
 Eigen::Vector3d FromTurned(const Eigen::Vector3d& p, const Heading& h);
 Eigen::Vector3d ToTurned(const Eigen::Vector3d& p, const Heading& h);

@@ -89,7 +89,7 @@ void Forest::Validate() const {
     for (size_t i = 0; i < n; ++i) {
       const Node& node = tree.nodes[i];
       VOXMOCAP_CHECK(depth[i] >= 0, "forest: tree " << t << " node " << i << " has no parent");
-      VOXMOCAP_CHECK(node.test <= static_cast<uint8_t>(TestFamily::kSubset),
+      VOXMOCAP_CHECK(node.test <= static_cast<uint8_t>(TestFamily::kSubset) || (node.test == kPositionTest && !pixel),
                      "forest: tree " << t << " node " << i << " has unknown test " << int{node.test});
       const float* p = &tree.params[i * params_per_node];
       if (node.leaf >= 0) {
@@ -118,6 +118,17 @@ void Forest::Validate() const {
           }
           VOXMOCAP_CHECK(std::isfinite(p[4]), "forest: tree " << t << " node " << i << " threshold is not finite");
         }
+        if (node.test == kPositionTest) {
+          VOXMOCAP_CHECK(node.leaf < 0 && (p[0] == 0 || p[0] == 1 || p[0] == 2) && p[1] == std::floor(p[1]) &&
+                             std::fabs(p[1]) <= kMaxPositionOrigin && p[2] == std::floor(p[2]) && p[2] >= 0 &&
+                             p[2] <= kMaxPositionShift,
+                         "forest: tree " << t << " node " << i << " has a position test with axis " << p[0]
+                                         << ", origin " << p[1] << ", shift " << p[2]);
+          for (int k = 3; k < params_per_node; ++k) {
+            VOXMOCAP_CHECK(p[k] == 0.0f, "forest: tree " << t << " node " << i << " position test has stray parameters");
+          }
+          continue;
+        }
         for (int k = 0; k < params_per_node && !pixel; ++k) {
           VOXMOCAP_CHECK(p[k] == std::floor(p[k]) && std::fabs(p[k]) <= half,
                          "forest: tree " << t << " node " << i << " offset " << p[k] << " is not an integer within "
@@ -137,6 +148,15 @@ void Forest::Validate() const {
       VOXMOCAP_CHECK(std::fabs(sum - 1.0) < 1e-3, "forest: tree " << t << " leaf " << l << " posterior sums to " << sum);
     }
   }
+}
+
+bool Forest::UsesPosition() const {
+  for (const Tree& tree : trees) {
+    for (const Node& node : tree.nodes) {
+      if (node.leaf < 0 && node.test == kPositionTest) return true;
+    }
+  }
+  return false;
 }
 
 int Forest::MaxDepth() const {
@@ -179,6 +199,8 @@ void TrainConfig::Validate() const {
   VOXMOCAP_CHECK(level_split_samples >= 0, "level_split_samples must be >= 0 (0 = no limit), got " << level_split_samples);
   VOXMOCAP_CHECK(window_vox >= 1 && window_vox <= kMaxWindowVox,
                  "window_vox must be in [1, " << kMaxWindowVox << "], got " << window_vox);
+  VOXMOCAP_CHECK(std::isfinite(position_share) && position_share >= 0 && position_share <= 1,
+                 "position_share must be in [0, 1], got " << position_share);
   VOXMOCAP_CHECK(test_family == TestFamily::kThreshold || test_family == TestFamily::kSubset,
                  "test_family: unknown value " << int{static_cast<uint8_t>(test_family)});
   VOXMOCAP_CHECK(std::isfinite(subsample_fraction) && subsample_fraction > 0 && subsample_fraction <= 1,
@@ -200,6 +222,8 @@ std::string TrainConfig::ToJson() const {
   j["max_split_samples"] = max_split_samples;
   j["level_split_samples"] = level_split_samples;
   j["window_vox"] = window_vox;
+  // Only when used, so that a model of the paper's feature alone keeps its bytes.
+  if (position_share > 0) j["position_share"] = position_share;
   j["test_family"] = TestFamilyName(test_family);
   j["subsample_fraction"] = subsample_fraction;
   j["min_gain_nats"] = min_gain_nats;

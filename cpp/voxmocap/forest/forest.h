@@ -49,11 +49,32 @@ constexpr double kMaxPixelOffsetPxM = 100000.0;
 constexpr int kMaxTreeDepth = 256;
 constexpr int kMaxTrees = 1024;
 
+// The position test of the voxel kind, beside the paper's occupancy code: the bin is the
+// voxel's position along one axis of the person's frame (x right to left and y back to front
+// from the vertical through the carving's pivot, z up from the floor; see PositionReference),
+// in 32 steps of 2^shift voxels from lo, clamped at both ends. The occupancy code is
+// translation invariant and sees 35 cm either way, which cannot tell a left foot from a
+// right one when the legs are in line, or a hand at the thigh from the thigh; where on the
+// body a voxel lies can. A node of this test stores (axis, lo, shift) in its first three
+// params (the rest 0) and Node::test = kPositionTest; left_bins as for the code.
+constexpr uint8_t kPositionTest = 2;
+constexpr int kPositionNumBins = 32;
+constexpr int kMaxPositionShift = 4;      // bins of 1..16 voxels
+constexpr int kMaxPositionOrigin = 4096;  // |lo| in voxels
+
+// The bin of a voxel at `coord` (voxels from the reference along the node's axis).
+inline int PositionBin(int coord, int lo, int shift) {
+  const int b = (coord - lo) >> shift;  // arithmetic shift: floor for negatives too
+  return b < 0 ? 0 : (b >= kPositionNumBins ? kPositionNumBins - 1 : b);
+}
+
 struct Node {
   int32_t left = -1;       // split: index of the left child; the right child is left + 1. Leaf: -1
   int32_t leaf = -1;       // leaf: row of Tree::leaf_posteriors. Split: -1
   uint32_t left_bins = 0;  // split of a categorical kind: bit b set = bin b goes left
-  uint8_t test = 0;        // the TestFamily that chose this split (a record; inference reads left_bins)
+  // The TestFamily that chose this split on the feature's bin (a record; inference reads
+  // left_bins), or kPositionTest: the voxel kind's split on the voxel's position instead.
+  uint8_t test = 0;
 };
 
 struct Tree {
@@ -87,6 +108,9 @@ struct Forest {
   // child and leaf indices (each node has exactly one parent), depth, parameters outside
   // the window, posteriors that are not normalised histograms.
   void Validate() const;
+  // Whether any split tests positions (kPositionTest): then inference needs each grid's
+  // position reference.
+  bool UsesPosition() const;
   int MaxDepth() const;  // of the deepest leaf; the root alone is depth 0
   int64_t NumNodes() const;
   int64_t NumLeaves() const;
@@ -103,6 +127,9 @@ struct TrainConfig {
   // levels otherwise cost every sample x every candidate, which makes 10^7 samples impractical.
   int64_t level_split_samples = 2000000;
   int window_vox = 70;          // paper's 70 cm maximal offset at 1 cm voxels
+  // The share of each node's candidates that are position tests (kPositionTest) instead of
+  // occupancy codes; 0 = the paper's feature alone. Needs every frame's position reference.
+  double position_share = 0.0;
   TestFamily test_family = TestFamily::kSubset;
   double subsample_fraction = 0.15;  // of each frame's training voxels, per tree (paper: 15%)
   double min_gain_nats = 1e-6;  // a node whose best split gains less becomes a leaf

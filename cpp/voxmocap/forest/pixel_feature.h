@@ -118,6 +118,7 @@ class PixelFeatureKind {
 
   // bins[k] = number of the candidate's thresholds <= f(sample ids[k]).
   void Evaluate(const Candidate& c, const uint32_t* ids, size_t n, uint8_t* bins) const;
+  static uint8_t TestOf(const Candidate&, TestFamily family) { return static_cast<uint8_t>(family); }
 
   // The split node's parameters: the offsets and the chosen threshold (bin < tau goes left).
   void WriteParams(const Candidate& c, int tau, float* params) const {

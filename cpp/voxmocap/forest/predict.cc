@@ -6,6 +6,7 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <type_traits>
 
 #ifdef __SSE2__
 #include <emmintrin.h>
@@ -32,12 +33,15 @@ struct TypeTag {
   using type = T;
 };
 
-// A split compiled for one grid layout: half a cache line.
+// A split compiled for one grid layout: half a cache line. A position test has
+// off[4] == kPositionMark (no probe offset is: |offset| < the frame's volume < 2^31) and
+// off[0..2] = (axis, lo, shift).
 struct alignas(32) CompiledSplit {
   int32_t off[kVoxelFeatureTests];  // each probe's offset in the layout (Grid::Offset)
   uint32_t left_bins;
   int32_t child[2];  // split index, or ~leaf row
 };
+constexpr int32_t kPositionMark = INT32_MIN;
 static_assert(sizeof(CompiledSplit) == 32, "a compiled split is meant to be 32 bytes");
 
 // Per calling thread, reused between calls (Predict may run concurrently from several
@@ -189,10 +193,12 @@ inline void PrefetchRow(const LeafTable& table, int32_t row) {
 // table's columns) and, if asked, labels (the argmax; only for a table of every class).
 // kPrefetch: ask for each lane's next node and the leaf rows ahead of use, which pays
 // for a forest far larger than the caches and costs a few % for a small one.
-template <class Grid, bool kPrefetch>
+// kPosition: the forest has position tests (a branch a node, which a forest without them
+// does not pay); reference is the grid's position reference.
+template <class Grid, bool kPrefetch, bool kPosition>
 void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits, const int32_t* roots, int T,
               const LeafTable& table, const int32_t* indices, int64_t lo, int64_t hi, float* posteriors,
-              uint8_t* labels) {
+              uint8_t* labels, const Eigen::Vector3i& reference) {
   // Blocks of voxels go through one tree after the other, so that a tree's top levels stay
   // in cache, and voxels that are neighbours in the grid follow similar paths together.
   constexpr int64_t kBlock = 1024;
@@ -211,10 +217,14 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
         const int lanes = static_cast<int>(std::min<int64_t>(kLanes, b1 - i0));
         int64_t base[kLanes];
         int32_t s[kLanes];
+        int32_t rel[kLanes][3];  // voxels from the position reference
         for (int g = 0; g < kLanes; ++g) {
           const int32_t* v = indices + 3 * (i0 + (g < lanes ? g : 0));
           base[g] = grid.Base(frame, v[0], v[1], v[2]);
           s[g] = g < lanes ? root : -1;  // spare lanes sit on a leaf
+          if (kPosition) {
+            for (int k = 0; k < 3; ++k) rel[g][k] = v[k] - reference[k];
+          }
         }
         // One level a round for every lane: each descent is a chain of dependent loads
         // (node, probes, next node), so interleaving independent chains hides their
@@ -227,9 +237,13 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
             const int32_t cur = s[g];
             const CompiledSplit& nd = splits[cur < 0 ? 0 : cur];
             const int64_t p = base[g];
-            const int code = grid.Probe(p, nd.off[0]) | grid.Probe(p, nd.off[1]) << 1 |
-                             grid.Probe(p, nd.off[2]) << 2 | grid.Probe(p, nd.off[3]) << 3 |
-                             grid.Probe(p, nd.off[4]) << 4;
+            int code;
+            if (kPosition && nd.off[4] == kPositionMark) {
+              code = PositionBin(rel[g][nd.off[0]], nd.off[1], nd.off[2]);
+            } else {
+              code = grid.Probe(p, nd.off[0]) | grid.Probe(p, nd.off[1]) << 1 | grid.Probe(p, nd.off[2]) << 2 |
+                     grid.Probe(p, nd.off[3]) << 3 | grid.Probe(p, nd.off[4]) << 4;
+            }
             const int32_t next = nd.child[((nd.left_bins >> code) & 1u) ^ 1u];
             s[g] = cur < 0 ? cur : next;
             if (kPrefetch) __builtin_prefetch(&splits[next < 0 ? 0 : next]);  // wanted a round later
@@ -293,10 +307,16 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
       const Node& nd = tree.nodes[node];
       Split s{};
       s.left_bins = nd.left_bins;
-      for (int k = 0; k < kVoxelParamsPerNode; ++k) {
-        const int d = static_cast<int>(tree.params[static_cast<size_t>(node) * kVoxelParamsPerNode + k]);
-        s.d[k] = static_cast<int8_t>(d);  // |d| <= kMaxWindowVox / 2 = 127, checked by Validate
-        pad_ = std::max(pad_, std::abs(d));
+      const float* params = &tree.params[static_cast<size_t>(node) * kVoxelParamsPerNode];
+      if (nd.test == kPositionTest) {
+        s.position = uses_position_ = true;
+        for (int k = 0; k < 3; ++k) s.pos[k] = static_cast<int16_t>(params[k]);  // ranges checked by Validate
+      } else {
+        for (int k = 0; k < kVoxelParamsPerNode; ++k) {
+          const int d = static_cast<int>(params[k]);
+          s.d[k] = static_cast<int8_t>(d);  // |d| <= kMaxWindowVox / 2 = 127, checked by Validate
+          pad_ = std::max(pad_, std::abs(d));
+        }
       }
       s.child[0] = ref(nd.left);
       s.child[1] = ref(nd.left + 1);
@@ -306,7 +326,7 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
     leaf_base += static_cast<int32_t>(tree.NumLeaves(num_classes_));
   }
   // Lanes on a leaf read split 0: there is always one.
-  if (splits_.empty()) splits_.push_back(Split{{}, ~0u, {-1, -1}});
+  if (splits_.empty()) splits_.push_back(Split{{}, false, {}, ~0u, {-1, -1}});
 }
 
 namespace {
@@ -319,7 +339,7 @@ constexpr int64_t kPrefetchAboveBytes = int64_t{4} << 20;
 template <class Grid>
 void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSplit>& splits,
               const std::vector<int32_t>& roots, const LeafTable& table, const int32_t* indices, int64_t n,
-              float* posteriors, uint8_t* labels, int threads) {
+              float* posteriors, uint8_t* labels, int threads, bool position, const Eigen::Vector3i& reference) {
   const int T = static_cast<int>(roots.size());
   const int64_t leaf_rows = table.num_rows * table.stride * static_cast<int64_t>(sizeof(float));
   const bool prefetch = static_cast<int64_t>(splits.size() * sizeof(CompiledSplit)) + leaf_rows > kPrefetchAboveBytes;
@@ -329,10 +349,16 @@ void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSp
   {
     const int k = omp_get_thread_num(), m = omp_get_num_threads();
     const int64_t lo = n * k / m, hi = n * (k + 1) / m;
+    auto run = [&](auto prefetch_tag, auto position_tag) {
+      RunRange<Grid, decltype(prefetch_tag)::value, decltype(position_tag)::value>(
+          grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels, reference);
+    };
+    using Yes = std::true_type;
+    using No = std::false_type;
     if (prefetch) {
-      RunRange<Grid, true>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels);
+      position ? run(Yes{}, Yes{}) : run(Yes{}, No{});
     } else {
-      RunRange<Grid, false>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels);
+      position ? run(No{}, Yes{}) : run(No{}, No{});
     }
   }
 }
@@ -356,6 +382,7 @@ void VoxelForestPredictor::Predict(const OccupancyView& grid, const int32_t* ind
 void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices, int64_t n, const LeafTable& table,
                                float* posteriors, uint8_t* labels, const PredictOptions& options) const {
   CheckPredictInputs(grid, indices, n);
+  CheckPositionReference(uses_position_, grid);
   VOXMOCAP_CHECK(options.num_threads >= 0, "predict: num_threads must be >= 0");
   if (n == 0) return;
   VOXMOCAP_CHECK(posteriors != nullptr || labels != nullptr, "predict: no output buffers");
@@ -375,7 +402,11 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
     for (size_t i = 0; i < splits_.size(); ++i) {
       const Split& s = splits_[i];
       CompiledSplit& c = scratch.splits[i];
-      for (int k = 0; k < kVoxelFeatureTests; ++k) c.off[k] = offset(frame, s.d[3 * k], s.d[3 * k + 1], s.d[3 * k + 2]);
+      if (s.position) {
+        c.off[0] = s.pos[0], c.off[1] = s.pos[1], c.off[2] = s.pos[2], c.off[3] = 0, c.off[4] = kPositionMark;
+      } else {
+        for (int k = 0; k < kVoxelFeatureTests; ++k) c.off[k] = offset(frame, s.d[3 * k], s.d[3 * k + 1], s.d[3 * k + 2]);
+      }
       c.left_bins = s.left_bins;
       c.child[0] = s.child[0];
       c.child[1] = s.child[1];
@@ -386,7 +417,8 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
     using Grid = typename decltype(tag)::type;
     compile(Grid::Offset);
     Grid::Fill(grid, frame, scratch.grid, threads);
-    Dispatch(Grid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads);
+    Dispatch(Grid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads,
+             uses_position_, grid.reference_vox);
   };
   switch (layout) {
     case GridLayout::kBitPacked:
@@ -397,7 +429,8 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
       return;
     case GridLayout::kDirect:
       compile(DirectGrid::Offset);
-      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads);
+      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads,
+               uses_position_, grid.reference_vox);
       return;
   }
 }

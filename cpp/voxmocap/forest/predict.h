@@ -18,7 +18,10 @@
 // 20, ~18 levels a voxel against ~10 for the bench's forest; 47 MB of nodes and leaf rows,
 // beyond the 32 MB L3) costs ~2x the bench's forest a voxel, most of it waiting on deep
 // nodes, so for a forest that large each lane's next node and the leaf rows a few voxels
-// ahead are prefetched (~20% faster there).
+// ahead are prefetched (~20% faster there). An AVX-512 descent (16 voxels a vector, twelve
+// gathers a level: five offsets, the left set, five probes, the child) was written and
+// measured on this Zen 4: 15-25% slower than the scalar loop on the demo model at 1 and 2
+// threads (the gathers are microcoded there), so it is not kept.
 #pragma once
 
 #include <cstdint>
@@ -54,6 +57,7 @@ class VoxelForestPredictor {
   int num_classes() const { return num_classes_; }
   int num_trees() const { return static_cast<int>(roots_.size()); }
   int pad_vox() const { return pad_; }
+  bool uses_position() const { return uses_position_; }
   double voxel_size_m() const { return voxel_size_m_; }  // the grid the model was trained on
 
   // indices: n voxels (ix, iy, iz) inside the grid (std::invalid_argument otherwise);
@@ -75,6 +79,8 @@ class VoxelForestPredictor {
 
   struct Split {
     int8_t d[kVoxelParamsPerNode];  // (dx, dy, dz) x 5
+    bool position;                  // a position test: axis, lo, shift in pos
+    int16_t pos[3];
     uint32_t left_bins;
     int32_t child[2];  // global split index, or ~(global leaf row) for a leaf
   };
@@ -84,6 +90,7 @@ class VoxelForestPredictor {
   std::vector<float> leaf_posteriors_;
   int num_classes_ = 0;
   int pad_ = 0;  // the largest |offset| component over all splits
+  bool uses_position_ = false;
   double voxel_size_m_ = 0.0;
 };
 
@@ -119,5 +126,7 @@ void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, con
 
 // Throws std::invalid_argument for a bad grid or an index outside it.
 void CheckPredictInputs(const OccupancyView& grid, const int32_t* indices, int64_t n);
+// Throws std::invalid_argument when a model with position tests gets a grid without a reference.
+void CheckPositionReference(bool uses_position, const OccupancyView& grid);
 
 }  // namespace voxmocap::forest

@@ -35,6 +35,9 @@ class SplitMix64 {
     return static_cast<uint64_t>(m >> 64);
   }
 
+  // Uniform in [0, 1), 53 bits.
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+
   // Uniform integer in [lo, hi].
   int64_t Between(int64_t lo, int64_t hi) { return lo + static_cast<int64_t>(Below(static_cast<uint64_t>(hi - lo) + 1)); }
 

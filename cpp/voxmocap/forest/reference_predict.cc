@@ -18,11 +18,17 @@ void CheckPredictInputs(const OccupancyView& grid, const int32_t* indices, int64
   }
 }
 
+void CheckPositionReference(bool uses_position, const OccupancyView& grid) {
+  VOXMOCAP_CHECK(!uses_position || grid.has_reference,
+                 "predict: this model tests positions in the person's frame; give the grid's position reference");
+}
+
 void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, const int32_t* indices, int64_t n,
                             float* posteriors, uint8_t* labels) {
   forest.Validate();
   VOXMOCAP_CHECK(forest.feature_kind == FeatureKind::kVoxelOccupancy5, "predict: not a voxel-feature forest");
   CheckPredictInputs(grid, indices, n);
+  CheckPositionReference(forest.UsesPosition(), grid);
   const int C = forest.num_classes;
   const int P = forest.params_per_node;
   std::vector<float> sum(C);
@@ -33,7 +39,7 @@ void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, con
       int32_t node = 0;
       while (tree.nodes[node].leaf < 0) {
         const Node& split = tree.nodes[node];
-        const int code = VoxelCode(grid, x, y, z, &tree.params[static_cast<size_t>(node) * P]);
+        const int code = VoxelBin(grid, x, y, z, split.test, &tree.params[static_cast<size_t>(node) * P]);
         node = ((split.left_bins >> code) & 1u) ? split.left : split.left + 1;
       }
       const float* row = &tree.leaf_posteriors[static_cast<size_t>(tree.nodes[node].leaf) * C];

@@ -57,12 +57,12 @@ void TrainTrees(Kind& kind, const TrainConfig& config, const ProgressFn& progres
 Forest TrainVoxelForest(const std::vector<VoxelTrainingFrame>& frames, const TrainConfig& config,
                         const ProgressFn& progress) {
   config.Validate();
-  ValidateTrainingFrames(frames, config.num_classes);
+  ValidateTrainingFrames(frames, config.num_classes, config.position_share > 0);
   Forest forest;
   forest.window_vox = config.window_vox;
   forest.voxel_size_m = config.voxel_size_m;
   forest.training_config_json = config.ToJson();
-  VoxelFeatureKind kind(frames, config.window_vox);
+  VoxelFeatureKind kind(frames, config.window_vox, config.position_share, config.voxel_size_m);
   TrainTrees(kind, config, progress, &forest);
   return forest;
 }

@@ -14,6 +14,7 @@
 //   size_t NumSamples() const; const uint8_t* Labels() const;
 //   Candidate Draw(SplitMix64&) const;     // a fresh random candidate
 //   void Evaluate(const Candidate&, const uint32_t* ids, size_t n, uint8_t* bins) const;
+//   static uint8_t TestOf(const Candidate&, TestFamily);  // the Node::test a split records
 //   categorical:  void WriteParams(const Candidate&, float* params) const;
 //   ordered:      void WriteParams(const Candidate&, int tau, float* params) const;
 //                                          // (stores the threshold that "bin < tau" stands for)
@@ -149,7 +150,7 @@ class TreeTrainer {
           const int32_t left = static_cast<int32_t>(tree.nodes.size());
           node.left = left;
           node.left_bins = o.left_bins;
-          node.test = static_cast<uint8_t>(o.family);
+          node.test = o.test;
           std::copy(o.params.begin(), o.params.end(), tree.params.begin() + static_cast<size_t>(it.node) * Kind::kParamsPerNode);
           tree.nodes.emplace_back();
           tree.nodes.emplace_back();
@@ -177,7 +178,7 @@ class TreeTrainer {
     bool split = false;
     uint32_t mid = 0;  // ids_[begin, mid) go left
     uint32_t left_bins = 0;
-    TestFamily family = TestFamily::kThreshold;
+    uint8_t test = 0;  // Node::test
     std::vector<float> params;
     std::vector<float> posterior;  // leaf: normalised histogram
   };
@@ -297,7 +298,7 @@ class TreeTrainer {
     Outcome o;
     o.split = true;
     o.mid = it.begin + n_left;
-    o.family = choice.family;
+    o.test = Kind::TestOf(candidates[best], choice.family);
     o.left_bins = choice.left_bins;
     o.params.resize(Kind::kParamsPerNode);
     if constexpr (Kind::kCategorical) {

@@ -1,5 +1,6 @@
 #include "voxmocap/forest/voxel_feature.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -15,13 +16,18 @@ void OccupancyView::Validate(const char* what) const {
                  what << ": grid " << size_vox.transpose() << " is larger than " << kMaxVoxels << " voxels");
 }
 
-void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes) {
+void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes, bool needs_reference) {
   VOXMOCAP_CHECK(!frames.empty(), "train: no training frames");
   VOXMOCAP_CHECK(frames.size() < std::numeric_limits<uint32_t>::max(), "train: too many frames");
   for (size_t f = 0; f < frames.size(); ++f) {
     const VoxelTrainingFrame& fr = frames[f];
     const std::string what = "frames[" + std::to_string(f) + "]";
     fr.occupancy.Validate(what.c_str());
+    VOXMOCAP_CHECK(!needs_reference || fr.occupancy.has_reference,
+                   what << ": position tests need the grid's position reference (PositionReference)");
+    VOXMOCAP_CHECK((fr.occupancy.reference_vox.array().abs() <= kMaxPositionOrigin).all(),
+                   what << ": position reference " << fr.occupancy.reference_vox.transpose() << " is beyond +-"
+                        << kMaxPositionOrigin << " voxels");
     VOXMOCAP_CHECK(fr.num_voxels >= 1 && fr.indices != nullptr && fr.labels != nullptr,
                    what << ": no training voxels");
     const Eigen::Vector3i& n = fr.occupancy.size_vox;
@@ -49,10 +55,31 @@ OccupancyBits::OccupancyBits(const OccupancyView& grid)
   }
 }
 
-VoxelFeatureKind::VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox)
-    : frames_(frames), half_window_(window_vox / 2) {
+VoxelFeatureKind::VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox,
+                                   double position_share, double voxel_size_m)
+    : frames_(frames), half_window_(window_vox / 2), position_share_(position_share), voxels_per_m_(1.0 / voxel_size_m) {
   bits_.reserve(frames.size());
-  for (const auto& f : frames) bits_.emplace_back(f.occupancy);
+  references_.reserve(frames.size());
+  for (const auto& f : frames) {
+    bits_.emplace_back(f.occupancy);
+    references_.push_back(f.occupancy.reference_vox);
+  }
+}
+
+VoxelFeatureKind::Candidate VoxelFeatureKind::DrawPosition(SplitMix64& rng) const {
+  // 32 bins of 1, 2, 4 or 8 voxels (32 cm to 2.56 m at 1 cm), centred anywhere a body is:
+  // within half a metre of the pivot across and along, between the floor and 2 m up.
+  Candidate c;
+  c.d.fill(0);
+  c.axis = static_cast<int8_t>(rng.Below(3));
+  const int shift = static_cast<int>(rng.Below(4));
+  const double lo_m = c.axis == 2 ? 0.0 : -0.5, hi_m = c.axis == 2 ? 2.0 : 0.5;
+  const int centre = static_cast<int>(rng.Between(static_cast<int64_t>(std::lround(lo_m * voxels_per_m_)),
+                                                  static_cast<int64_t>(std::lround(hi_m * voxels_per_m_))));
+  const int lo = centre - (kPositionNumBins << shift) / 2;
+  c.d[0] = static_cast<int16_t>(std::clamp(lo, -kMaxPositionOrigin, kMaxPositionOrigin));
+  c.d[1] = static_cast<int16_t>(shift);
+  return c;
 }
 
 void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {

@@ -10,6 +10,7 @@
 // and cheap, and the fast inference layout pads each side by the largest component.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -26,6 +27,10 @@ namespace voxmocap::forest {
 struct OccupancyView {
   const uint8_t* data = nullptr;
   Eigen::Vector3i size_vox = Eigen::Vector3i::Zero();
+  // The grid index that position tests measure from (PositionReference in canonical_pose.h).
+  // Only a model with position tests reads it, and it refuses a view without one.
+  bool has_reference = false;
+  Eigen::Vector3i reference_vox = Eigen::Vector3i::Zero();
 
   bool Occupied(int x, int y, int z) const {
     // One unsigned compare per axis also rejects negative coordinates. Branch-free: whether
@@ -54,9 +59,20 @@ inline int VoxelCode(const OccupancyView& grid, int x, int y, int z, const Offse
   return code;
 }
 
+// A split node's bin for voxel (x, y, z): the occupancy code, or for a position test
+// (test == kPositionTest, params (axis, lo, shift)) the position bin. The definition that
+// training and the reference inference share.
+inline int VoxelBin(const OccupancyView& grid, int x, int y, int z, uint8_t test, const float* params) {
+  if (test != kPositionTest) return VoxelCode(grid, x, y, z, params);
+  const int axis = static_cast<int>(params[0]);
+  const int v[3] = {x, y, z};
+  return PositionBin(v[axis] - grid.reference_vox[axis], static_cast<int>(params[1]), static_cast<int>(params[2]));
+}
+
 // One training frame from the caller: its occupancy grid and the voxels to learn from
 // (indices (N, 3) int32 into the grid, each occupied) with their part labels (N uint8).
-// Views: nothing is copied.
+// Views: nothing is copied. Position tests (TrainConfig::position_share > 0) need the
+// occupancy's reference.
 struct VoxelTrainingFrame {
   OccupancyView occupancy;
   const int32_t* indices = nullptr;
@@ -66,7 +82,9 @@ struct VoxelTrainingFrame {
 
 // Throws std::invalid_argument naming the frame and voxel: empty list, bad grid, an index
 // outside the grid or on an empty voxel, a label >= num_classes.
-void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes);
+// With needs_reference, a frame without a position reference is refused too.
+void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int num_classes,
+                            bool needs_reference = false);
 
 // An occupancy grid packed to one bit per voxel, z fastest in 64-bit words. Training probes
 // hundreds of grids at random: packed, they are 8x smaller and far more of them stay in
@@ -100,11 +118,16 @@ class VoxelFeatureKind {
   static constexpr int kParamsPerNode = kVoxelParamsPerNode;
   static constexpr bool kCategorical = true;  // subset tests apply to the code
 
+  // An occupancy code (axis < 0: the five offsets d) or a position test (axis 0..2, d[0] = lo,
+  // d[1] = shift).
   struct Candidate {
     std::array<int16_t, kVoxelParamsPerNode> d;
+    int8_t axis = -1;
   };
 
-  VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox);
+  // position_share: the chance that a candidate is a position test.
+  VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox, double position_share = 0.0,
+                   double voxel_size_m = 0.01);
 
   // Draws round(fraction * N_f) voxels of each frame f (at least one), in frame order.
   void BuildSamples(double fraction, uint64_t seed);
@@ -113,12 +136,27 @@ class VoxelFeatureKind {
 
   Candidate Draw(SplitMix64& rng) const {
     Candidate c;
+    // Without position tests no extra draw, so that such models keep their bytes.
+    if (position_share_ > 0 && rng.Uniform() < position_share_) return DrawPosition(rng);
     for (auto& v : c.d) v = static_cast<int16_t>(rng.Between(-half_window_, half_window_));
     return c;
   }
 
-  // bins[k] = code of sample ids[k].
+  // The Node::test that a split on this candidate records, given the family that chose it.
+  static uint8_t TestOf(const Candidate& c, TestFamily family) {
+    return c.axis >= 0 ? kPositionTest : static_cast<uint8_t>(family);
+  }
+
+  // bins[k] = code (or position bin) of sample ids[k].
   void Evaluate(const Candidate& c, const uint32_t* ids, size_t n, uint8_t* bins) const {
+    if (c.axis >= 0) {
+      for (size_t k = 0; k < n; ++k) {
+        const Sample& s = samples_[ids[k]];
+        const int v[3] = {s.x, s.y, s.z};
+        bins[k] = static_cast<uint8_t>(PositionBin(v[c.axis] - references_[s.frame][c.axis], c.d[0], c.d[1]));
+      }
+      return;
+    }
     for (size_t k = 0; k < n; ++k) {
       const Sample& s = samples_[ids[k]];
       const OccupancyBits& grid = bits_[s.frame];
@@ -132,17 +170,29 @@ class VoxelFeatureKind {
 
   // The split node's parameters: the offsets (the test lives in Node::left_bins).
   void WriteParams(const Candidate& c, float* params) const {
+    if (c.axis >= 0) {
+      std::fill(params, params + kParamsPerNode, 0.0f);
+      params[0] = static_cast<float>(c.axis);
+      params[1] = static_cast<float>(c.d[0]);
+      params[2] = static_cast<float>(c.d[1]);
+      return;
+    }
     for (int k = 0; k < kParamsPerNode; ++k) params[k] = static_cast<float>(c.d[k]);
   }
 
  private:
+  Candidate DrawPosition(SplitMix64& rng) const;
+
   struct Sample {
     uint32_t frame;
     int32_t x, y, z;
   };
   const std::vector<VoxelTrainingFrame>& frames_;
   std::vector<OccupancyBits> bits_;  // frames_' grids, packed
+  std::vector<Eigen::Vector3i> references_;  // per frame
   int half_window_;
+  double position_share_;
+  double voxels_per_m_;
   std::vector<Sample> samples_;
   std::vector<uint8_t> labels_;
 };

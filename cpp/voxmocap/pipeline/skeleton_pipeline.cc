@@ -27,6 +27,16 @@ const forest::VoxelForestPredictor& CheckedForest(const std::shared_ptr<const fo
 }
 
 // The parts that feed some joint: all that mean shift reads of the posteriors.
+// The forest's view of a carving, with its position reference when the model tests positions.
+forest::OccupancyView ForestView(const CarveResult& c, bool position) {
+  forest::OccupancyView v{c.occupancy.data(), c.grid.size_vox};
+  if (position) {
+    v.has_reference = true;
+    v.reference_vox = PositionReference(c);
+  }
+  return v;
+}
+
 forest::ClassSubset JointParts(const forest::VoxelForestPredictor& f) {
   std::vector<int> parts;
   for (int p = 0; p < kNumParts; ++p) {
@@ -160,7 +170,7 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
     const int64_t m = static_cast<int64_t>(c.sample.size() / 3);
     if (m > 0) {
       c.posteriors.resize(static_cast<size_t>(m) * kNumParts);
-      const forest::OccupancyView grid{c.turned.occupancy.data(), c.turned.grid.size_vox};
+      const forest::OccupancyView grid = ForestView(c.turned, forest_->uses_position());
       forest_->Predict(grid, c.sample.data(), m, c.posteriors.data(), nullptr, options);
       double sum = 0;
       for (int64_t v = 0; v < m; ++v) {
@@ -209,7 +219,7 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   }
 
   Clock::time_point t = Clock::now();
-  const forest::OccupancyView grid{carved.occupancy.data(), carved.grid.size_vox};
+  const forest::OccupancyView grid = ForestView(carved, forest_->uses_position());
   const int64_t n = carved.NumOccupied();
   const forest::PredictOptions options{config_.num_threads, forest::GridLayout::kPaddedBytes};
   std::vector<float> posteriors;

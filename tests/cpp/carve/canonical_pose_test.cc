@@ -56,5 +56,28 @@ TEST(CanonicalPose, EmptyPersonStaysEmpty) {
   EXPECT_EQ(TurnToHeading(empty, EstimateHeading(empty)).NumOccupied(), 0);
 }
 
+// The forest's position reference: the pivot a body was turned about (its centroid
+// across) and the floor, whichever way the body faces and wherever its grid starts.
+TEST(CanonicalPose, PositionReferenceIsThePivotAcrossAndTheFloorUp) {
+  for (double yaw : {0.0, 1.2, 2.5}) {
+    CarveResult body = Body(yaw);
+    const Heading h = EstimateHeading(body);
+    const CarveResult turned = TurnToHeading(body, h);
+    const Eigen::Vector3i ref = PositionReference(turned);
+    // The pivot's voxel in the turned grid (a turn about the pivot leaves it in place).
+    const Eigen::Vector2d pivot_vox = (h.pivot_m - turned.grid.origin_m.head<2>()) / turned.grid.voxel_size_m;
+    EXPECT_NEAR(ref.x(), pivot_vox.x() - 0.5, 1.0) << yaw;
+    EXPECT_NEAR(ref.y(), pivot_vox.y() - 0.5, 1.0) << yaw;
+    EXPECT_EQ(ref.z(), 0) << yaw;  // the grid starts on the floor
+    // A grid that starts 12 voxels above the floor puts the floor at -12.
+    body.grid.origin_m.z() = 0.12;
+    EXPECT_EQ(PositionReference(body).z(), -12);
+  }
+  CarveResult empty;
+  empty.grid = GridSpec{{0, 0, -0.05}, {4, 4, 4}, 0.01};
+  empty.occupancy.assign(64, 0);
+  EXPECT_EQ(PositionReference(empty), Eigen::Vector3i(0, 0, 5));
+}
+
 }  // namespace
 }  // namespace voxmocap
