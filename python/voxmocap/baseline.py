@@ -39,6 +39,7 @@ from voxmocap import _core
 from voxmocap.dataset import Dataset, Sequence
 from voxmocap.evaluation import (ORIENTATIONS, Summary, angle_to_sensor_deg, joint_errors, mean_average_precision,
                                  orientation_to_sensor)
+from voxmocap.joint_offsets import mean_shift_from_dict, mean_shift_to_dict
 from voxmocap.progress import Progress
 from voxmocap.skeleton import JOINT_NAMES, NUM_JOINTS, NUM_PARTS
 
@@ -109,20 +110,6 @@ def mean_shift_config() -> "_core.MeanShiftConfig":
     return c
 
 
-_MS_FIELDS = ("start_radius_m", "target_radius_m", "shrink", "min_density_ratio", "max_iterations",
-              "tolerance_m", "min_weight", "min_support")
-
-
-def _ms_to_dict(c) -> dict:
-    return {k: getattr(c, k) for k in _MS_FIELDS}
-
-
-def _ms_from_dict(d: dict):
-    c = _core.MeanShiftConfig()
-    for k, v in d.items():
-        if k in _MS_FIELDS:
-            setattr(c, k, v)
-    return c
 
 
 # --- segmentation and images -------------------------------------------------------------
@@ -287,7 +274,7 @@ class PixelModel:
         p = dict(self.provenance)
         p["kind"] = MODEL_KIND
         p["joint_offsets_m"] = {j: round(float(v), 6) for j, v in zip(JOINT_NAMES, self.joint_offsets_m)}
-        p["mean_shift"] = _ms_to_dict(self.mean_shift)
+        p["mean_shift"] = mean_shift_to_dict(self.mean_shift)
         return json.dumps(p, sort_keys=True)
 
     def to_bytes(self) -> bytes:
@@ -304,7 +291,7 @@ class PixelModel:
         if forest.feature_kind != "depth_pixel":
             raise ValueError(f"not a pixel-baseline model (feature kind {forest.feature_kind})")
         offsets = p.pop("joint_offsets_m", {})
-        ms = _ms_from_dict(p.pop("mean_shift", {})) if "mean_shift" in p else None
+        ms = mean_shift_from_dict(p.pop("mean_shift", {})) if "mean_shift" in p else None
         p.pop("kind", None)
         return cls(forest, np.array([float(offsets.get(j, 0.0)) for j in JOINT_NAMES]), ms, p)
 

@@ -13,7 +13,7 @@ import numpy as np
 from voxmocap import _core
 from voxmocap.forest import ForestModel
 from voxmocap.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
-from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, offset_arrays
+from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, mean_shift_of_model, offset_arrays
 from voxmocap.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
 
 
@@ -49,7 +49,9 @@ class SkeletonTracker:
         self.backgrounds = backgrounds
         self.model = model
         self.reconstruction = reconstruction or ReconstructionConfig(voxel_size_m=model.config.voxel_size_m)
-        self.mean_shift = mean_shift or _core.MeanShiftConfig()
+        # The model's own settings unless the caller overrides them: its joint corrections
+        # were fitted with them.
+        self.mean_shift = mean_shift or mean_shift_of_model(model)
         self.keep_voxels = keep_voxels
         self.canonical_heading = bool(model.provenance.get("canonical_heading", False))
         # Models from before the forest rule were trained, and so must be captured, with the feet cue.

@@ -26,7 +26,45 @@ from voxmocap import _core
 from voxmocap.skeleton import JOINT_NAMES
 
 PROVENANCE_KEY = "joint_offsets"
+MEAN_SHIFT_KEY = "mean_shift"  # the mean-shift settings the offsets were fitted with
 INLIER_M = 0.15
+# The fused method's final mean-shift window. The engine's default (6 cm) finds the densest
+# spot of a part's cloud, which on a noisy forest is often a stray clump; a 15 cm window
+# averages the part. Chosen on a validation set (30 unseen sequences of the training motions,
+# session 4: mAP@10cm 0.622 at 6 cm, 0.640 at 10, 0.651 at 15) and confirmed on the demo's
+# held-out set (0.845 -> 0.870, with offsets refitted at each radius).
+FUSED_TARGET_RADIUS_M = 0.15
+
+_MS_FIELDS = ("start_radius_m", "target_radius_m", "shrink", "min_density_ratio", "max_iterations",
+              "tolerance_m", "min_weight", "min_support")
+
+
+def mean_shift_to_dict(c: "_core.MeanShiftConfig") -> dict:
+    return {k: getattr(c, k) for k in _MS_FIELDS}
+
+
+def mean_shift_from_dict(d: dict) -> "_core.MeanShiftConfig":
+    """A config from a dict of its fields (others ignored); ValueError for a bad value."""
+    c = _core.MeanShiftConfig()
+    for k, v in d.items():
+        if k in _MS_FIELDS:
+            setattr(c, k, v)
+    c.validate()
+    return c
+
+
+def fused_mean_shift() -> "_core.MeanShiftConfig":
+    """The mean shift that training fits the offsets with, and capture then uses."""
+    c = _core.MeanShiftConfig()
+    c.target_radius_m = FUSED_TARGET_RADIUS_M
+    return c
+
+
+def mean_shift_of_model(model) -> "_core.MeanShiftConfig":
+    """The mean shift a model's offsets were fitted with (its provenance), or the engine's
+    default for models from before it was recorded (they were fitted with that)."""
+    d = model.provenance.get(MEAN_SHIFT_KEY)
+    return mean_shift_from_dict(d) if d is not None else _core.MeanShiftConfig()
 # The joint each end or middle joint is pulled towards (the engine's table, kJointParent).
 PARENT_INDEX = np.array(_core.JOINT_PARENTS)
 

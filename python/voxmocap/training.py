@@ -16,7 +16,8 @@ from voxmocap.dataset import Dataset, Sequence
 from voxmocap.forest import ForestConfig, ForestModel, train_forest
 from voxmocap.progress import Progress
 from voxmocap.heading import FOREST_SIGN, HEADING_SIGN_KEY, turn_with_truth
-from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets, modes_of_frames
+from voxmocap.joint_offsets import (MEAN_SHIFT_KEY, PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets, fused_mean_shift,
+                                    mean_shift_to_dict, modes_of_frames)
 from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct, to_turned
 from voxmocap.skeleton import MIRRORED_PART
 
@@ -135,9 +136,12 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
     model = train_forest(usable, config, progress=report, provenance=provenance)
     bar.close()
     if canonical_heading:
-        # The mode-to-joint corrections, on the training frames (joint_offsets.py).
-        modes, truths = modes_of_frames(model, frames)
+        # The mode-to-joint corrections, on the training frames (joint_offsets.py), with the
+        # mean shift that capture will then use (the model carries both).
+        mean_shift = fused_mean_shift()
+        modes, truths = modes_of_frames(model, frames, mean_shift)
         provenance[OFFSETS_KEY] = fit_joint_offsets(modes, truths)
+        provenance[MEAN_SHIFT_KEY] = mean_shift_to_dict(mean_shift)
         model._core.provenance_json = json.dumps(provenance, sort_keys=True)
     return model
 

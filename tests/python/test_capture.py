@@ -10,12 +10,16 @@ from voxmocap.capture import SkeletonTracker
 from voxmocap.forest import ForestConfig, train_forest
 
 
-def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: str | None = None):
+def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: str | None = None,
+           position_share: float = 0.0, extra: dict | None = None):
     # Any model of the body-part table will do: the answer is compared, not judged.
     frames = [_core.forest_body_scene(40 + i) for i in range(2)]
+    if position_share > 0:
+        frames = [f + ((35, 45, 0),) for f in frames]  # any reference: the scenes stand in for people
     config = ForestConfig(num_trees=2, max_depth=12, num_candidates=30, window_vox=30, subsample_fraction=0.3,
-                          num_classes=int(_core.NUM_PARTS), voxel_size_m=voxel_size_m, seed=5)
-    provenance = {"canonical_heading": canonical_heading}
+                          num_classes=int(_core.NUM_PARTS), voxel_size_m=voxel_size_m, seed=5,
+                          position_share=position_share)
+    provenance = {"canonical_heading": canonical_heading, **(extra or {})}
     if heading_sign is not None:
         provenance["heading_sign"] = heading_sign
         provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
@@ -62,6 +66,22 @@ def test_one_call_equals_the_stages_composed_in_python(rig3, two_people_frame_se
     assert set(t) == {"segment", "carve", "turn", "classify", "joints", "total"}
     assert t["total"] >= t["segment"] + t["carve"] + t["classify"] + t["joints"] > 0
     assert (t["turn"] > 0) == bool(canonical)
+
+
+def test_position_tests_and_the_models_mean_shift_in_both_paths(rig3, two_people_frame_set):
+    """A model with position tests gets each turned person's reference in the one call (C++)
+    as in the composed stages (Python), and the tracker runs the mean shift the model's
+    corrections were fitted with."""
+    fs = two_people_frame_set
+    ms = {"target_radius_m": 0.15}
+    model = _model(True, heading_sign="forest", position_share=0.3, extra={"mean_shift": ms})
+    assert model.uses_position
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], model)
+    assert tracker.mean_shift.target_radius_m == 0.15
+    _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
+    bad = _model(True, heading_sign="forest", extra={"mean_shift": {"target_radius_m": -1.0}})
+    with pytest.raises(ValueError, match="target_radius_m"):
+        SkeletonTracker(rig3, fs["backgrounds"], bad)
 
 
 def test_an_unknown_heading_rule_is_refused(rig3, two_people_frame_set):
