@@ -160,8 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--subsample", type=float, dest="subsample_fraction",
                        help="share of each frame's voxels a tree trains on (paper: 0.15)")
     train.add_argument("--min-samples-leaf", type=int, dest="min_samples_leaf")
-    train.add_argument("--position-share", type=float, dest="position_share",
-                       help="share of candidates that test the voxel's place in the person's frame (0 = none)")
+    train.add_argument("--position-share", type=float, dest="position_share", default=0.1,
+                       help="share of candidates that test the voxel's place in the person's frame "
+                            "(default 0.1; 0 = the paper's occupancy feature alone)")
     train.add_argument("--mirror", action="store_true",
                        help="also train on every frame reflected left to right (twice the poses)")
     train.add_argument("--seed", type=int)

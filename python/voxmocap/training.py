@@ -124,7 +124,7 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
     usable = [u for u in usable if len(u[2]) > 0]
     if mirror:
         usable += [mirrored(*u) for u in usable]
-    bar = Progress(config.num_trees * config.max_depth, "train", enabled=progress)
+    bar = Progress(config.num_trees * (config.max_depth + 1), "train", enabled=progress)  # levels 0..max_depth
 
     def report(p):
         bar.update(0 if getattr(p, "message", "") == "" else 1, getattr(p, "message", "")[:60])

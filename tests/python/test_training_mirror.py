@@ -44,3 +44,13 @@ def test_a_mirrored_frame_reflects_its_position_reference():
     idx = np.argwhere(occ).astype(np.int32)
     out = mirrored(occ, idx, np.ones(1, np.uint8), (2, 3, -4))
     assert out[3] == (6, 3, -4)
+
+
+def test_mirroring_needs_the_canonical_heading():
+    import pytest
+
+    from voxmocap.forest import ForestConfig
+    from voxmocap.training import train_on_frames
+
+    with pytest.raises(ValueError, match="canonical heading"):
+        train_on_frames([object()], ForestConfig(), mirror=True, canonical_heading=False, progress=False)
