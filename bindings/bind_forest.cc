@@ -181,16 +181,21 @@ void BindForest(py::module_& m) {
           } catch (const py::cast_error&) {
             throw py::type_error(name + ": expected a tuple (occupancy, indices, labels[, position_reference])");
           }
-          if (t.size() != 3 && t.size() != 4) {
-            throw py::value_error(name + ": expected (occupancy, indices, labels[, position_reference])");
+          if (t.size() < 3 || t.size() > 5) {
+            throw py::value_error(name + ": expected (occupancy, indices, labels[, position_reference[, mirror_x]])");
           }
           auto occ = RequireArray<uint8_t>(t[0], name + ".occupancy", {-1, -1, -1});
           CheckGridShape(occ, name + ".occupancy");
           auto idx = RequireArray<int32_t>(t[1], name + ".indices", {-1, 3});
           auto lab = RequireArray<uint8_t>(t[2], name + ".labels", {idx.shape(0)});
           forest::OccupancyView view = OccupancyOf(occ);
-          if (t.size() == 4) SetReference(view, t[3], name + ".position_reference");
-          views.push_back({view, idx.data(), lab.data(), idx.shape(0)});
+          if (t.size() >= 4) SetReference(view, t[3], name + ".position_reference");
+          bool mirror_x = false;
+          if (t.size() == 5) {
+            if (!py::isinstance<py::bool_>(t[4])) throw py::type_error(name + ".mirror_x: expected a bool");
+            mirror_x = t[4].cast<bool>();
+          }
+          views.push_back({view, idx.data(), lab.data(), idx.shape(0), mirror_x});
           keep.push_back(occ);
           keep.push_back(idx);
           keep.push_back(lab);
@@ -211,7 +216,9 @@ void BindForest(py::module_& m) {
       },
       "frames"_a, "config"_a, "progress"_a = py::none(),
       "Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8"
-      "[, position_reference (ix, iy, iz)])], read in place (views); position tests need the references. progress(ForestTrainProgress) is called with the GIL held, once per tree level.");
+      "[, position_reference (ix, iy, iz)[, mirror_x]])], read in place (views); position tests need the "
+      "references. mirror_x=True: the frame is the grid and indices reflected along x (labels and reference "
+      "given as the reflection's), without a copy. progress(ForestTrainProgress) is called with the GIL held, once per tree level.");
 
   m.def(
       "voxel_feature_codes",

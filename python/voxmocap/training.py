@@ -108,8 +108,20 @@ def mirrored(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray, pos
     out = (occ, idx, np.asarray(MIRRORED_PART, dtype=np.uint8)[labels])
     if position_reference is None:
         return out
-    rx, ry, rz = position_reference
-    return out + ((nx - 1 - int(rx), int(ry), int(rz)),)
+    return out + (_mirrored_reference(nx, position_reference),)
+
+
+def _mirrored_reference(nx: int, reference):
+    rx, ry, rz = reference
+    return (nx - 1 - int(rx), int(ry), int(rz))
+
+
+def mirrored_view(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray, position_reference):
+    """`mirrored` as the trainer takes it without copying the grid and the indices (the
+    engine reflects them; only the labels are new): (occupancy, indices, labels, reference,
+    True). Trains the same forest, to the byte, as the copies `mirrored` makes."""
+    return (occupancy, indices, np.asarray(MIRRORED_PART, dtype=np.uint8)[labels],
+            _mirrored_reference(occupancy.shape[0], position_reference), True)
 
 
 def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenance: dict | None = None,
@@ -123,7 +135,7 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
     usable = [(f.occupancy, f.indices[f.labels > 0], f.labels[f.labels > 0], f.position_reference) for f in frames]
     usable = [u for u in usable if len(u[2]) > 0]
     if mirror:
-        usable += [mirrored(*u) for u in usable]
+        usable += [mirrored_view(*u) for u in usable]
     bar = Progress(config.num_trees * (config.max_depth + 1), "train", enabled=progress)  # levels 0..max_depth
 
     def report(p):

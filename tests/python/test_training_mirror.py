@@ -54,3 +54,19 @@ def test_mirroring_needs_the_canonical_heading():
 
     with pytest.raises(ValueError, match="canonical heading"):
         train_on_frames([object()], ForestConfig(), mirror=True, canonical_heading=False, progress=False)
+
+
+def test_the_engine_mirrors_without_copies_to_the_same_forest():
+    from voxmocap import _core
+    from voxmocap.forest import ForestConfig, train_forest
+    from voxmocap.training import mirrored_view
+
+    scenes = [_core.forest_body_scene(60 + i) for i in range(2)]
+    frames = [(o, i, l, (30, 40, 0)) for o, i, l in scenes]
+    config = ForestConfig(num_trees=2, max_depth=10, num_candidates=20, window_vox=30, subsample_fraction=0.2,
+                          num_classes=int(_core.NUM_PARTS), position_share=0.2, seed=2)
+    copies = train_forest(frames + [mirrored(*f) for f in frames], config)
+    views = train_forest(frames + [mirrored_view(*f) for f in frames], config)
+    assert views.to_bytes() == copies.to_bytes()
+    # Without the mirrored frames the forest differs: the test sees them.
+    assert train_forest(frames, config).to_bytes() != views.to_bytes()

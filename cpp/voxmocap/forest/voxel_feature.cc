@@ -44,12 +44,14 @@ void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int n
   }
 }
 
-OccupancyBits::OccupancyBits(const OccupancyView& grid)
+OccupancyBits::OccupancyBits(const OccupancyView& grid, bool mirror_x)
     : size_(grid.size_vox), words_per_column_((grid.size_vox.z() + 63) / 64) {
   words_.assign(static_cast<size_t>(size_.x()) * size_.y() * words_per_column_, 0);
   const int64_t columns = static_cast<int64_t>(size_.x()) * size_.y();
   for (int64_t c = 0; c < columns; ++c) {
-    const uint8_t* column = grid.data + c * size_.z();
+    const int64_t x = c / size_.y(), y = c % size_.y();
+    const int64_t source = (mirror_x ? size_.x() - 1 - x : x) * size_.y() + y;
+    const uint8_t* column = grid.data + source * size_.z();
     uint64_t* out = words_.data() + c * words_per_column_;
     for (int z = 0; z < size_.z(); ++z) out[z >> 6] |= static_cast<uint64_t>(column[z] != 0) << (z & 63);
   }
@@ -61,7 +63,7 @@ VoxelFeatureKind::VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames
   bits_.reserve(frames.size());
   references_.reserve(frames.size());
   for (const auto& f : frames) {
-    bits_.emplace_back(f.occupancy);
+    bits_.emplace_back(f.occupancy, f.mirror_x);
     references_.push_back(f.occupancy.reference_vox);
   }
 }
@@ -100,7 +102,8 @@ void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {
     SplitMix64 rng(MixSeed(seed, f));
     SelectionSample(static_cast<uint64_t>(fr.num_voxels), static_cast<uint64_t>(k), rng, [&](uint64_t i) {
       const int32_t* v = fr.indices + 3 * i;
-      samples_.push_back({static_cast<uint32_t>(f), v[0], v[1], v[2]});
+      const int32_t x = fr.mirror_x ? fr.occupancy.size_vox.x() - 1 - v[0] : v[0];
+      samples_.push_back({static_cast<uint32_t>(f), x, v[1], v[2]});
       labels_.push_back(fr.labels[i]);
     });
   }

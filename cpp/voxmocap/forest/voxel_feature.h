@@ -78,6 +78,10 @@ struct VoxelTrainingFrame {
   const int32_t* indices = nullptr;
   const uint8_t* labels = nullptr;
   int64_t num_voxels = 0;
+  // The frame is the reflection x -> nx - 1 - x of occupancy and indices (labels and the
+  // position reference are the reflected frame's already): mirrored training frames share
+  // the grid and indices of their original instead of copying them.
+  bool mirror_x = false;
 };
 
 // Throws std::invalid_argument naming the frame and voxel: empty list, bad grid, an index
@@ -91,7 +95,8 @@ void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int n
 // the caches, which is what training speed is bound by.
 class OccupancyBits {
  public:
-  explicit OccupancyBits(const OccupancyView& grid);
+  // mirror_x: pack the grid reflected along x (x -> nx - 1 - x).
+  explicit OccupancyBits(const OccupancyView& grid, bool mirror_x = false);
 
   bool Occupied(int x, int y, int z) const {
     // Branch-free, as OccupancyView::Occupied: an outside probe reads word 0 and is masked off.

@@ -62,6 +62,11 @@ TEST(ForestFeature, PackedBitsReadAsTheByteGridInsideAndOutside) {
     for (int x = -2; x < n.x() + 2; ++x)
       for (int y = -2; y < n.y() + 2; ++y)
         for (int z = -70; z < n.z() + 70; ++z) ASSERT_EQ(bits.Occupied(x, y, z), g.Occupied(x, y, z)) << x << " " << y << " " << z;
+    // Packed reflected along x, it reads as the byte grid at the reflected x.
+    const OccupancyBits mirrored(g, /*mirror_x=*/true);
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z) ASSERT_EQ(mirrored.Occupied(x, y, z), g.Occupied(n.x() - 1 - x, y, z));
   }
 }
 
