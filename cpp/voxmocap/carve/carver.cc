@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 
 #include "voxmocap/core/check.h"
@@ -16,6 +17,10 @@ void CarveConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(free_space_tolerance_per_m2) && free_space_tolerance_per_m2 >= 0,
                  "carve.free_space_tolerance_per_m2: must be >= 0, got " << free_space_tolerance_per_m2);
   VOXMOCAP_CHECK(num_threads >= 0, "carve.num_threads: must be >= 0 (0 = every core), got " << num_threads);
+  VOXMOCAP_CHECK(behind_scene_min_views >= 0 && behind_scene_min_views <= 1000,
+                 "carve.behind_scene_min_views: must be in [0, 1000], got " << behind_scene_min_views);
+  VOXMOCAP_CHECK(!std::isnan(floor_z_m) && floor_z_m < std::numeric_limits<double>::infinity(),
+                 "carve.floor_z_m: must be a height or -inf (no floor), got " << floor_z_m);
 }
 
 namespace carve_detail {
@@ -41,7 +46,8 @@ void CheckInputs(const Rig& rig, const std::vector<SensorImages>& images, int pe
 
 namespace {
 
-using carve_detail::PixelCarves;
+using carve_detail::PixelVote;
+using carve_detail::PixelVoteOf;
 using carve_detail::ToCamera;
 
 // Voxels per block edge: 4^3 = 64 voxels decided by one rectangle lookup per sensor.
@@ -52,8 +58,9 @@ struct SensorContext {
   const SensorImages* images;
   Eigen::Matrix<double, 3, 4> camera_from_world;
   bool distorted;
-  // Integral image ((w + 1) x (h + 1)) of pixels that carve every voxel projecting on them,
-  // whatever its depth: background with a reading, and what the policies make carving.
+  // Integral image ((w + 1) x (h + 1)) of pixels that carve every voxel of the grid projecting
+  // on them: background read beyond the grid's far end (or any background, if scenery in
+  // front carves), and what the policies make carving.
   std::vector<int32_t> certain_sum;
 
   bool ProjectVoxel(const Eigen::Vector3d& p, int* col, int* row) const {
@@ -68,11 +75,24 @@ struct SensorContext {
     return PixelOf(k, k.fx * x + k.cx, k.fy * y + k.cy, col, row);
   }
 
-  void BuildCertainSum(int person, const CarveConfig& c) {
+  // far_z_m: the largest camera depth of the grid's corners; a background reading beyond it
+  // (plus the tolerance) puts every voxel of the grid in free space.
+  void BuildCertainSum(int person, const CarveConfig& c, double far_z_m) {
     const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
     certain_sum.assign(static_cast<size_t>(w + 1) * (h + 1), 0);
     const bool no_reading_carves = c.no_reading == CarvePolicy::kCarve;
     const bool occluded_carves = c.occluded == CarvePolicy::kCarve;
+    const bool scene_carves = c.behind_scene == CarvePolicy::kCarve;
+    // Millimetres beyond which a background reading frees the whole grid: the smallest d with
+    // far_z_m < d - tolerance(d), found by stepping (the tolerance grows with d).
+    uint32_t free_beyond_mm = 65536;
+    for (uint32_t mm = static_cast<uint32_t>(std::max(0.0, far_z_m * 1e3)); mm < 65536; ++mm) {
+      const double depth_m = mm * 1e-3;
+      if (far_z_m < depth_m - carve_detail::FreeSpaceTolerance(c, depth_m)) {
+        free_beyond_mm = mm;
+        break;
+      }
+    }
     for (int row = 0; row < h; ++row) {
       int32_t run = 0;
       const uint16_t* d = images->depth.data + static_cast<size_t>(row) * w;
@@ -80,8 +100,9 @@ struct SensorContext {
       int32_t* above = &certain_sum[static_cast<size_t>(row) * (w + 1)];
       int32_t* out = above + (w + 1);
       for (int col = 0; col < w; ++col) {
-        const bool certain = d[col] == 0 ? (no_reading_carves || l[col] == kNoSurfaceLabel)
-                                         : (l[col] == 0 || (l[col] != person && occluded_carves));
+        const bool certain =
+            d[col] == 0 ? (no_reading_carves || l[col] == kNoSurfaceLabel)
+                        : (l[col] == 0 ? (scene_carves || d[col] >= free_beyond_mm) : (l[col] != person && occluded_carves));
         run += certain;
         out[col + 1] = above[col + 1] + run;
       }
@@ -132,8 +153,19 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     sensors[s].camera_from_world = rig.sensors[s].CameraFromWorld().topRows<3>();
     sensors[s].distorted = rig.sensors[s].intrinsics.HasDistortion();
   }
+  // Each sensor's farthest grid corner (voxel centres lie within the corners' box).
+  std::vector<double> far_z(num_sensors, 0.0);
+  for (int s = 0; s < num_sensors; ++s) {
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d c = grid.origin_m + Eigen::Vector3d((corner & 1) ? grid.size_vox.x() : 0,
+                                                                (corner & 2) ? grid.size_vox.y() : 0,
+                                                                (corner & 4) ? grid.size_vox.z() : 0) * grid.voxel_size_m;
+      far_z[s] = std::max(far_z[s], ToCamera(sensors[s].camera_from_world, c).z());
+    }
+    far_z[s] += grid.voxel_size_m;  // margin for rounding
+  }
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
-  for (int s = 0; s < num_sensors; ++s) sensors[s].BuildCertainSum(person, config);
+  for (int s = 0; s < num_sensors; ++s) sensors[s].BuildCertainSum(person, config, far_z[s]);
 
   CarveResult result;
   result.grid = grid;
@@ -149,22 +181,28 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     }
     return false;
   };
-  // Voxel by voxel, every sensor in turn until one carves: the reference's logic.
+  // Voxels below the floor are removed (left 0).
+  const int first_z = carve_detail::FirstLayerAboveFloor(config, grid);
+  // Voxel by voxel, every sensor in turn until one carves, the others' votes kept for the
+  // scenery rule: the reference's logic.
   auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
     std::vector<Eigen::Vector3d> column(num_sensors);
     for (int ix = lo.x(); ix < hi.x(); ++ix) {
       for (int iy = lo.y(); iy < hi.y(); ++iy) {
         for (int s = 0; s < num_sensors; ++s) column[s] = to_camera[s].Column(ix, iy);
         uint8_t* out = &result.occupancy[grid.Linear(ix, iy, 0)];
-        for (int iz = lo.z(); iz < hi.z(); ++iz) {
-          bool carved = false;
-          for (int s = 0; s < num_sensors && !carved; ++s) {
+        for (int iz = std::max(lo.z(), first_z); iz < hi.z(); ++iz) {
+          unsigned votes = 0;
+          for (int s = 0; s < num_sensors && !(votes & static_cast<unsigned>(PixelVote::kCarves)); ++s) {
             const Eigen::Vector3d p = carve_detail::VoxelToCamera::Along(column[s], to_camera[s].step_z, iz);
             int col, row;
-            carved = sensors[s].ProjectVoxel(p, &col, &row) ? PixelCarves(config, images[s], person, p.z(), col, row)
-                                                            : outside_carves;
+            if (sensors[s].ProjectVoxel(p, &col, &row)) {
+              carve_detail::AddVote(&votes, PixelVoteOf(config, images[s], person, p.z(), col, row));
+            } else if (outside_carves) {
+              carve_detail::AddVote(&votes, PixelVote::kCarves);
+            }
           }
-          out[iz] = !carved;
+          out[iz] = !carve_detail::VoxelCarved(config, votes);
         }
       }
     }

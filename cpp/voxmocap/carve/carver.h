@@ -3,6 +3,8 @@
 // front of that pixel's measured depth by more than a tolerance (free-space test).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -28,6 +30,18 @@ struct CarveConfig {
   CarvePolicy no_reading = CarvePolicy::kKeep;
   // Pixel of another person nearer than the voxel: the voxel is hidden, not absent.
   CarvePolicy occluded = CarvePolicy::kKeep;
+  // Background pixel whose surface (furniture, a wall) lies in front of the voxel: the sensor
+  // cannot see the voxel. Keep: the voxel stays if at least behind_scene_min_views sensors
+  // see it on this person (a foot behind a table for one sensor, in plain view of two
+  // others), and goes otherwise (the inside of the furniture; the furniture behind the person
+  // from one sensor). Carve: the plain silhouette test, which removes whatever any sensor's
+  // scenery hides (measured in the demo's furnished room: a whole foot lost on 27% of the
+  // held-out frames).
+  CarvePolicy behind_scene = CarvePolicy::kKeep;
+  int behind_scene_min_views = 2;
+  // Voxels whose centre lies below this height (world z; DESIGN: the floor is z = 0) are
+  // removed: nothing sees under the floor, so the rule above would keep them under the feet.
+  double floor_z_m = 0.0;
   // Free-space tolerance: a voxel is carved when it lies more than
   // free_space_tolerance_m + free_space_tolerance_per_m2 * depth^2 in front of the measured
   // depth (the second term follows the sensor's z^2 noise).
@@ -108,20 +122,57 @@ inline double FreeSpaceTolerance(const CarveConfig& c, double depth_m) {
   return c.free_space_tolerance_m + c.free_space_tolerance_per_m2 * depth_m * depth_m;
 }
 
-// Whether a sensor removes a voxel at camera depth z_m that projects on pixel (col, row),
-// inside the image.
-inline bool PixelCarves(const CarveConfig& c, const SensorImages& im, int person, double z_m,
-                        int col, int row) {
+// What one sensor says of a voxel at camera depth z_m that projects on pixel (col, row),
+// inside the image. A voxel is removed when a sensor carves it, or when a sensor's scenery
+// hides it and too few sensors see it on the person (VoxelCarved). Votes are summed: the
+// flags are bits, the sensors that see the voxel on the person count from bit 2 up.
+enum class PixelVote : uint32_t {
+  kAbstain = 0,
+  kCarves = 1,         // free space (or a policy that carves)
+  kHiddenByScene = 2,  // background in front of the voxel, behind_scene = kKeep
+  kSeenOnPerson = 4,   // this person's pixel, the voxel at or behind its surface (one count)
+};
+
+inline PixelVote PixelVoteOf(const CarveConfig& c, const SensorImages& im, int person, double z_m, int col,
+                             int row) {
   const uint16_t d = im.depth.at(col, row);
   const uint8_t label = im.labels.at(col, row);
-  if (d == 0) return label == kNoSurfaceLabel || c.no_reading == CarvePolicy::kCarve;
-  if (label == 0) return true;  // silhouette test: background seen through this voxel
+  if (d == 0) {
+    return label == kNoSurfaceLabel || c.no_reading == CarvePolicy::kCarve ? PixelVote::kCarves : PixelVote::kAbstain;
+  }
   const double depth_m = d * 1e-3;
   const bool in_free_space = z_m < depth_m - FreeSpaceTolerance(c, depth_m);
-  if (label == person) return in_free_space;
+  if (label == 0) {
+    // Background seen through this voxel, or scenery in front of it.
+    if (in_free_space || c.behind_scene == CarvePolicy::kCarve) return PixelVote::kCarves;
+    return PixelVote::kHiddenByScene;
+  }
+  if (label == person) return in_free_space ? PixelVote::kCarves : PixelVote::kSeenOnPerson;
   // Another person's pixel: the ray reached that person past this voxel (free space), or
   // that person stands in front of the voxel and hides it.
-  return in_free_space || c.occluded == CarvePolicy::kCarve;
+  return in_free_space || c.occluded == CarvePolicy::kCarve ? PixelVote::kCarves : PixelVote::kAbstain;
+}
+
+// Adds one sensor's vote to a voxel's tally.
+inline void AddVote(unsigned* votes, PixelVote v) {
+  if (v == PixelVote::kSeenOnPerson) {
+    *votes += 4;
+  } else {
+    *votes |= static_cast<unsigned>(v);
+  }
+}
+
+// The tally of every sensor's vote decides.
+inline bool VoxelCarved(const CarveConfig& c, unsigned votes) {
+  if (votes & static_cast<unsigned>(PixelVote::kCarves)) return true;
+  return (votes & static_cast<unsigned>(PixelVote::kHiddenByScene)) &&
+         static_cast<int>(votes >> 2) < c.behind_scene_min_views;
+}
+
+// The first z layer of a grid at or above the floor (voxel centres below it are removed).
+inline int FirstLayerAboveFloor(const CarveConfig& c, const GridSpec& g) {
+  const double layers = std::ceil((c.floor_z_m - g.origin_m.z()) / g.voxel_size_m - 0.5);
+  return static_cast<int>(std::clamp(layers, 0.0, static_cast<double>(g.size_vox.z())));
 }
 
 void CheckInputs(const Rig& rig, const std::vector<SensorImages>& images, int person,

@@ -10,11 +10,12 @@ CarveResult CarveReference(const Rig& rig, const std::vector<SensorImages>& imag
   CarveResult result;
   result.grid = grid;
   result.occupancy.assign(grid.NumVoxels(), 0);
+  const int first_z = carve_detail::FirstLayerAboveFloor(config, grid);
   for (int ix = 0; ix < grid.size_vox.x(); ++ix) {
     for (int iy = 0; iy < grid.size_vox.y(); ++iy) {
-      for (int iz = 0; iz < grid.size_vox.z(); ++iz) {
-        bool carved = false;
-        for (size_t s = 0; s < rig.sensors.size() && !carved; ++s) {
+      for (int iz = first_z; iz < grid.size_vox.z(); ++iz) {
+        unsigned votes = 0;
+        for (size_t s = 0; s < rig.sensors.size(); ++s) {
           const Sensor& sensor = rig.sensors[s];
           const carve_detail::VoxelToCamera to_camera(sensor.CameraFromWorld().topRows<3>(), grid);
           const Eigen::Vector3d p = to_camera.At(ix, iy, iz);
@@ -24,12 +25,12 @@ CarveResult CarveReference(const Rig& rig, const std::vector<SensorImages>& imag
             return PixelOf(sensor.intrinsics, uv.x(), uv.y(), &col, &row);
           }();
           if (!visible) {
-            carved = config.outside_image == CarvePolicy::kCarve;
+            if (config.outside_image == CarvePolicy::kCarve) carve_detail::AddVote(&votes, carve_detail::PixelVote::kCarves);
           } else {
-            carved = carve_detail::PixelCarves(config, images[s], person, p.z(), col, row);
+            carve_detail::AddVote(&votes, carve_detail::PixelVoteOf(config, images[s], person, p.z(), col, row));
           }
         }
-        if (!carved) {
+        if (!carve_detail::VoxelCarved(config, votes)) {
           result.occupancy[grid.Linear(ix, iy, iz)] = 1;
           result.indices.insert(result.indices.end(), {ix, iy, iz});
         }

@@ -185,11 +185,14 @@ TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
   grid.origin_m = {-1.0, -1.0, 0.2};
   grid.size_vox = {150, 130, 90};
   grid.voxel_size_m = 0.015;
-  for (int policies = 0; policies < 8; ++policies) {
+  for (int policies = 0; policies < 16; ++policies) {
     CarveConfig c;
     c.outside_image = policies & 1 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
     c.no_reading = policies & 2 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
     c.occluded = policies & 4 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+    c.behind_scene = policies & 8 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+    if (policies % 3 == 1) c.behind_scene_min_views = 1;
+    if (policies % 3 == 2) c.floor_z_m = 0.6;  // cuts through the grid
     for (int person : {1, 2}) {
       const auto fast = Carve(rig, frames.Images(rig), person, grid, c);
       const auto ref = CarveReference(rig, frames.Images(rig), person, grid, c);
@@ -254,6 +257,69 @@ TEST(Carve, OccludedPersonKeepsItsVolumeUnderKeepPolicy) {
       }
   EXPECT_GT(inside_kept, 0.97 * inside);
   EXPECT_LT(inside_lost, 0.5 * inside);
+}
+
+// Scenery in front of a person for one sensor hides it there; two sensors still see it, so
+// under the default the person keeps its volume, and the silhouette rule (behind_scene =
+// kCarve) loses it. Scenery that hides voxels from every sensor still goes.
+TEST(Carve, SceneryInFrontOfOneSensorKeepsThePersonItHides) {
+  const Rig rig = RingRig(3, 2.5, 1.0, {0, 0, 1.0}, 0.0);
+  const Eigen::Vector3d eye = rig.sensors[0].CameraCentreWorld();
+  const Solid box = Solid::Box({0, 0, 1.0}, {0.12, 0.12, 0.2}, Eigen::Matrix3d::Identity(), 1);
+  // A piece of furniture (scenery: label 0) between sensor 0 and the person.
+  const Solid table = Solid::Sphere(eye + 0.5 * (Eigen::Vector3d(0, 0, 1.0) - eye), 0.3, testing::kSceneryId + 10);
+  // And one beside the person, inside its grid, hidden from every sensor inside.
+  const Solid chest = Solid::Box({0.3, 0.0, 1.0}, {0.08, 0.08, 0.08}, Eigen::Matrix3d::Identity(), testing::kSceneryId + 11);
+  AnalyticScene scene{Room()};
+  for (const Solid& s : {box, table, chest}) scene.solids.push_back(s);
+  const auto frames = RenderScene(rig, scene);
+  GridSpec grid = GridAround(box, 0.1);
+  CarveConfig silhouette;
+  silhouette.behind_scene = CarvePolicy::kCarve;
+  const auto kept = Carve(rig, frames.Images(rig), 1, grid);
+  const auto lost = Carve(rig, frames.Images(rig), 1, grid, silhouette);
+  EXPECT_EQ(kept.occupancy, CarveReference(rig, frames.Images(rig), 1, grid).occupancy);
+  int64_t inside = 0, inside_kept = 0, inside_lost = 0, chest_in = 0, chest_kept = 0;
+  for (int ix = 0; ix < grid.size_vox.x(); ++ix)
+    for (int iy = 0; iy < grid.size_vox.y(); ++iy)
+      for (int iz = 0; iz < grid.size_vox.z(); ++iz) {
+        const Eigen::Vector3d c = grid.Centre(ix, iy, iz);
+        const int64_t i = grid.Linear(ix, iy, iz);
+        if (box.Contains(c)) {
+          ++inside;
+          inside_kept += kept.occupancy[i];
+          inside_lost += lost.occupancy[i];
+        }
+        if (chest.Contains(c)) {
+          ++chest_in;
+          chest_kept += kept.occupancy[i];
+        }
+      }
+  ASSERT_GT(chest_in, 0);
+  EXPECT_GT(inside_kept, 0.97 * inside);
+  EXPECT_LT(inside_lost, 0.5 * inside);
+  EXPECT_LT(chest_kept, 0.05 * chest_in);
+}
+
+// Nothing sees under the floor: voxels below floor_z_m go, whatever the sensors say.
+TEST(Carve, NothingBelowTheFloorSurvives) {
+  const Rig rig = RingRig(3);
+  const Solid sphere = Solid::Sphere({0, 0, 1.0}, 0.25, 1);
+  AnalyticScene scene{Room()};
+  scene.solids.push_back(sphere);
+  const auto frames = RenderScene(rig, scene);
+  const GridSpec grid = GridAround(sphere);
+  CarveConfig floor_high;
+  floor_high.floor_z_m = 1.0;
+  const auto cut = Carve(rig, frames.Images(rig), 1, grid, floor_high);
+  EXPECT_EQ(cut.occupancy, CarveReference(rig, frames.Images(rig), 1, grid, floor_high).occupancy);
+  const auto whole = Carve(rig, frames.Images(rig), 1, grid);
+  EXPECT_GT(cut.NumOccupied(), 0);
+  EXPECT_LT(cut.NumOccupied(), 0.6 * whole.NumOccupied());
+  for (int64_t i = 0; i < cut.NumOccupied(); ++i) EXPECT_GE(grid.Centre(cut.indices[3 * i], cut.indices[3 * i + 1], cut.indices[3 * i + 2]).z(), 1.0);
+  CarveConfig bad;
+  bad.floor_z_m = std::nan("");
+  EXPECT_THROW(Carve(rig, frames.Images(rig), 1, grid, bad), std::invalid_argument);
 }
 
 TEST(Carve, CarvePersonsGivesEachPersonItsOwnGrid) {

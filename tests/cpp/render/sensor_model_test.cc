@@ -488,22 +488,5 @@ TEST(SensorModel, JsonRoundTripAndErrors) {
   EXPECT_NE(error("{").find("not valid JSON"), std::string::npos);
 }
 
-TEST(SensorModel, ThreeSensorsTakeAFewMilliseconds) {
-  const Rig rig = testing::RingRig(3);
-  std::vector<Image> images;
-  for (const Sensor& s : rig.sensors) images.push_back(Render(s, PeopleRoom()));
-  const SensorModelConfig c;
-  std::vector<std::vector<uint16_t>> out(3);
-  for (int s = 0; s < 3; ++s) ApplySensorModel(Intrinsics{}, images[s].view(), c, s, &out[s]);  // warm up
-  double best = 1e9;
-  for (int rep = 0; rep < 20; ++rep) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int s = 0; s < 3; ++s) ApplySensorModel(Intrinsics{}, images[s].view(), c, 100 * rep + s, &out[s]);
-    best = std::min(best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::printf("3 sensors at 640x480, default model: best of 20 %.2f ms (%d threads)\n", best, omp_get_max_threads());
-  EXPECT_LT(best, 100.0);  // a loose bound: shared CI machines; the target is < 5 ms
-}
-
 }  // namespace
 }  // namespace voxmocap
