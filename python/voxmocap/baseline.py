@@ -110,8 +110,6 @@ def mean_shift_config() -> "_core.MeanShiftConfig":
     return c
 
 
-
-
 # --- segmentation and images -------------------------------------------------------------
 
 def person_masks(dataset: Dataset, depths: list[np.ndarray], target_m: np.ndarray | None) -> list[np.ndarray]:

@@ -32,7 +32,7 @@ INLIER_M = 0.15
 # spot of a part's cloud, which on a noisy forest is often a stray clump; a 15 cm window
 # averages the part. Chosen on a validation set (30 unseen sequences of the training motions,
 # session 4: mAP@10cm 0.622 at 6 cm, 0.640 at 10, 0.651 at 15) and confirmed on the demo's
-# held-out set (0.845 -> 0.870, with offsets refitted at each radius).
+# held-out set (0.845 at 6 cm -> 0.871 at 15 cm; 0.869 with the offsets refitted at 15 cm).
 FUSED_TARGET_RADIUS_M = 0.15
 
 _MS_FIELDS = ("start_radius_m", "target_radius_m", "shrink", "min_density_ratio", "max_iterations",
@@ -65,6 +65,8 @@ def mean_shift_of_model(model) -> "_core.MeanShiftConfig":
     default for models from before it was recorded (they were fitted with that)."""
     d = model.provenance.get(MEAN_SHIFT_KEY)
     return mean_shift_from_dict(d) if d is not None else _core.MeanShiftConfig()
+
+
 # The joint each end or middle joint is pulled towards (the engine's table, kJointParent).
 PARENT_INDEX = np.array(_core.JOINT_PARENTS)
 

@@ -105,10 +105,14 @@ def mirrored(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray, pos
     occ = np.ascontiguousarray(occupancy[::-1])
     idx = np.array(indices, dtype=np.int32, copy=True)
     idx[:, 0] = nx - 1 - idx[:, 0]
-    out = (occ, idx, np.asarray(MIRRORED_PART, dtype=np.uint8)[labels])
+    out = (occ, idx, _mirrored_labels(labels))
     if position_reference is None:
         return out
     return out + (_mirrored_reference(nx, position_reference),)
+
+
+def _mirrored_labels(labels: np.ndarray) -> np.ndarray:
+    return np.asarray(MIRRORED_PART, dtype=np.uint8)[labels]
 
 
 def _mirrored_reference(nx: int, reference):
@@ -120,8 +124,8 @@ def mirrored_view(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray
     """`mirrored` as the trainer takes it without copying the grid and the indices (the
     engine reflects them; only the labels are new): (occupancy, indices, labels, reference,
     True). Trains the same forest, to the byte, as the copies `mirrored` makes."""
-    return (occupancy, indices, np.asarray(MIRRORED_PART, dtype=np.uint8)[labels],
-            _mirrored_reference(occupancy.shape[0], position_reference), True)
+    return (occupancy, indices, _mirrored_labels(labels), _mirrored_reference(occupancy.shape[0], position_reference),
+            True)
 
 
 def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenance: dict | None = None,

@@ -35,8 +35,9 @@ struct CarveConfig {
   // see it on this person (a foot behind a table for one sensor, in plain view of two
   // others), and goes otherwise (the inside of the furniture; the furniture behind the person
   // from one sensor). Carve: the plain silhouette test, which removes whatever any sensor's
-  // scenery hides (measured in the demo's furnished room: a whole foot lost on 27% of the
-  // held-out frames).
+  // scenery hides (in the demo's furnished room, even perfect labels missed the left foot on
+  // 31 of 117 held-out frames and the right on 21, mostly because no voxel was left within
+  // 6 cm of it: one sensor saw furniture in front of it).
   CarvePolicy behind_scene = CarvePolicy::kKeep;
   int behind_scene_min_views = 2;
   // Voxels whose centre lies below this height (world z; DESIGN: the floor is z = 0) are

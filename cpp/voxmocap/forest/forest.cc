@@ -119,7 +119,7 @@ void Forest::Validate() const {
           VOXMOCAP_CHECK(std::isfinite(p[4]), "forest: tree " << t << " node " << i << " threshold is not finite");
         }
         if (node.test == kPositionTest) {
-          VOXMOCAP_CHECK(node.leaf < 0 && (p[0] == 0 || p[0] == 1 || p[0] == 2) && p[1] == std::floor(p[1]) &&
+          VOXMOCAP_CHECK((p[0] == 0 || p[0] == 1 || p[0] == 2) && p[1] == std::floor(p[1]) &&
                              std::fabs(p[1]) <= kMaxPositionOrigin && p[2] == std::floor(p[2]) && p[2] >= 0 &&
                              p[2] <= kMaxPositionShift,
                          "forest: tree " << t << " node " << i << " has a position test with axis " << p[0]

@@ -26,7 +26,6 @@ const forest::VoxelForestPredictor& CheckedForest(const std::shared_ptr<const fo
   return *f;
 }
 
-// The parts that feed some joint: all that mean shift reads of the posteriors.
 // The forest's view of a carving, with its position reference when the model tests positions.
 forest::OccupancyView ForestView(const CarveResult& c, bool position) {
   forest::OccupancyView v{c.occupancy.data(), c.grid.size_vox};
@@ -37,6 +36,7 @@ forest::OccupancyView ForestView(const CarveResult& c, bool position) {
   return v;
 }
 
+// The parts that feed some joint: all that mean shift reads of the posteriors.
 forest::ClassSubset JointParts(const forest::VoxelForestPredictor& f) {
   std::vector<int> parts;
   for (int p = 0; p < kNumParts; ++p) {
