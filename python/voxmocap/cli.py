@@ -41,10 +41,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+# `voxmocap train`'s share of position tests when neither the flag nor --forest-config sets
+# one (the raw ForestConfig keeps 0, the paper's feature alone, for frames without references).
+TRAIN_POSITION_SHARE = 0.1
+
+
 def _forest_config(args: argparse.Namespace):
     from voxmocap.forest import ForestConfig
 
-    config = ForestConfig.from_json(Path(args.forest_config).read_text()) if args.forest_config else ForestConfig()
+    given = json.loads(Path(args.forest_config).read_text()) if args.forest_config else {}
+    config = ForestConfig.from_json(json.dumps(given))
+    if "position_share" not in given:
+        config.position_share = TRAIN_POSITION_SHARE
     for key in ("num_trees", "max_depth", "num_candidates", "seed", "subsample_fraction", "min_samples_leaf",
                 "position_share"):
         value = getattr(args, key, None)
@@ -160,9 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--subsample", type=float, dest="subsample_fraction",
                        help="share of each frame's voxels a tree trains on (paper: 0.15)")
     train.add_argument("--min-samples-leaf", type=int, dest="min_samples_leaf")
-    train.add_argument("--position-share", type=float, dest="position_share", default=0.1,
+    train.add_argument("--position-share", type=float, dest="position_share",
                        help="share of candidates that test the voxel's place in the person's frame "
-                            "(default 0.1; 0 = the paper's occupancy feature alone)")
+                            f"(default {TRAIN_POSITION_SHARE}; 0 = the paper's occupancy feature alone)")
     train.add_argument("--mirror", action="store_true",
                        help="also train on every frame reflected left to right (twice the poses)")
     train.add_argument("--seed", type=int)

@@ -30,5 +30,12 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
     assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "report"), "--quiet"]) == 0
     results = json.loads((tmp_path / "report" / "results.json").read_text())
     assert results["fused"]["overall"]["frames"] > 0
+    # A --forest-config that sets the share keeps it: here the paper's feature alone.
+    config_path = tmp_path / "forest.json"
+    config_path.write_text(json.dumps({"num_trees": 1, "max_depth": 6, "num_candidates": 10,
+                                       "subsample_fraction": 0.02, "position_share": 0.0}))
+    assert main(["train", str(data), "--out", str(model_path), "--forest-config", str(config_path), "--quiet"]) == 0
+    assert not load_forest(model_path).uses_position
+    assert load_forest(model_path).config.position_share == 0.0
     # A missing dataset is a clear error, not a traceback.
     assert main(["train", str(tmp_path / "nowhere"), "--out", str(model_path), "--quiet"]) != 0
