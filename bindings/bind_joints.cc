@@ -1,7 +1,10 @@
 // Joints by mean shift.
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include "bindings.h"
+#include "voxmocap/joints/limb_pairs.h"
 #include "voxmocap/joints/mean_shift.h"
 
 namespace voxmocap::bindings {
@@ -33,6 +36,16 @@ void BindJoints(py::module_& m) {
       .def_readwrite("min_support", &MeanShiftConfig::min_support)
       .def("validate", &MeanShiftConfig::Validate);
 
+  py::class_<LimbPairConfig>(m, "LimbPairConfig",
+                             "The repair of knees and feet that mean shift put on one limb (joints/limb_pairs.h).")
+      .def(py::init<>())
+      .def_readwrite("enabled", &LimbPairConfig::enabled)
+      .def_readwrite("min_separation_m", &LimbPairConfig::min_separation_m)
+      .def_readwrite("suppression_radius_m", &LimbPairConfig::suppression_radius_m)
+      .def_readwrite("min_second_share", &LimbPairConfig::min_second_share)
+      .def_readwrite("feet_follow_knees", &LimbPairConfig::feet_follow_knees)
+      .def("validate", &LimbPairConfig::Validate);
+
   m.def(
       "mean_shift_mode",
       [](const py::object& points, const py::object& weights, const MeanShiftConfig& config, bool reference) {
@@ -51,7 +64,8 @@ void BindJoints(py::module_& m) {
 
   m.def(
       "estimate_joints",
-      [](const py::object& points, const py::object& posteriors, const MeanShiftConfig& config) {
+      [](const py::object& points, const py::object& posteriors, const MeanShiftConfig& config,
+         const std::optional<LimbPairConfig>& limb_pairs) {
         const int64_t n = py::isinstance<py::array>(points) ? py::reinterpret_borrow<py::array>(points).shape(0) : 0;
         std::array<JointEstimate, kNumJoints> joints;
         if (n == 0) {
@@ -62,6 +76,7 @@ void BindJoints(py::module_& m) {
           auto q = RequireArray<float>(posteriors, "posteriors", {p.shape(0), kNumParts});
           py::gil_scoped_release release;
           joints = EstimateJoints(p.data(), q.data(), p.shape(0), kNumParts, config);
+          if (limb_pairs) ResolveLimbPairs(p.data(), q.data(), p.shape(0), config, *limb_pairs, &joints);
         }
         std::vector<double> pos(kNumJoints * 3), support(kNumJoints), confidence(kNumJoints);
         std::vector<uint8_t> found(kNumJoints);
@@ -78,10 +93,11 @@ void BindJoints(py::module_& m) {
         out["confidence"] = ArrayFromVector(std::move(confidence), {kNumJoints});
         return out;
       },
-      "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{},
+      "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{}, "limb_pairs"_a = py::none(),
       "The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of "
       "positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives "
-      "no joints and no error.");
+      "no joints and no error. With limb_pairs (a LimbPairConfig), knees and feet are then repaired as the "
+      "one-call pipeline does.");
 }
 
 }  // namespace voxmocap::bindings

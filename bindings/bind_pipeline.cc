@@ -66,6 +66,7 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("voxel_size_m", &PipelineConfig::voxel_size_m)
       .def_readwrite("padding_m", &PipelineConfig::padding_m)
       .def_readwrite("mean_shift", &PipelineConfig::mean_shift)
+      .def_readwrite("limb_pairs", &PipelineConfig::limb_pairs)
       .def_readwrite("canonical_heading", &PipelineConfig::canonical_heading,
                      "Turn each person to its canonical heading before the forest (as the model was trained).")
       .def_property(

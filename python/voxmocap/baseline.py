@@ -216,6 +216,9 @@ class PixelModel:
         self.joint_offsets_m = (np.zeros(NUM_JOINTS) if joint_offsets_m is None
                                 else np.asarray(joint_offsets_m, dtype=np.float64).reshape(NUM_JOINTS))
         self.mean_shift = mean_shift or mean_shift_config()
+        # The same repair of knees and feet as the fused method's (joints/limb_pairs.h), so
+        # that the comparison measures the two methods' labels, not their post-processing.
+        self.limb_pairs = _core.LimbPairConfig()
         self.provenance = dict(provenance or {})
 
     @property
@@ -249,7 +252,8 @@ class PixelModel:
         points = _core.back_project(sensor, depth_mm, keep, 1)
         if len(points) != len(post):
             raise RuntimeError("baseline: back-projection and prediction disagree on the person's pixels")
-        joints = _core.estimate_joints(np.ascontiguousarray(points, dtype=np.float32), post, self.mean_shift)
+        joints = _core.estimate_joints(np.ascontiguousarray(points, dtype=np.float32), post, self.mean_shift,
+                                        self.limb_pairs)
         t2 = time.perf_counter()
         return np.asarray(joints["positions_m"], dtype=np.float64), {"classify": 1e3 * (t1 - t0),
                                                                      "joints": 1e3 * (t2 - t1)}

@@ -42,7 +42,8 @@ class SkeletonTracker:
 
     def __init__(self, rig: _core.Rig, backgrounds: list[np.ndarray], model: ForestModel,
                  reconstruction: ReconstructionConfig | None = None,
-                 mean_shift: _core.MeanShiftConfig | None = None, keep_voxels: bool = False):
+                 mean_shift: _core.MeanShiftConfig | None = None, keep_voxels: bool = False,
+                 limb_pairs: _core.LimbPairConfig | None = None):
         if abs(model.config.voxel_size_m - (reconstruction or ReconstructionConfig()).voxel_size_m) > 1e-9:
             raise ValueError("the model was trained on another voxel size than the reconstruction's")
         self.rig = rig
@@ -52,6 +53,10 @@ class SkeletonTracker:
         # The model's own settings unless the caller overrides them: its joint corrections
         # were fitted with them.
         self.mean_shift = mean_shift or mean_shift_of_model(model)
+        # Knees and feet that mean shift put on one limb are repaired (joints/limb_pairs.h);
+        # LimbPairConfig(enabled=False) leaves the modes as mean shift found them.
+        self.limb_pairs = limb_pairs or _core.LimbPairConfig()
+        self.limb_pairs.validate()
         self.keep_voxels = keep_voxels
         self.canonical_heading = bool(model.provenance.get("canonical_heading", False))
         # Models from before the forest rule were trained, and so must be captured, with the feet cue.
@@ -71,6 +76,7 @@ class SkeletonTracker:
         c.voxel_size_m = self.reconstruction.voxel_size_m
         c.padding_m = self.reconstruction.padding_m
         c.mean_shift = self.mean_shift
+        c.limb_pairs = self.limb_pairs
         c.canonical_heading = self.canonical_heading
         c.heading_sign = self.heading_sign
         c.joint_constant_m, c.joint_pull_m = offset_arrays(self.joint_offsets)
@@ -103,7 +109,7 @@ class SkeletonTracker:
             t1 = time.perf_counter()
             posteriors, _ = self.model.predict_carved(carved)
             t2 = time.perf_counter()
-            joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift)
+            joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift, self.limb_pairs)
             positions = joints["positions_m"]
             if self.canonical_heading:
                 positions = from_turned(apply_joint_offsets(positions, self.joint_offsets), yaw, pivot)

@@ -126,16 +126,19 @@ def fit_joint_offsets(modes: np.ndarray, truths: np.ndarray) -> dict:
 
 
 def modes_of_frames(model, frames, mean_shift: _core.MeanShiftConfig | None = None,
-                    max_frames: int = 200) -> tuple[np.ndarray, np.ndarray]:
+                    max_frames: int = 200, limb_pairs: _core.LimbPairConfig | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """Mean-shift modes and truths (F, 13, 3) of up to max_frames labelled frames (evenly
-    spread), in the frames' own (turned) grids."""
+    spread), in the frames' own (turned) grids, with the knees and feet repaired as capture
+    repairs them (limb_pairs: the engine's default)."""
     config = mean_shift or _core.MeanShiftConfig()
+    limb_pairs = limb_pairs or _core.LimbPairConfig()
     pick = np.unique(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).astype(int)) if frames else []
     modes, truths = [], []
     for i in pick:
         f = frames[i]
         posteriors, _ = model.predict_carved(f.carved)
-        modes.append(_core.estimate_joints(f.carved.centres_m, posteriors, config)["positions_m"])
+        modes.append(_core.estimate_joints(f.carved.centres_m, posteriors, config, limb_pairs)["positions_m"])
         truths.append(f.joints_m)
     return np.array(modes).reshape(-1, len(JOINT_NAMES), 3), np.array(truths).reshape(-1, len(JOINT_NAMES), 3)
 

@@ -81,6 +81,7 @@ void PipelineConfig::Validate() const {
   segment.Validate();
   carve.Validate();
   mean_shift.Validate();
+  limb_pairs.Validate();
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
@@ -238,6 +239,12 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
                    ? EstimateJoints(centres.data(), posteriors.data(), n, kNumParts, config_.mean_shift)
                    : EstimateJointsFromParts(centres.data(), posteriors.data(), n, joint_parts_.classes(),
                                              config_.mean_shift);
+  if (config_.keep_voxels) {
+    ResolveLimbPairs(centres.data(), posteriors.data(), n, config_.mean_shift, config_.limb_pairs, &out.joints);
+  } else {
+    ResolveLimbPairs(centres.data(), posteriors.data(), n, joint_parts_.classes(), config_.mean_shift,
+                     config_.limb_pairs, &out.joints);
+  }
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {

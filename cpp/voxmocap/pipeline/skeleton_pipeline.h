@@ -18,6 +18,7 @@
 #include "voxmocap/carve/carver.h"
 #include "voxmocap/core/rig.h"
 #include "voxmocap/forest/predict.h"
+#include "voxmocap/joints/limb_pairs.h"
 #include "voxmocap/joints/mean_shift.h"
 #include "voxmocap/segment/person_matching.h"
 
@@ -29,6 +30,9 @@ struct PipelineConfig {
   double voxel_size_m = 0.01;  // must be the model's
   double padding_m = 0.05;     // around each person's fused points
   MeanShiftConfig mean_shift;
+  // Knees and feet that mean shift put on one limb, and feet on the wrong knee, repaired
+  // before the learnt corrections (joints/limb_pairs.h).
+  LimbPairConfig limb_pairs;
   // Turn each person so its shoulder axis runs along x before the forest: must match how
   // the model was trained (its provenance says).
   bool canonical_heading = false;

@@ -116,6 +116,7 @@ PipelineResult Composed(const Scene& scene, const VoxelForestPredictor& forest, 
     forest.Predict({grid.occupancy.data(), grid.grid.size_vox}, grid.indices.data(), n, post.data(), nullptr);
     const std::vector<float> centres = OccupiedCentres(grid);
     s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
+    ResolveLimbPairs(centres.data(), post.data(), n, c.mean_shift, c.limb_pairs, &s.joints);
     for (JointEstimate& j : s.joints) {
       if (c.canonical_heading && j.found) j.position_m = FromTurned(j.position_m, s.heading);
     }

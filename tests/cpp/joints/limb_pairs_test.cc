@@ -1,0 +1,157 @@
+#include "voxmocap/joints/limb_pairs.h"
+
+#include <gtest/gtest.h>
+
+#include <initializer_list>
+#include <random>
+#include <stdexcept>
+#include <utility>
+
+namespace voxmocap {
+namespace {
+
+// Cells with full posteriors (N x kNumParts); what a cluster's parts leave goes to background.
+struct Cells {
+  std::vector<float> points, posteriors;
+  std::mt19937 rng{17};
+  void Add(const Eigen::Vector3d& centre, int count, std::initializer_list<std::pair<int, float>> parts) {
+    std::normal_distribution<double> g(0.0, 0.03);
+    for (int i = 0; i < count; ++i) {
+      for (int a = 0; a < 3; ++a) points.push_back(static_cast<float>(centre[a] + g(rng)));
+      std::vector<float> row(kNumParts, 0.0f);
+      float rest = 1.0f;
+      for (const auto& [part, p] : parts) {
+        row[part] = p;
+        rest -= p;
+      }
+      row[kBackgroundPart] = rest;
+      posteriors.insert(posteriors.end(), row.begin(), row.end());
+    }
+  }
+  int64_t size() const { return static_cast<int64_t>(points.size() / 3); }
+  std::array<JointEstimate, kNumJoints> Joints(const LimbPairConfig& pairs, const MeanShiftConfig& ms = {}) const {
+    auto joints = EstimateJoints(points.data(), posteriors.data(), size(), kNumParts, ms);
+    ResolveLimbPairs(points.data(), posteriors.data(), size(), ms, pairs, &joints);
+    return joints;
+  }
+};
+
+constexpr int kRFootPart = kRFoot + 1, kLFootPart = kLFoot + 1, kRKneePart = kRKnee + 1, kLKneePart = kLKnee + 1;
+const Eigen::Vector3d kFootA(0.15, 0.0, 0.05), kFootB(-0.15, 0.0, 0.05), kUp(0.0, 0.0, 0.45);
+
+LimbPairConfig Disabled() {
+  LimbPairConfig c;
+  c.enabled = false;
+  return c;
+}
+
+// Two feet 30 cm apart, both labelled more right than left: mean shift puts both feet on
+// the denser one (what the demo's forest does to a quarter of its frames' feet).
+Cells CollapsedFeet(int cells_on_b = 400) {
+  Cells c;
+  c.Add(kFootA, 600, {{kRFootPart, 0.6f}, {kLFootPart, 0.4f}});
+  c.Add(kFootB, cells_on_b, {{kRFootPart, 0.6f}, {kLFootPart, 0.4f}});
+  return c;
+}
+
+TEST(LimbPairs, CollapsedFeetAreSplitOntoBothFeet) {
+  const Cells c = CollapsedFeet();
+  const auto before = c.Joints(Disabled());
+  ASSERT_TRUE(before[kRFoot].found && before[kLFoot].found);
+  ASSERT_LT((before[kRFoot].position_m - kFootA).norm(), 0.03);  // the collapse this repairs
+  ASSERT_LT((before[kLFoot].position_m - kFootA).norm(), 0.03);
+
+  const auto after = c.Joints({});
+  ASSERT_TRUE(after[kRFoot].found && after[kLFoot].found);
+  // Without knees, each side takes the mode holding more of its own part: A is denser, so
+  // its 0.6 share of right-foot weight outweighs what the swap would gather.
+  EXPECT_LT((after[kRFoot].position_m - kFootA).norm(), 0.03);
+  EXPECT_LT((after[kLFoot].position_m - kFootB).norm(), 0.03);
+}
+
+TEST(LimbPairs, FeetGoToTheKneesAboveThem) {
+  Cells c = CollapsedFeet();
+  // The right knee stands over B, the left over A: the shins are shortest with the right
+  // foot on B, whatever the foot labels say.
+  c.Add(kFootB + kUp, 400, {{kRKneePart, 0.9f}});
+  c.Add(kFootA + kUp, 400, {{kLKneePart, 0.9f}});
+  const auto after = c.Joints({});
+  ASSERT_TRUE(after[kRFoot].found && after[kLFoot].found);
+  EXPECT_LT((after[kRFoot].position_m - kFootB).norm(), 0.03);
+  EXPECT_LT((after[kLFoot].position_m - kFootA).norm(), 0.03);
+  EXPECT_LT((after[kRKnee].position_m - (kFootB + kUp)).norm(), 0.03);
+
+  LimbPairConfig no_chain;
+  no_chain.feet_follow_knees = false;
+  const auto split_only = c.Joints(no_chain);
+  EXPECT_LT((split_only[kRFoot].position_m - kFootA).norm(), 0.03);
+}
+
+TEST(LimbPairs, ASecondModeTooWeakLeavesThePairAsItWas) {
+  // 60 cells on B: a stray clump, under a fifth of A's support.
+  const Cells c = CollapsedFeet(60);
+  const auto before = c.Joints(Disabled());
+  const auto after = c.Joints({});
+  for (int j : {kRFoot, kLFoot}) {
+    EXPECT_EQ(after[j].position_m, before[j].position_m);
+    EXPECT_EQ(after[j].support, before[j].support);
+  }
+}
+
+TEST(LimbPairs, DistinctLimbsAreLeftAlone) {
+  Cells c;
+  c.Add(kFootA, 500, {{kRFootPart, 0.9f}});
+  c.Add(kFootB, 500, {{kLFootPart, 0.9f}});
+  c.Add(kFootA + kUp, 400, {{kRKneePart, 0.9f}});
+  c.Add(kFootB + kUp, 400, {{kLKneePart, 0.9f}});
+  const auto before = c.Joints(Disabled());
+  const auto after = c.Joints({});
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_EQ(after[j].found, before[j].found) << kJointNames[j];
+    if (before[j].found) EXPECT_EQ(after[j].position_m, before[j].position_m) << kJointNames[j];
+  }
+}
+
+TEST(LimbPairs, PartSubsetGivesTheFullPosteriorsResult) {
+  Cells c = CollapsedFeet();
+  c.Add(kFootB + kUp, 400, {{kRKneePart, 0.9f}});
+  c.Add(kFootA + kUp, 400, {{kLKneePart, 0.9f}});
+  std::vector<int> parts;
+  for (int p = 1; p <= kNumJoints; ++p) parts.push_back(p);  // the parts that feed a joint
+  std::vector<float> subset;
+  for (int64_t i = 0; i < c.size(); ++i) {
+    for (int p : parts) subset.push_back(c.posteriors[i * kNumParts + p]);
+  }
+  const MeanShiftConfig ms;
+  auto joints = EstimateJointsFromParts(c.points.data(), subset.data(), c.size(), parts, ms);
+  ResolveLimbPairs(c.points.data(), subset.data(), c.size(), parts, ms, LimbPairConfig{}, &joints);
+  const auto full = c.Joints({}, ms);
+  for (int j = 0; j < kNumJoints; ++j) {
+    ASSERT_EQ(joints[j].found, full[j].found) << kJointNames[j];
+    if (full[j].found) EXPECT_EQ(joints[j].position_m, full[j].position_m) << kJointNames[j];
+  }
+  EXPECT_TRUE(full[kRFoot].found && full[kLFoot].found && full[kRKnee].found);
+}
+
+TEST(LimbPairs, NoCellsAndMissingJointsAreNoError) {
+  std::array<JointEstimate, kNumJoints> joints{};
+  ResolveLimbPairs(nullptr, nullptr, 0, MeanShiftConfig{}, LimbPairConfig{}, &joints);
+  for (const auto& j : joints) EXPECT_FALSE(j.found);
+}
+
+TEST(LimbPairs, ValidateNamesTheField) {
+  LimbPairConfig c;
+  c.min_second_share = 1.5;
+  try {
+    c.Validate();
+    FAIL() << "accepted a share of 1.5";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("limb_pairs.min_second_share"), std::string::npos);
+  }
+  c = LimbPairConfig{};
+  c.suppression_radius_m = 0;
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace voxmocap
