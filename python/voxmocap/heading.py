@@ -68,13 +68,15 @@ def sign_score(posteriors: np.ndarray) -> float:
     return float(posteriors.max(axis=1).mean()) if len(posteriors) else 0.0
 
 
-def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 4, refine: bool = True,
+def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refine: bool = True,
                    mean_shift: _core.MeanShiftConfig | None = None):
     """Capture: (turned grid, yaw, pivot, scores).
 
     1. The half turn of the estimated shoulder axis the forest is surer of, each scored on
-       every sample_every-th voxel (the score is a mean over ~100k voxels; a quarter of them
-       decides as well and costs a quarter).
+       every sample_every-th voxel (the score is a mean over ~100k voxels; an eighth of them
+       decides as well and costs an eighth: session 5, demo model, mAP@10cm on a second
+       held-out draw (382 frames) 0.8959 with every 4th voxel, 0.8957 with every 8th, 0.8955
+       with every 16th; the turn stage 74 -> 56 -> 34 ms, another job beside it).
     2. With refine, the axis itself is corrected: the carving's axis is off by a median 18
        degrees (arms in the shoulder band), enough to swing a foot of a long stride across
        to the other side of the body; the forest's shoulders and hips on those sampled

@@ -44,7 +44,7 @@ struct PipelineConfig {
   //           the forest's shoulders and hips on those same voxels.
   enum class HeadingSign { kFeet, kForest };
   HeadingSign heading_sign = HeadingSign::kFeet;
-  int sign_sample_every = 4;
+  int sign_sample_every = 8;  // python/voxmocap/heading.py's turn_by_forest says why 8
   bool refine_heading = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + joint_constant_m + joint_pull_m * unit(mode of
