@@ -86,6 +86,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from voxmocap import _core
     from voxmocap.dataset import Dataset
     from voxmocap.evaluate import evaluate_fused
     from voxmocap.forest import load_forest
@@ -93,14 +94,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     model = load_forest(args.model)
     ds = Dataset(args.dataset)
-    evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet)
+    limb_pairs = _core.LimbPairConfig()
+    limb_pairs.enabled = not args.no_limb_pairs
+    evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet, limb_pairs=limb_pairs)
     results = {"fused": evaluation.summary(),
-               "context": {"model": str(args.model), "dataset": str(args.dataset), "frame step": args.frame_step}}
+               "context": {"model": str(args.model), "dataset": str(args.dataset), "frame step": args.frame_step,
+                           "limb pairs repaired": limb_pairs.enabled}}
     if args.baseline:
         from voxmocap.baseline import add_baseline_to_results, load_pixel_model
 
-        add_baseline_to_results(results, load_pixel_model(args.baseline), ds, evaluation, frame_step=args.frame_step,
-                                progress=not args.quiet)
+        pixel = load_pixel_model(args.baseline)
+        pixel.limb_pairs = limb_pairs
+        add_baseline_to_results(results, pixel, ds, evaluation, frame_step=args.frame_step, progress=not args.quiet)
     index = write_report(args.report, results, command="voxmocap " + shlex.join(sys.argv[1:]))
     print_summary(results)
     print(f"report: {index}")
@@ -185,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--report", default="report", help="report folder")
     ev.add_argument("--frame-step", type=int, default=1)
     ev.add_argument("--baseline", help="a single-sensor pixel model to compare against")
+    ev.add_argument("--no-limb-pairs", action="store_true",
+                    help="leave knees and feet as mean shift found them (to measure the repair of collapsed pairs)")
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_cmd_evaluate)
 

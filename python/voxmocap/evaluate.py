@@ -69,10 +69,12 @@ class Evaluation:
 
 
 def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, sequences: list[str] | None = None,
-                   progress: bool = True, threads: int = 1, with_confusion: bool = True) -> Evaluation:
+                   progress: bool = True, threads: int = 1, with_confusion: bool = True,
+                   limb_pairs: _core.LimbPairConfig | None = None) -> Evaluation:
     """The fused voxel method on every frame_step-th frame of the dataset. One frame at a time
     by default: each stage uses both cores itself, and its timings then mean something."""
-    tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion)
+    tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion,
+                              limb_pairs=limb_pairs)
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
     jobs = [(s, f) for s in seqs if s.joints_m is not None for f in range(0, s.num_frames, frame_step)]
     bar = Progress(len(jobs), "evaluate", enabled=progress)

@@ -30,6 +30,13 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
     assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "report"), "--quiet"]) == 0
     results = json.loads((tmp_path / "report" / "results.json").read_text())
     assert results["fused"]["overall"]["frames"] > 0
+    assert results["context"]["limb pairs repaired"] is True
+    # The repair of collapsed knees and feet can be switched off, to measure it.
+    assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "raw"), "--no-limb-pairs",
+                 "--quiet"]) == 0
+    raw = json.loads((tmp_path / "raw" / "results.json").read_text())
+    assert raw["context"]["limb pairs repaired"] is False
+    assert raw["fused"]["overall"]["frames"] == results["fused"]["overall"]["frames"]
     # A --forest-config that sets the share keeps it: here the paper's feature alone.
     config_path = tmp_path / "forest.json"
     config_path.write_text(json.dumps({"num_trees": 1, "max_depth": 6, "num_candidates": 10,
