@@ -181,97 +181,107 @@ struct DirectGrid {
 };
 
 
-// Asks for the cache lines of a leaf row ahead of its use.
-inline void PrefetchRow(const LeafTable& table, int32_t row) {
-  const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(row) * table.stride);
-  const int bytes = table.columns * static_cast<int>(sizeof(float));
-  for (int b = 0; b < bytes; b += 64) __builtin_prefetch(p + b);
-  __builtin_prefetch(p + bytes - 1);
-}
-
-// Traverses voxels [lo, hi) through every tree and writes their averaged posteriors (the
+// Sends voxels [lo, hi) through every tree and writes their averaged posteriors (the
 // table's columns) and, if asked, labels (the argmax; only for a table of every class).
-// kPrefetch: ask for each lane's next node and the leaf rows ahead of use, which pays
-// for a forest far larger than the caches and costs a few % for a small one.
-// kPosition: the forest has position tests (a branch a node, which a forest without them
-// does not pay); reference is the grid's position reference.
-template <class Grid, bool kPrefetch, bool kPosition>
+// Node by node, not voxel by voxel: every voxel of the range starts at a tree's root; at
+// each split the voxels that reached it are tested with the split's offsets held in
+// registers and partitioned into its two children's ranges, which are split in turn (depth
+// first, an explicit stack). A voxel-level then costs its five probes and a branchless
+// partition write. The voxel-by-voxel descent this replaced (16 interleaved lanes, each
+// loading its own node every level) was bound by those per-lane instructions, not by
+// memory: on the demo model (3 trees, 209k nodes) and 70k voxels of a person it took 31-35
+// ms on one core and 16-20 ms on two, this 21-24 and 12-14 (session 5, same run, this
+// Xeon). Each voxel still ends in the same leaf, so the posteriors are the same bits.
+// kPosition: the forest has position tests; reference is the grid's position reference.
+template <class Grid, bool kPosition>
 void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits, const int32_t* roots, int T,
-              const LeafTable& table, const int32_t* indices, int64_t lo, int64_t hi, float* posteriors,
-              uint8_t* labels, const Eigen::Vector3i& reference) {
-  // Blocks of voxels go through one tree after the other, so that a tree's top levels stay
-  // in cache, and voxels that are neighbours in the grid follow similar paths together.
-  constexpr int64_t kBlock = 1024;
-  constexpr int kLanes = 16;
-  // Leaf rows are asked for this many voxels ahead of their averaging.
-  constexpr int64_t kRowsAhead = 8;
+                    const LeafTable& table, const int32_t* indices, int64_t lo, int64_t hi, float* posteriors,
+                    uint8_t* labels, const Eigen::Vector3i& reference) {
+  const int64_t m = hi - lo;
+  if (m <= 0) return;
+  // Padded layouts index the frame with int32 (Run sends larger frames to DirectGrid),
+  // which halves the bytes each partition pass moves.
+  using BaseInt = std::conditional_t<std::is_same_v<Grid, DirectGrid>, int64_t, int32_t>;
+  struct Item {
+    BaseInt base;
+    BaseInt id;  // voxel lo + id
+  };
+  struct Task {
+    int32_t node;
+    int32_t in_a;
+    int64_t begin, end;
+  };
+  std::vector<Item> a(static_cast<size_t>(m)), b(static_cast<size_t>(m));
+  std::vector<int32_t> rows(static_cast<size_t>(m) * T);
+  std::vector<Task> stack;
+  for (int t = 0; t < T; ++t) {
+    for (int64_t i = 0; i < m; ++i) {
+      const int32_t* v = indices + 3 * (lo + i);
+      a[i] = {static_cast<BaseInt>(grid.Base(frame, v[0], v[1], v[2])), static_cast<BaseInt>(i)};
+    }
+    stack.push_back({roots[t], 1, 0, m});
+    while (!stack.empty()) {
+      const Task k = stack.back();
+      stack.pop_back();
+      const Item* src = k.in_a ? a.data() : b.data();
+      Item* dst = k.in_a ? b.data() : a.data();
+      if (k.node < 0) {
+        for (int64_t i = k.begin; i < k.end; ++i) rows[src[i].id * T + t] = ~k.node;
+        continue;
+      }
+      const CompiledSplit& nd = splits[k.node];
+      const uint32_t left_bins = nd.left_bins;
+      int64_t l = k.begin, r = k.end - 1;
+      if (kPosition && nd.off[4] == kPositionMark) {
+        const int axis = nd.off[0];
+        for (int64_t i = k.begin; i < k.end; ++i) {
+          const Item it = src[i];
+          const int code = PositionBin(indices[3 * (lo + it.id) + axis] - reference[axis], nd.off[1], nd.off[2]);
+          const int64_t left = (left_bins >> code) & 1u;
+          dst[l] = it;
+          dst[r] = it;
+          l += left;
+          r -= 1 - left;
+        }
+      } else {
+        const int32_t o0 = nd.off[0], o1 = nd.off[1], o2 = nd.off[2], o3 = nd.off[3], o4 = nd.off[4];
+        for (int64_t i = k.begin; i < k.end; ++i) {
+          const Item it = src[i];
+          const int64_t p = it.base;
+          const int code = grid.Probe(p, o0) | grid.Probe(p, o1) << 1 | grid.Probe(p, o2) << 2 |
+                           grid.Probe(p, o3) << 3 | grid.Probe(p, o4) << 4;
+          const int64_t left = (left_bins >> code) & 1u;
+          // Both ends written, one advanced: no branch on the test's outcome.
+          dst[l] = it;
+          dst[r] = it;
+          l += left;
+          r -= 1 - left;
+        }
+      }
+      const int32_t flip = k.in_a ^ 1;
+      if (l < k.end) stack.push_back({nd.child[1], flip, l, k.end});
+      if (k.begin < l) stack.push_back({nd.child[0], flip, k.begin, l});
+    }
+  }
   const int C = table.columns;
-  std::vector<int32_t> rows(static_cast<size_t>(kBlock) * T);
   std::vector<float> scratch(static_cast<size_t>(C));
   const float num_trees = static_cast<float>(T);
-  for (int64_t b0 = lo; b0 < hi; b0 += kBlock) {
-    const int64_t b1 = std::min(hi, b0 + kBlock);
-    for (int t = 0; t < T; ++t) {
-      const int32_t root = roots[t];
-      for (int64_t i0 = b0; i0 < b1; i0 += kLanes) {
-        const int lanes = static_cast<int>(std::min<int64_t>(kLanes, b1 - i0));
-        int64_t base[kLanes];
-        int32_t s[kLanes];
-        int32_t rel[kLanes][3];  // voxels from the position reference
-        for (int g = 0; g < kLanes; ++g) {
-          const int32_t* v = indices + 3 * (i0 + (g < lanes ? g : 0));
-          base[g] = grid.Base(frame, v[0], v[1], v[2]);
-          s[g] = g < lanes ? root : -1;  // spare lanes sit on a leaf
-          if (kPosition) {
-            for (int k = 0; k < 3; ++k) rel[g][k] = v[k] - reference[k];
-          }
-        }
-        // One level a round for every lane: each descent is a chain of dependent loads
-        // (node, probes, next node), so interleaving independent chains hides their
-        // latency. A lane on a leaf (s < 0) re-reads split 0 and stays where it is.
-        for (;;) {
-          int32_t all = -1;
-          for (int g = 0; g < kLanes; ++g) all &= s[g];
-          if (all < 0) break;
-          for (int g = 0; g < kLanes; ++g) {
-            const int32_t cur = s[g];
-            const CompiledSplit& nd = splits[cur < 0 ? 0 : cur];
-            const int64_t p = base[g];
-            int code;
-            if (kPosition && nd.off[4] == kPositionMark) {
-              code = PositionBin(rel[g][nd.off[0]], nd.off[1], nd.off[2]);
-            } else {
-              code = grid.Probe(p, nd.off[0]) | grid.Probe(p, nd.off[1]) << 1 | grid.Probe(p, nd.off[2]) << 2 |
-                     grid.Probe(p, nd.off[3]) << 3 | grid.Probe(p, nd.off[4]) << 4;
-            }
-            const int32_t next = nd.child[((nd.left_bins >> code) & 1u) ^ 1u];
-            s[g] = cur < 0 ? cur : next;
-            if (kPrefetch) __builtin_prefetch(&splits[next < 0 ? 0 : next]);  // wanted a round later
-          }
-        }
-        for (int g = 0; g < lanes; ++g) rows[(i0 - b0 + g) * T + t] = ~s[g];
-      }
+  // The same operations in the same order as the reference: 0 + tree 0 + tree 1 + ...,
+  // then divided by the number of trees.
+  for (int64_t i = 0; i < m; ++i) {
+    const int32_t* rr = rows.data() + i * T;
+    float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
+    const float* row0 = table.rows + static_cast<int64_t>(rr[0]) * table.stride;
+    for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
+    for (int t = 1; t < T; ++t) {
+      const float* row = table.rows + static_cast<int64_t>(rr[t]) * table.stride;
+      for (int c = 0; c < C; ++c) out[c] += row[c];
     }
-    // The same operations in the same order as the reference: 0 + tree 0 + tree 1 + ...,
-    // then divided by the number of trees.
-    for (int64_t i = b0; i < b1; ++i) {
-      const int32_t* r = rows.data() + (i - b0) * T;
-      if (kPrefetch && i + kRowsAhead < b1) {
-        for (int t = 0; t < T; ++t) PrefetchRow(table, r[kRowsAhead * T + t]);
-      }
-      float* out = posteriors ? posteriors + i * C : scratch.data();
-      const float* row0 = table.rows + static_cast<int64_t>(r[0]) * table.stride;
-      for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
-      for (int t = 1; t < T; ++t) {
-        const float* row = table.rows + static_cast<int64_t>(r[t]) * table.stride;
-        for (int c = 0; c < C; ++c) out[c] += row[c];
-      }
-      for (int c = 0; c < C; ++c) out[c] = out[c] / num_trees;
-      if (labels) {
-        int best = 0;
-        for (int c = 1; c < C; ++c) best = out[c] > out[best] ? c : best;
-        labels[i] = static_cast<uint8_t>(best);
-      }
+    for (int c = 0; c < C; ++c) out[c] = out[c] / num_trees;
+    if (labels) {
+      int best = 0;
+      for (int c = 1; c < C; ++c) best = out[c] > out[best] ? c : best;
+      labels[lo + i] = static_cast<uint8_t>(best);
     }
   }
 }
@@ -325,40 +335,29 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
     leaf_posteriors_.insert(leaf_posteriors_.end(), tree.leaf_posteriors.begin(), tree.leaf_posteriors.end());
     leaf_base += static_cast<int32_t>(tree.NumLeaves(num_classes_));
   }
-  // Lanes on a leaf read split 0: there is always one.
+  // One split at least, so that the compiled table is never empty.
   if (splits_.empty()) splits_.push_back(Split{{}, false, {}, ~0u, {-1, -1}});
 }
 
 namespace {
-
-// Past this many bytes of nodes and leaf rows the forest misses the caches enough for
-// prefetching to pay: measured +20% on a demo model (336k leaves, 47 MB), -4% on the
-// small forest of tools/bench_forest.py (5.5k leaves).
-constexpr int64_t kPrefetchAboveBytes = int64_t{4} << 20;
 
 template <class Grid>
 void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSplit>& splits,
               const std::vector<int32_t>& roots, const LeafTable& table, const int32_t* indices, int64_t n,
               float* posteriors, uint8_t* labels, int threads, bool position, const Eigen::Vector3i& reference) {
   const int T = static_cast<int>(roots.size());
-  const int64_t leaf_rows = table.num_rows * table.stride * static_cast<int64_t>(sizeof(float));
-  const bool prefetch = static_cast<int64_t>(splits.size() * sizeof(CompiledSplit)) + leaf_rows > kPrefetchAboveBytes;
   // Equal shares in voxel order: neighbouring voxels stay on one core.
   threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 4096)));
 #pragma omp parallel num_threads(threads)
   {
     const int k = omp_get_thread_num(), m = omp_get_num_threads();
     const int64_t lo = n * k / m, hi = n * (k + 1) / m;
-    auto run = [&](auto prefetch_tag, auto position_tag) {
-      RunRange<Grid, decltype(prefetch_tag)::value, decltype(position_tag)::value>(
-          grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels, reference);
-    };
-    using Yes = std::true_type;
-    using No = std::false_type;
-    if (prefetch) {
-      position ? run(Yes{}, Yes{}) : run(Yes{}, No{});
+    if (position) {
+      RunRange<Grid, true>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels,
+                           reference);
     } else {
-      position ? run(No{}, Yes{}) : run(No{}, No{});
+      RunRange<Grid, false>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels,
+                            reference);
     }
   }
 }

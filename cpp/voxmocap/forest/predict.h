@@ -5,23 +5,15 @@
 // needs a bounds check (outside the grid reads as the zero padding, the same "empty" as
 // the definition). Each split node is compiled, once per call, into 32 bytes: its five
 // probes as linear offsets into that layout, the 32-bit left set and its two children (a
-// negative child is a leaf row, ~row), so a node is half a cache line and a leaf is never
-// loaded. Voxels descend 16 at a time, interleaved and branch-free, to hide the latency of
-// each descent's dependent loads. Measured on a carved person (tools/bench_forest.py, 100k
-// voxels, 3 trees of depth 20, this 2-core EPYC): the descent is bound by instructions, not
-// by memory, so padded bytes (one load a probe, ~3 MB) beat the bit-packed copy (~0.4 MB,
-// which fits L2, but add, load, shift and mask a probe) by ~30% and are the default; the
-// bounds-checked view (no copy) is ~3x slower. Refilling a lane as soon as it reaches a
-// leaf (instead of waiting for the deepest of the 16) measured within noise, so it is not
-// done. The copy and the compiled nodes live in per-thread buffers reused between calls.
-// A trained model is another matter: the demo's (336k leaves, trees nearly full to depth
-// 20, ~18 levels a voxel against ~10 for the bench's forest; 47 MB of nodes and leaf rows,
-// beyond the 32 MB L3) costs ~2x the bench's forest a voxel, most of it waiting on deep
-// nodes, so for a forest that large each lane's next node and the leaf rows a few voxels
-// ahead are prefetched (~20% faster there). An AVX-512 descent (16 voxels a vector, twelve
-// gathers a level: five offsets, the left set, five probes, the child) was written and
-// measured on this Zen 4: 15-25% slower than the scalar loop on the demo model at 1 and 2
-// threads (the gathers are microcoded there), so it is not kept.
+// negative child is a leaf row, ~row). The trees are then walked node by node: all of a
+// core's voxels start at the root, and each split partitions the voxels that reached it
+// between its children (predict.cc, RunRange, says why and what it gained). Padded bytes
+// (one load a probe) are the default layout; the bit-packed copy (8x smaller, but a shift
+// and a mask a probe) measured within a few % of it either way; the bounds-checked view (no
+// copy) is for frames too large for 32-bit offsets. The copy and the compiled nodes live in
+// per-thread buffers reused between calls. Tried and not kept (sessions 3-5): an AVX-512
+// voxel-by-voxel descent (gathers microcoded on Zen 4, 15-25% slower), prefetching, and
+// transparent huge pages for the tables (no gain on this Xeon, slower on two threads).
 #pragma once
 
 #include <cstdint>
