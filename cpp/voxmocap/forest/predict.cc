@@ -211,9 +211,13 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
     int32_t in_a;
     int64_t begin, end;
   };
-  std::vector<Item> a(static_cast<size_t>(m)), b(static_cast<size_t>(m));
-  std::vector<int32_t> rows(static_cast<size_t>(m) * T);
-  std::vector<Task> stack;
+  // Per worker thread, reused between calls: only grown, never cleared (every slot read is
+  // written first in the same call).
+  static thread_local std::vector<Item> a, b;
+  static thread_local std::vector<int32_t> rows;
+  static thread_local std::vector<Task> stack;
+  if (a.size() < static_cast<size_t>(m)) a.resize(m), b.resize(m);
+  if (rows.size() < static_cast<size_t>(m) * T) rows.resize(static_cast<size_t>(m) * T);
   for (int t = 0; t < T; ++t) {
     for (int64_t i = 0; i < m; ++i) {
       const int32_t* v = indices + 3 * (lo + i);
@@ -226,37 +230,36 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
       const Item* src = k.in_a ? a.data() : b.data();
       Item* dst = k.in_a ? b.data() : a.data();
       if (k.node < 0) {
-        for (int64_t i = k.begin; i < k.end; ++i) rows[src[i].id * T + t] = ~k.node;
+        for (int64_t i = k.begin; i < k.end; ++i) rows[static_cast<int64_t>(src[i].id) * T + t] = ~k.node;
         continue;
       }
       const CompiledSplit& nd = splits[k.node];
       const uint32_t left_bins = nd.left_bins;
       int64_t l = k.begin, r = k.end - 1;
-      if (kPosition && nd.off[4] == kPositionMark) {
-        const int axis = nd.off[0];
+      // The range's items into dst, those whose code is in the left set first. Both ends are
+      // written and one advanced: no branch on the test's outcome.
+      auto partition = [&](auto code_of) {
         for (int64_t i = k.begin; i < k.end; ++i) {
           const Item it = src[i];
-          const int code = PositionBin(indices[3 * (lo + it.id) + axis] - reference[axis], nd.off[1], nd.off[2]);
-          const int64_t left = (left_bins >> code) & 1u;
+          const int64_t left = (left_bins >> code_of(it)) & 1u;
           dst[l] = it;
           dst[r] = it;
           l += left;
           r -= 1 - left;
         }
+      };
+      if (kPosition && nd.off[4] == kPositionMark) {
+        const int axis = nd.off[0], bin_lo = nd.off[1], shift = nd.off[2];
+        partition([&](const Item& it) {
+          return PositionBin(indices[3 * (lo + it.id) + axis] - reference[axis], bin_lo, shift);
+        });
       } else {
         const int32_t o0 = nd.off[0], o1 = nd.off[1], o2 = nd.off[2], o3 = nd.off[3], o4 = nd.off[4];
-        for (int64_t i = k.begin; i < k.end; ++i) {
-          const Item it = src[i];
+        partition([&](const Item& it) {
           const int64_t p = it.base;
-          const int code = grid.Probe(p, o0) | grid.Probe(p, o1) << 1 | grid.Probe(p, o2) << 2 |
-                           grid.Probe(p, o3) << 3 | grid.Probe(p, o4) << 4;
-          const int64_t left = (left_bins >> code) & 1u;
-          // Both ends written, one advanced: no branch on the test's outcome.
-          dst[l] = it;
-          dst[r] = it;
-          l += left;
-          r -= 1 - left;
-        }
+          return grid.Probe(p, o0) | grid.Probe(p, o1) << 1 | grid.Probe(p, o2) << 2 | grid.Probe(p, o3) << 3 |
+                 grid.Probe(p, o4) << 4;
+        });
       }
       const int32_t flip = k.in_a ^ 1;
       if (l < k.end) stack.push_back({nd.child[1], flip, l, k.end});

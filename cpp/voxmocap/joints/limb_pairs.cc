@@ -49,11 +49,11 @@ double MassNear(const float* points, const std::vector<float>& w, const Eigen::V
   return sum;
 }
 
-// Rule 1 for the pair (a, b); see the header.
+// Rule 1 for the pair (a, b), both found and closer than min_separation_m (the caller
+// checks, before gathering the weights); see the header.
 void SplitCollapsedPair(const float* points, int64_t n, const std::vector<float>& wa, const std::vector<float>& wb,
                         const MeanShiftConfig& ms, const LimbPairConfig& config, JointEstimate* a,
                         JointEstimate* b) {
-  if (!a->found || !b->found || (a->position_m - b->position_m).norm() >= config.min_separation_m) return;
   std::vector<float> pooled(wa.size());
   for (size_t i = 0; i < pooled.size(); ++i) pooled[i] = wa[i] + wb[i];
   const JointEstimate first = MeanShiftMode(points, pooled.data(), n, ms);

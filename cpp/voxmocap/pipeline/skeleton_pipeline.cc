@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <optional>
 #include <string>
 
@@ -235,16 +236,15 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
 
   t = Clock::now();
   const std::vector<float> centres = OccupiedCentres(carved);
-  out.joints = config_.keep_voxels
-                   ? EstimateJoints(centres.data(), posteriors.data(), n, kNumParts, config_.mean_shift)
-                   : EstimateJointsFromParts(centres.data(), posteriors.data(), n, joint_parts_.classes(),
-                                             config_.mean_shift);
-  if (config_.keep_voxels) {
-    ResolveLimbPairs(centres.data(), posteriors.data(), n, config_.mean_shift, config_.limb_pairs, &out.joints);
-  } else {
-    ResolveLimbPairs(centres.data(), posteriors.data(), n, joint_parts_.classes(), config_.mean_shift,
-                     config_.limb_pairs, &out.joints);
-  }
+  // The posteriors' columns: every part with keep_voxels, else only those that feed a joint.
+  static const std::vector<int> kEveryPart = [] {
+    std::vector<int> all(kNumParts);
+    std::iota(all.begin(), all.end(), 0);
+    return all;
+  }();
+  const std::vector<int>& parts = config_.keep_voxels ? kEveryPart : joint_parts_.classes();
+  out.joints = EstimateJointsFromParts(centres.data(), posteriors.data(), n, parts, config_.mean_shift);
+  ResolveLimbPairs(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_pairs, &out.joints);
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {
