@@ -52,7 +52,8 @@ void SetReference(forest::OccupancyView& view, const py::object& reference, cons
 }
 
 py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py::object& indices, int num_threads,
-                    forest::GridLayout layout, bool reference, const py::object& position_reference) {
+                    forest::GridLayout layout, bool vector_kernel, bool reference,
+                    const py::object& position_reference) {
   auto occ = RequireArray<uint8_t>(occupancy, "occupancy", {-1, -1, -1});
   CheckGridShape(occ, "occupancy");
   forest::OccupancyView view = OccupancyOf(occ);
@@ -70,7 +71,7 @@ py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py
     if (reference) {
       forest::PredictVoxelsReference(h.forest, view, idx.data(), n, p, l);
     } else {
-      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout});
+      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout, vector_kernel});
     }
   }
   return py::make_tuple(post, labels);
@@ -94,6 +95,8 @@ void BindForest(py::module_& m) {
       .value("BIT_PACKED", forest::GridLayout::kBitPacked)
       .value("PADDED_BYTES", forest::GridLayout::kPaddedBytes)
       .value("DIRECT", forest::GridLayout::kDirect);
+  m.def("vector_kernel_available", &forest::VectorKernelAvailable,
+        "Whether this CPU runs the AVX-512 forest inference kernel.");
 
   py::class_<forest::TrainConfig>(m, "ForestTrainConfig", "Forest training parameters (see voxmocap.forest.ForestConfig).")
       .def(py::init<>())
@@ -143,9 +146,12 @@ void BindForest(py::module_& m) {
                     [](ForestHandle& h, const std::string& s) { h.forest.provenance_json = s; },
                     "What the data was (JSON object); checked when saved.")
       .def("predict", &PredictPy, "occupancy"_a, "indices"_a, "num_threads"_a = 0,
-           "layout"_a = forest::GridLayout::kPaddedBytes, "reference"_a = false, "position_reference"_a = py::none(),
+           "layout"_a = forest::PredictOptions{}.layout, "vector_kernel"_a = true, "reference"_a = false,
+           "position_reference"_a = py::none(),
            "Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels "
            "`indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). "
+           "vector_kernel=False runs the scalar kernel where the CPU has the AVX-512 one "
+           "(vector_kernel_available()); no option changes the result. "
            "reference=True runs the plain reference implementation. position_reference: the grid's "
            "(ix, iy, iz) that position tests measure from (position_reference(carved)); a model with "
            "position tests refuses None.")

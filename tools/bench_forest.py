@@ -2,8 +2,9 @@
 """Benchmark of the body-part forest.
 
 (a) inference: a carved stand-in person (~100,000 voxels, 3 sensors) through 3 trees of
-    depth 20; median milliseconds of model.predict for each occupancy layout, 1 and 2
-    threads, with the load average (the budget is 10 ms).
+    depth 20; median milliseconds of model.predict for each occupancy layout and kernel
+    (scalar, and AVX-512 where the CPU has it), 1 and 2 threads, interleaved, with the load
+    average (the budget is 10 ms).
 (b) training throughput in samples x candidate features per second, against scikit-learn's
     RandomForestClassifier on the same samples with the same candidate features
     precomputed as columns (the 5-bit codes of the same offset sets), in one run.
@@ -12,7 +13,8 @@
 
 (e) with --model FILE --dataset DIR: a trained model (the demo's, say) on 70,000 voxels of
     the largest carved person of the dataset's first frames, 1 and 2 threads: the issue's
-    70k-voxel target on a really trained forest, not (a)'s stand-in one.
+    70k-voxel target on a really trained forest, not (a)'s stand-in one; the default
+    against the scalar kernel on padded bytes, interleaved in one run.
 (d) with --large DATASET: one tree on at least --large-samples training voxels of a dataset
     folder (carved and labelled as `voxmocap train` does), with the per-level log: the
     seconds a level costs under the level budget (ForestConfig.level_split_samples), and the
@@ -68,17 +70,26 @@ def bench_inference(repeats: int) -> None:
         print(f"model: {model!r}, {num_classes} classes (trained in {time.perf_counter() - t0:.1f} s)")
         ref = model.predict(occupancy, indices, reference=True)
         print(f"  load average before: {os.getloadavg()[0]:.2f} (2-thread numbers mean little above ~0.5)")
-        for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT"):
-            layout = getattr(_core.GridLayout, name)
-            for threads in (1, 2):
-                times = []
-                for _ in range(repeats):
+        print(f"  AVX-512 kernel on this CPU: {'yes' if _core.vector_kernel_available() else 'no (vector = scalar)'}")
+        variants = [(name, vector) for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT")
+                    for vector in ((False, True) if name != "DIRECT" else (False,))]
+        for threads in (1, 2):
+            # Interleaved, one call of each variant in turn, so that a slow spell of a shared
+            # host weighs on all of them alike.
+            times = {v: [] for v in variants}
+            for _ in range(repeats):
+                for name, vector in variants:
                     t0 = time.perf_counter()
-                    post, labels = model._core.predict(occupancy, indices, num_threads=threads, layout=layout)
-                    times.append(time.perf_counter() - t0)
-                assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
-                print(f"  {name:12s} {threads} thread{'s' if threads > 1 else ' '}: median "
-                      f"{1e3 * statistics.median(times):6.2f} ms  (min {1e3 * min(times):.2f}) over {repeats}")
+                    post, labels = model._core.predict(occupancy, indices, num_threads=threads,
+                                                       layout=getattr(_core.GridLayout, name), vector_kernel=vector)
+                    times[(name, vector)].append(time.perf_counter() - t0)
+                    assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
+            base = statistics.median(times[("PADDED_BYTES", False)])
+            for (name, vector), ts in times.items():
+                med = statistics.median(ts)
+                print(f"  {name:12s} {'vector' if vector else 'scalar'} {threads} thread{'s' if threads > 1 else ' '}: "
+                      f"median {1e3 * med:6.2f} ms  (min {1e3 * min(ts):.2f}) over {repeats}, "
+                      f"{base / med:.2f}x scalar padded bytes")
         print(f"  load average after: {os.getloadavg()[0]:.2f}")
         t0 = time.perf_counter()
         model.predict(occupancy, indices, reference=True)
@@ -203,13 +214,22 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
     print(f"(e) {model!r} on {len(indices):,} voxels of a carved person ({len(f.indices):,} in all), "
           f"load average {os.getloadavg()[0]:.2f}")
     ref = f.position_reference if model.uses_position else None
+    expect = model._core.predict(f.occupancy, indices, reference=True, position_reference=ref)
+    # The default (bit-packed copy, the vector kernel where the CPU has it) against the
+    # scalar kernel on padded bytes (session 5's default), interleaved.
+    variants = {"default": {}, "scalar padded bytes": {"layout": _core.GridLayout.PADDED_BYTES, "vector_kernel": False}}
     for threads in (1, 2):
-        times = []
+        times = {k: [] for k in variants}
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            model.predict(f.occupancy, indices, num_threads=threads, position_reference=ref)
-            times.append(time.perf_counter() - t0)
-        print(f"    {threads} thread{'s' if threads > 1 else ' '}: median {1e3 * statistics.median(times):.1f} ms over {repeats}")
+            for name, kw in variants.items():
+                t0 = time.perf_counter()
+                post, _ = model._core.predict(f.occupancy, indices, num_threads=threads, position_reference=ref, **kw)
+                times[name].append(time.perf_counter() - t0)
+                assert post.tobytes() == expect[0].tobytes()
+        med = {k: statistics.median(v) for k, v in times.items()}
+        print(f"    {threads} thread{'s' if threads > 1 else ' '}: default median {1e3 * med['default']:.1f} ms "
+              f"(min {1e3 * min(times['default']):.1f}), scalar padded bytes {1e3 * med['scalar padded bytes']:.1f} ms: "
+              f"{med['scalar padded bytes'] / med['default']:.2f}x, over {repeats}")
 
 
 def main() -> None:
@@ -235,7 +255,7 @@ def main() -> None:
     if args.model or args.dataset:
         if not (args.model and args.dataset):
             ap.error("(e) needs both --model and --dataset")
-        bench_trained_model(args.model, args.dataset)
+        bench_trained_model(args.model, args.dataset, repeats=30)
 
 
 if __name__ == "__main__":

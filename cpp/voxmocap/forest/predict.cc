@@ -12,6 +12,15 @@
 #include <emmintrin.h>
 #endif
 
+// The AVX-512 kernel is compiled on x86-64 GCC/Clang (a function target attribute, so the
+// rest of the library needs no AVX-512) and used only where the CPU has it.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define VOXMOCAP_HAVE_AVX512_KERNEL 1
+#include <immintrin.h>
+#else
+#define VOXMOCAP_HAVE_AVX512_KERNEL 0
+#endif
+
 #include "voxmocap/core/check.h"
 
 namespace voxmocap::forest {
@@ -27,28 +36,10 @@ struct LeafTable {
 
 namespace {
 
-// Names a type as a value, for a generic lambda to be told which grid to use.
-template <class T>
-struct TypeTag {
-  using type = T;
-};
-
-// A split compiled for one grid layout: half a cache line. A position test has
-// off[4] == kPositionMark (no probe offset is: |offset| < the frame's volume < 2^31) and
-// off[0..2] = (axis, lo, shift).
-struct alignas(32) CompiledSplit {
-  int32_t off[kVoxelFeatureTests];  // each probe's offset in the layout (Grid::Offset)
-  uint32_t left_bins;
-  int32_t child[2];  // split index, or ~leaf row
-};
-constexpr int32_t kPositionMark = INT32_MIN;
-static_assert(sizeof(CompiledSplit) == 32, "a compiled split is meant to be 32 bytes");
-
 // Per calling thread, reused between calls (Predict may run concurrently from several
 // threads; the OpenMP workers of one call only read these).
 struct Scratch {
   std::vector<uint8_t> grid;
-  std::vector<CompiledSplit> splits;
 };
 Scratch& ThreadScratch() {
   thread_local Scratch s;
@@ -107,6 +98,9 @@ inline uint32_t NonZeroMask16(const uint8_t* src) {
 #endif
 }
 
+// Past the end of a padded copy: a vector kernel's gather reads 4 bytes from a probe's first.
+constexpr int64_t kSpareBytes = 64;
+
 // The occupancy bit-packed along the frame's linear index: element e is bit e % 8 of byte e / 8.
 struct BitGrid {
   const uint8_t* bits;
@@ -119,7 +113,7 @@ struct BitGrid {
     return (bits[e >> 3] >> (e & 7)) & 1;
   }
   static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
-    buf.assign(static_cast<size_t>(f.Volume() / 8 + 1), 0);
+    buf.assign(static_cast<size_t>(f.Volume() / 8 + kSpareBytes), 0);
     const int ny = g.size_vox.y(), nz = g.size_vox.z();
     const int len = f.cz1 - f.cz0;
 #pragma omp parallel for num_threads(threads) schedule(static)
@@ -148,7 +142,7 @@ struct ByteGrid {
   }
   int Probe(int64_t base, int32_t off) const { return bytes[base + off]; }
   static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
-    buf.assign(static_cast<size_t>(f.Volume()), 0);
+    buf.assign(static_cast<size_t>(f.Volume() + kSpareBytes), 0);
     const int ny = g.size_vox.y(), nz = g.size_vox.z();
     const int len = f.cz1 - f.cz0;
 #pragma omp parallel for num_threads(threads) schedule(static)
@@ -181,98 +175,93 @@ struct DirectGrid {
 };
 
 
-// Sends voxels [lo, hi) through every tree and writes their averaged posteriors (the
-// table's columns) and, if asked, labels (the argmax; only for a table of every class).
-// Node by node, not voxel by voxel: every voxel of the range starts at a tree's root; at
-// each split the voxels that reached it are tested with the split's offsets held in
-// registers and partitioned into its two children's ranges, which are split in turn (depth
-// first, an explicit stack). A voxel-level then costs its five probes and a branchless
-// partition write. The voxel-by-voxel descent this replaced (16 interleaved lanes, each
-// loading its own node every level) was bound by those per-lane instructions, not by
-// memory: on the demo model (3 trees, 209k nodes) and 70k voxels of a person it took 31-35
-// ms on one core and 16-20 ms on two, this 21-24 and 12-14 (session 5, same run, this
-// Xeon). Each voxel still ends in the same leaf, so the posteriors are the same bits.
-// kPosition: the forest has position tests; reference is the grid's position reference.
-template <class Grid, bool kPosition>
-void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits, const int32_t* roots, int T,
-                    const LeafTable& table, const int32_t* indices, int64_t lo, int64_t hi, float* posteriors,
-                    uint8_t* labels, const Eigen::Vector3i& reference) {
-  const int64_t m = hi - lo;
-  if (m <= 0) return;
-  // Padded layouts index the frame with int32 (Run sends larger frames to DirectGrid),
-  // which halves the bytes each partition pass moves.
-  using BaseInt = std::conditional_t<std::is_same_v<Grid, DirectGrid>, int64_t, int32_t>;
-  struct Item {
-    BaseInt base;
-    BaseInt id;  // voxel lo + id
-  };
+// The descent, node by node rather than voxel by voxel: all voxels of a core's range start
+// at a tree's root; at each split the voxels that reached it are tested with the split's
+// offsets held in registers and partitioned into its two children's ranges, which are
+// split in turn (depth first, an explicit stack). A voxel-level then costs its five probes
+// and a partition write. The voxel-by-voxel descent this replaced (16 interleaved lanes,
+// each loading its own node every level) was bound by those per-lane instructions: on the
+// demo model (3 trees, 209k nodes) and 70k voxels of a person it took 16-20 ms on two
+// cores, this 12-14 (session 5). Each voxel still ends in the same leaf, so the posteriors
+// are the same bits. The voxels are two arrays (structure of arrays): where each one's
+// probes start in the layout (base) and which voxel of the range it is (id).
+template <class BaseInt>
+struct WalkBuffers {
+  std::vector<BaseInt> base[2];
+  std::vector<int32_t> id[2];
+  std::vector<int32_t> rows;  // voxel i's leaf row of tree t at i * T + t
   struct Task {
     int32_t node;
-    int32_t in_a;
+    int32_t from;  // which of the two buffer pairs holds the range
     int64_t begin, end;
   };
-  // Per worker thread, reused between calls: only grown, never cleared (every slot read is
-  // written first in the same call).
-  static thread_local std::vector<Item> a, b;
-  static thread_local std::vector<int32_t> rows;
-  static thread_local std::vector<Task> stack;
-  if (a.size() < static_cast<size_t>(m)) a.resize(m), b.resize(m);
-  if (rows.size() < static_cast<size_t>(m) * T) rows.resize(static_cast<size_t>(m) * T);
+  std::vector<Task> stack;
+};
+
+// Per worker thread, reused between calls: only grown, never cleared (every slot read is
+// written first in the same call). kSlack: room past the end for a vector kernel's loads.
+template <class BaseInt>
+WalkBuffers<BaseInt>& ThreadWalkBuffers(int64_t m, int T) {
+  constexpr int64_t kSlack = 16;
+  static thread_local WalkBuffers<BaseInt> w;
+  if (w.id[0].size() < static_cast<size_t>(m + kSlack)) {
+    for (int k = 0; k < 2; ++k) w.base[k].resize(m + kSlack), w.id[k].resize(m + kSlack);
+  }
+  if (w.rows.size() < static_cast<size_t>(m) * T) w.rows.resize(static_cast<size_t>(m) * T);
+  return w;
+}
+
+// Walks voxels [0, m) of a range through every tree and writes each one's leaf rows into
+// w.rows. base_of(i): voxel i's base. partition(split, src base, src id, begin, end, dst
+// base, dst id): writes the range's voxels into dst, those that go left first, and returns
+// where the right ones start.
+template <class BaseInt, class BaseOf, class Partition>
+void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_t m, WalkBuffers<BaseInt>& w,
+               BaseOf base_of, Partition partition) {
   for (int t = 0; t < T; ++t) {
     for (int64_t i = 0; i < m; ++i) {
-      const int32_t* v = indices + 3 * (lo + i);
-      a[i] = {static_cast<BaseInt>(grid.Base(frame, v[0], v[1], v[2])), static_cast<BaseInt>(i)};
+      w.base[0][i] = static_cast<BaseInt>(base_of(i));
+      w.id[0][i] = static_cast<int32_t>(i);
     }
-    stack.push_back({roots[t], 1, 0, m});
-    while (!stack.empty()) {
-      const Task k = stack.back();
-      stack.pop_back();
-      const Item* src = k.in_a ? a.data() : b.data();
-      Item* dst = k.in_a ? b.data() : a.data();
+    w.stack.push_back({roots[t], 0, 0, m});
+    while (!w.stack.empty()) {
+      const auto k = w.stack.back();
+      w.stack.pop_back();
+      const BaseInt* sb = w.base[k.from].data();
+      const int32_t* si = w.id[k.from].data();
       if (k.node < 0) {
-        for (int64_t i = k.begin; i < k.end; ++i) rows[static_cast<int64_t>(src[i].id) * T + t] = ~k.node;
+        for (int64_t i = k.begin; i < k.end; ++i) w.rows[static_cast<int64_t>(si[i]) * T + t] = ~k.node;
         continue;
       }
-      const CompiledSplit& nd = splits[k.node];
-      const uint32_t left_bins = nd.left_bins;
-      int64_t l = k.begin, r = k.end - 1;
-      // The range's items into dst, those whose code is in the left set first. Both ends are
-      // written and one advanced: no branch on the test's outcome.
-      auto partition = [&](auto code_of) {
-        for (int64_t i = k.begin; i < k.end; ++i) {
-          const Item it = src[i];
-          const int64_t left = (left_bins >> code_of(it)) & 1u;
-          dst[l] = it;
-          dst[r] = it;
-          l += left;
-          r -= 1 - left;
-        }
-      };
-      if (kPosition && nd.off[4] == kPositionMark) {
-        const int axis = nd.off[0], bin_lo = nd.off[1], shift = nd.off[2];
-        partition([&](const Item& it) {
-          return PositionBin(indices[3 * (lo + it.id) + axis] - reference[axis], bin_lo, shift);
-        });
-      } else {
-        const int32_t o0 = nd.off[0], o1 = nd.off[1], o2 = nd.off[2], o3 = nd.off[3], o4 = nd.off[4];
-        partition([&](const Item& it) {
-          const int64_t p = it.base;
-          return grid.Probe(p, o0) | grid.Probe(p, o1) << 1 | grid.Probe(p, o2) << 2 | grid.Probe(p, o3) << 3 |
-                 grid.Probe(p, o4) << 4;
-        });
-      }
-      const int32_t flip = k.in_a ^ 1;
-      if (l < k.end) stack.push_back({nd.child[1], flip, l, k.end});
-      if (k.begin < l) stack.push_back({nd.child[0], flip, k.begin, l});
+      const InferenceSplit& nd = splits[k.node];
+      const int to = k.from ^ 1;
+      const int64_t l = partition(nd, sb, si, k.begin, k.end, w.base[to].data(), w.id[to].data());
+      if (l < k.end) w.stack.push_back({nd.child[1], to, l, k.end});
+      if (k.begin < l) w.stack.push_back({nd.child[0], to, k.begin, l});
     }
   }
+}
+
+// Writes the averaged posteriors (the table's columns) of voxels lo + [0, m) from their
+// leaf rows and, if asked, labels (the argmax; only for a table of every class). The same
+// operations in the same order as the reference: 0 + tree 0 + tree 1 + ..., then divided by
+// the number of trees. The rows are scattered over the table (megabytes): the next voxels'
+// are prefetched (5-8% of the whole call, session 6).
+void AverageLeafRows(const int32_t* rows, int T, const LeafTable& table, int64_t lo, int64_t m, float* posteriors,
+                     uint8_t* labels) {
+  constexpr int64_t kAhead = 8;
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const float num_trees = static_cast<float>(T);
-  // The same operations in the same order as the reference: 0 + tree 0 + tree 1 + ...,
-  // then divided by the number of trees.
   for (int64_t i = 0; i < m; ++i) {
-    const int32_t* rr = rows.data() + i * T;
+    const int32_t* rr = rows + i * T;
+    if (i + kAhead < m) {
+      for (int t = 0; t < T; ++t) {
+        const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(rr[kAhead * T + t]) * table.stride);
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + C * sizeof(float) - 1);
+      }
+    }
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
     const float* row0 = table.rows + static_cast<int64_t>(rr[0]) * table.stride;
     for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
@@ -289,7 +278,176 @@ void RunRange(const Grid& grid, const Frame& frame, const CompiledSplit* splits,
   }
 }
 
+// What every kernel of a call shares.
+struct RangeJob {
+  const Frame* frame;
+  const InferenceSplit* splits;
+  const int32_t* roots;
+  int T;
+  LeafTable table;
+  const int32_t* indices;
+  float* posteriors;
+  uint8_t* labels;
+  Eigen::Vector3i reference;  // the grid's position reference (position tests)
+};
+
+// The scalar kernel, any layout: a branchless partition (both ends written, one advanced).
+// kPosition: the forest has position tests.
+template <class Grid, bool kPosition>
+void RunRangeScalar(const Grid& grid, const RangeJob& job, int64_t lo, int64_t hi) {
+  const int64_t m = hi - lo;
+  if (m <= 0) return;
+  // Padded layouts index the frame with int32 (Run sends larger frames to DirectGrid),
+  // which halves the bytes each partition pass moves.
+  using BaseInt = std::conditional_t<std::is_same_v<Grid, DirectGrid>, int64_t, int32_t>;
+  WalkBuffers<BaseInt>& w = ThreadWalkBuffers<BaseInt>(m, job.T);
+  const Frame& frame = *job.frame;
+  const int32_t* indices = job.indices + 3 * lo;
+  auto base_of = [&](int64_t i) {
+    const int32_t* v = indices + 3 * i;
+    return grid.Base(frame, v[0], v[1], v[2]);
+  };
+  auto partition = [&](const InferenceSplit& nd, const BaseInt* sb, const int32_t* si, int64_t begin, int64_t end,
+                       BaseInt* db, int32_t* di) {
+    const uint32_t left_bins = nd.left_bins;
+    int64_t l = begin, r = end - 1;
+    auto split_by = [&](auto code_of) {
+      for (int64_t i = begin; i < end; ++i) {
+        const BaseInt b = sb[i];
+        const int32_t id = si[i];
+        const int64_t left = (left_bins >> code_of(b, id)) & 1u;
+        db[l] = b, di[l] = id;
+        db[r] = b, di[r] = id;
+        l += left;
+        r -= 1 - left;
+      }
+    };
+    if (kPosition && nd.position) {
+      const int axis = nd.pos[0], bin_lo = nd.pos[1] + job.reference[axis], shift = nd.pos[2];
+      split_by([&](BaseInt, int32_t id) { return PositionBin(indices[3 * id + axis], bin_lo, shift); });
+    } else {
+      int32_t o[kVoxelFeatureTests];
+      for (int q = 0; q < kVoxelFeatureTests; ++q) o[q] = Grid::Offset(frame, nd.d[3 * q], nd.d[3 * q + 1], nd.d[3 * q + 2]);
+      const int32_t o0 = o[0], o1 = o[1], o2 = o[2], o3 = o[3], o4 = o[4];
+      split_by([&](BaseInt p, int32_t) {
+        return grid.Probe(p, o0) | grid.Probe(p, o1) << 1 | grid.Probe(p, o2) << 2 | grid.Probe(p, o3) << 3 |
+               grid.Probe(p, o4) << 4;
+      });
+    }
+    return l;
+  };
+  WalkTrees<BaseInt>(job.splits, job.roots, job.T, m, w, base_of, partition);
+  AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
+}
+
+#if VOXMOCAP_HAVE_AVX512_KERNEL
+// The vector kernel, padded layouts only (kBits: BitGrid, else ByteGrid): 16 voxels a step,
+// their five probes gathered, the partition done by compressing the left and right lanes.
+// The gathers read 4 bytes from each probe's byte: the layouts keep 64 spare bytes at the
+// end, and the right lanes keep their order (not reversed as in the scalar kernel), which
+// changes only the order of voxels within a node, never a leaf. Measured on the demo model
+// and 70k voxels of a person (session 6, this Xeon, same run, /work/exp/s6/ab.cc): scalar
+// padded bytes 17.8 ms on two cores, vector bytes 13.6, vector bits 10.1 (1 core: 33.3,
+// 25.5, 20.6): the bit copy (0.8 MB against 6.4) stays in L2, and the vector shifts and
+// masks that a bit probe costs are cheap.
+// GCC 12's unmasked AVX-512 intrinsics start from _mm512_undefined_epi32(), a
+// self-initialised variable that -Wmaybe-uninitialized reports once inlined: a false alarm.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+// GCC does not carry a function's target attribute into the lambdas inside it, so the
+// vector partition is a functor whose call operator has it.
+template <bool kBits>
+struct Avx512Partition {
+  const uint8_t* layout;
+  const Frame* frame;
+  const int32_t* indices;  // the range's
+  Eigen::Vector3i reference;
+
+  __attribute__((target("avx512f,popcnt"))) int64_t operator()(const InferenceSplit& nd, const int32_t* sb,
+                                                               const int32_t* si, int64_t begin, int64_t end,
+                                                               int32_t* db, int32_t* di) const {
+    const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi32(1);
+    const __m512i left_bins = _mm512_set1_epi32(static_cast<int32_t>(nd.left_bins));
+    __m512i off[kVoxelFeatureTests];
+    for (int q = 0; q < kVoxelFeatureTests; ++q) {
+      off[q] = _mm512_set1_epi32(ByteGrid::Offset(*frame, nd.d[3 * q], nd.d[3 * q + 1], nd.d[3 * q + 2]));
+    }
+    const int axis = nd.pos[0];
+    const __m512i pos_lo = _mm512_set1_epi32(nd.position ? nd.pos[1] + reference[axis] : 0);
+    const __m512i pos_shift = _mm512_set1_epi32(nd.pos[2]);
+    const __m512i pos_column = _mm512_set1_epi32(axis);
+    const __m512i max_bin = _mm512_set1_epi32(kPositionNumBins - 1);
+    int64_t l = begin, r = end;
+    for (int64_t i = begin; i < end; i += 16) {
+      const int64_t count = end - i;
+      const __mmask16 lane = count >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << count) - 1);
+      const __m512i vb = _mm512_maskz_loadu_epi32(lane, sb + i);
+      const __m512i vi = _mm512_maskz_loadu_epi32(lane, si + i);
+      __m512i code = zero;
+      if (nd.position) {
+        // indices[3 * id + axis]: 3 * id < 3 * m, which Run keeps inside int32.
+        const __m512i at = _mm512_add_epi32(_mm512_add_epi32(_mm512_add_epi32(vi, vi), vi), pos_column);
+        const __m512i c = _mm512_mask_i32gather_epi32(zero, lane, at, indices, 4);
+        code = _mm512_srav_epi32(_mm512_sub_epi32(c, pos_lo), pos_shift);
+        code = _mm512_min_epi32(_mm512_max_epi32(code, zero), max_bin);
+      } else {
+        for (int q = 0; q < kVoxelFeatureTests; ++q) {
+          const __m512i e = _mm512_add_epi32(vb, off[q]);
+          __mmask16 hit;
+          if (kBits) {
+            const __m512i g = _mm512_mask_i32gather_epi32(zero, lane, _mm512_srai_epi32(e, 3), layout, 1);
+            hit = _mm512_test_epi32_mask(_mm512_srlv_epi32(g, _mm512_and_si512(e, _mm512_set1_epi32(7))), one);
+          } else {
+            const __m512i g = _mm512_mask_i32gather_epi32(zero, lane, e, layout, 1);
+            hit = _mm512_test_epi32_mask(g, _mm512_set1_epi32(0xFF));
+          }
+          code = _mm512_mask_or_epi32(code, hit, code, _mm512_set1_epi32(1 << q));
+        }
+      }
+      const __mmask16 goes_left = _mm512_mask_test_epi32_mask(lane, _mm512_srlv_epi32(left_bins, code), one);
+      const __mmask16 goes_right = lane & ~goes_left;
+      const int nl = __builtin_popcount(goes_left), nr = __builtin_popcount(goes_right);
+      const __mmask16 first_l = static_cast<__mmask16>((1u << nl) - 1), first_r = static_cast<__mmask16>((1u << nr) - 1);
+      _mm512_mask_storeu_epi32(db + l, first_l, _mm512_maskz_compress_epi32(goes_left, vb));
+      _mm512_mask_storeu_epi32(di + l, first_l, _mm512_maskz_compress_epi32(goes_left, vi));
+      r -= nr;
+      _mm512_mask_storeu_epi32(db + r, first_r, _mm512_maskz_compress_epi32(goes_right, vb));
+      _mm512_mask_storeu_epi32(di + r, first_r, _mm512_maskz_compress_epi32(goes_right, vi));
+      l += nl;
+    }
+    return l;
+  }
+};
+#pragma GCC diagnostic pop
+
+template <bool kBits>
+void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int64_t hi) {
+  const int64_t m = hi - lo;
+  if (m <= 0) return;
+  WalkBuffers<int32_t>& w = ThreadWalkBuffers<int32_t>(m, job.T);
+  const Frame& frame = *job.frame;
+  const int32_t* indices = job.indices + 3 * lo;
+  auto base_of = [&](int64_t i) {
+    const int32_t* v = indices + 3 * i;
+    return frame.Index(v[0], v[1], v[2]);
+  };
+  WalkTrees<int32_t>(job.splits, job.roots, job.T, m, w, base_of,
+                     Avx512Partition<kBits>{layout, &frame, indices, job.reference});
+  AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
+}
+#endif
+
 }  // namespace
+
+bool VectorKernelAvailable() {
+#if VOXMOCAP_HAVE_AVX512_KERNEL
+  static const bool available = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
+  return available;
+#else
+  return false;
+#endif
+}
 
 VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
   forest.Validate();
@@ -318,7 +476,7 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
     roots_.push_back(ref(0));
     for (const int32_t node : order) {
       const Node& nd = tree.nodes[node];
-      Split s{};
+      InferenceSplit s{};
       s.left_bins = nd.left_bins;
       const float* params = &tree.params[static_cast<size_t>(node) * kVoxelParamsPerNode];
       if (nd.test == kPositionTest) {
@@ -339,30 +497,31 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
     leaf_base += static_cast<int32_t>(tree.NumLeaves(num_classes_));
   }
   // One split at least, so that the compiled table is never empty.
-  if (splits_.empty()) splits_.push_back(Split{{}, false, {}, ~0u, {-1, -1}});
+  if (splits_.empty()) splits_.push_back(InferenceSplit{{}, false, {}, ~0u, {-1, -1}});
 }
 
 namespace {
 
-template <class Grid>
-void Dispatch(const Grid& grid, const Frame& frame, const std::vector<CompiledSplit>& splits,
-              const std::vector<int32_t>& roots, const LeafTable& table, const int32_t* indices, int64_t n,
-              float* posteriors, uint8_t* labels, int threads, bool position, const Eigen::Vector3i& reference) {
-  const int T = static_cast<int>(roots.size());
-  // Equal shares in voxel order: neighbouring voxels stay on one core.
+// Equal shares in voxel order, one a core: neighbouring voxels stay on one core.
+template <class RunShare>
+void Share(int64_t n, int threads, RunShare run_share) {
   threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 4096)));
 #pragma omp parallel num_threads(threads)
   {
     const int k = omp_get_thread_num(), m = omp_get_num_threads();
-    const int64_t lo = n * k / m, hi = n * (k + 1) / m;
-    if (position) {
-      RunRange<Grid, true>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels,
-                           reference);
-    } else {
-      RunRange<Grid, false>(grid, frame, splits.data(), roots.data(), T, table, indices, lo, hi, posteriors, labels,
-                            reference);
-    }
+    run_share(n * k / m, n * (k + 1) / m);
   }
+}
+
+template <class Grid>
+void RunScalar(const Grid& grid, const RangeJob& job, int64_t n, int threads, bool position) {
+  Share(n, threads, [&](int64_t lo, int64_t hi) {
+    if (position) {
+      RunRangeScalar<Grid, true>(grid, job, lo, hi);
+    } else {
+      RunRangeScalar<Grid, false>(grid, job, lo, hi);
+    }
+  });
 }
 
 }  // namespace
@@ -396,44 +555,37 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
   if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;
+  const RangeJob job{&frame, splits_.data(), roots_.data(), num_trees(), table, indices, posteriors, labels,
+                     grid.reference_vox};
+  if (layout == GridLayout::kDirect) {
+    RunScalar(DirectGrid{&grid}, job, n, threads, uses_position_);
+    return;
+  }
   Scratch& scratch = ThreadScratch();
-  auto compile = [&](auto offset) {
-    scratch.splits.resize(splits_.size());
-    // ~2 ms for a 336k-split model: shared between the cores too.
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (size_t i = 0; i < splits_.size(); ++i) {
-      const Split& s = splits_[i];
-      CompiledSplit& c = scratch.splits[i];
-      if (s.position) {
-        c.off[0] = s.pos[0], c.off[1] = s.pos[1], c.off[2] = s.pos[2], c.off[3] = 0, c.off[4] = kPositionMark;
+  const bool bits = layout == GridLayout::kBitPacked;
+  if (bits) {
+    BitGrid::Fill(grid, frame, scratch.grid, threads);
+  } else {
+    ByteGrid::Fill(grid, frame, scratch.grid, threads);
+  }
+  const uint8_t* copy = scratch.grid.data();
+#if VOXMOCAP_HAVE_AVX512_KERNEL
+  // The vector kernel's position gathers index the indices with int32 (3 * n + 2).
+  if (options.vector_kernel && VectorKernelAvailable() && n < (int64_t{1} << 29)) {
+    Share(n, threads, [&](int64_t lo, int64_t hi) {
+      if (bits) {
+        RunRangeAvx512<true>(copy, job, lo, hi);
       } else {
-        for (int k = 0; k < kVoxelFeatureTests; ++k) c.off[k] = offset(frame, s.d[3 * k], s.d[3 * k + 1], s.d[3 * k + 2]);
+        RunRangeAvx512<false>(copy, job, lo, hi);
       }
-      c.left_bins = s.left_bins;
-      c.child[0] = s.child[0];
-      c.child[1] = s.child[1];
-    }
-  };
-  // The padded layouts differ only in their grid type: fill the copy, then descend.
-  auto padded = [&](auto tag) {
-    using Grid = typename decltype(tag)::type;
-    compile(Grid::Offset);
-    Grid::Fill(grid, frame, scratch.grid, threads);
-    Dispatch(Grid{scratch.grid.data()}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads,
-             uses_position_, grid.reference_vox);
-  };
-  switch (layout) {
-    case GridLayout::kBitPacked:
-      padded(TypeTag<BitGrid>{});
-      return;
-    case GridLayout::kPaddedBytes:
-      padded(TypeTag<ByteGrid>{});
-      return;
-    case GridLayout::kDirect:
-      compile(DirectGrid::Offset);
-      Dispatch(DirectGrid{&grid}, frame, scratch.splits, roots_, table, indices, n, posteriors, labels, threads,
-               uses_position_, grid.reference_vox);
-      return;
+    });
+    return;
+  }
+#endif
+  if (bits) {
+    RunScalar(BitGrid{copy}, job, n, threads, uses_position_);
+  } else {
+    RunScalar(ByteGrid{copy}, job, n, threads, uses_position_);
   }
 }
 

@@ -3,17 +3,22 @@
 // The fast predictor copies the occupancy once per call into a layout padded by the
 // forest's largest offset on every side of the indices' bounding box, so that no probe
 // needs a bounds check (outside the grid reads as the zero padding, the same "empty" as
-// the definition). Each split node is compiled, once per call, into 32 bytes: its five
-// probes as linear offsets into that layout, the 32-bit left set and its two children (a
-// negative child is a leaf row, ~row). The trees are then walked node by node: all of a
-// core's voxels start at the root, and each split partitions the voxels that reached it
-// between its children (predict.cc, RunRange, says why and what it gained). Padded bytes
-// (one load a probe) are the default layout; the bit-packed copy (8x smaller, but a shift
-// and a mask a probe) measured within a few % of it either way; the bounds-checked view (no
-// copy) is for frames too large for 32-bit offsets. The copy and the compiled nodes live in
-// per-thread buffers reused between calls. Tried and not kept (sessions 3-5): an AVX-512
-// voxel-by-voxel descent (gathers microcoded on Zen 4, 15-25% slower), prefetching, and
-// transparent huge pages for the tables (no gain on this Xeon, slower on two threads).
+// the definition). The trees are walked node by node: all of a core's voxels start at the
+// root, and each split partitions the voxels that reached it between its children
+// (predict.cc says why and what it gained). A split's probe offsets in the layout are
+// worked out when the walk reaches it, so nothing is compiled per call (session 5 compiled
+// every split, ~0.8 ms a call on two cores for the demo model). Two kernels partition: a
+// scalar one (any layout) and an AVX-512 one (16 voxels a step, gathers and compress; the
+// padded layouts), chosen at run time where the CPU has it. The default, the bit-packed
+// copy with the vector kernel, took 5.4-8.8 ms on the demo model and 70k voxels on two
+// cores where the scalar kernel on padded bytes (session 5's default) took 9.3-16.5, in
+// the same runs (session 6, this Xeon). The bounds-checked view (no copy, scalar) is for
+// frames too large for 32-bit offsets. The copy and the walk's buffers live in per-thread
+// buffers reused between calls. Tried and not kept (sessions 3-6): an AVX-512 voxel-by-
+// voxel descent (gathers microcoded on Zen 4, 15-25% slower), prefetching the probes,
+// transparent huge pages for the tables (no gain on this Xeon, slower on two threads), and
+// adding each leaf's row to its voxels' posteriors at the leaf (scattered writes: slower
+// than the separate averaging pass).
 #pragma once
 
 #include <cstdint>
@@ -25,14 +30,30 @@
 namespace voxmocap::forest {
 
 enum class GridLayout : int {
-  kBitPacked = 0,    // padded, 1 bit a voxel
-  kPaddedBytes = 1,  // padded, 1 byte a voxel (the default: fastest, see above)
+  kBitPacked = 0,    // padded, 1 bit a voxel (the default: fastest, see above)
+  kPaddedBytes = 1,  // padded, 1 byte a voxel
   kDirect = 2,       // the caller's bytes, bounds-checked probes, no copy
 };
 
 struct PredictOptions {
   int num_threads = 0;  // 0 = every core; does not change the result
-  GridLayout layout = GridLayout::kPaddedBytes;
+  GridLayout layout = GridLayout::kBitPacked;
+  // The AVX-512 kernel for the padded layouts where the CPU has it (VectorKernelAvailable);
+  // false, or a CPU without it: the scalar kernel. Neither changes the result.
+  bool vector_kernel = true;
+};
+
+// Whether this CPU runs the AVX-512 inference kernel.
+bool VectorKernelAvailable();
+
+// One split node as the predictor stores it, independent of any grid: its five probes'
+// (dx, dy, dz), or for a position test (axis, lo, shift); the left set; its two children.
+struct InferenceSplit {
+  int8_t d[kVoxelParamsPerNode];  // (dx, dy, dz) x 5
+  bool position;                  // a position test: axis, lo, shift in pos
+  int16_t pos[3];
+  uint32_t left_bins;
+  int32_t child[2];  // global split index, or ~(global leaf row) for a leaf
 };
 
 class ClassSubset;
@@ -69,15 +90,7 @@ class VoxelForestPredictor {
   void Run(const OccupancyView& grid, const int32_t* indices, int64_t n, const LeafTable& table, float* posteriors,
            uint8_t* labels, const PredictOptions& options) const;
 
-  struct Split {
-    int8_t d[kVoxelParamsPerNode];  // (dx, dy, dz) x 5
-    bool position;                  // a position test: axis, lo, shift in pos
-    int16_t pos[3];
-    uint32_t left_bins;
-    int32_t child[2];  // global split index, or ~(global leaf row) for a leaf
-  };
-
-  std::vector<Split> splits_;
+  std::vector<InferenceSplit> splits_;
   std::vector<int32_t> roots_;  // per tree: its root split, or ~row when the tree is one leaf
   std::vector<float> leaf_posteriors_;
   int num_classes_ = 0;

@@ -153,7 +153,8 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) c
 std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult& carved) const {
   const Heading axis = EstimateHeading(carved);
   const int every = config_.sign_sample_every;
-  const forest::PredictOptions options{config_.num_threads, forest::GridLayout::kPaddedBytes};
+  forest::PredictOptions options;  // the default layout and kernel
+  options.num_threads = config_.num_threads;
   struct Candidate {
     Heading heading;
     CarveResult turned;
@@ -223,7 +224,8 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   Clock::time_point t = Clock::now();
   const forest::OccupancyView grid = ForestView(carved, forest_->uses_position());
   const int64_t n = carved.NumOccupied();
-  const forest::PredictOptions options{config_.num_threads, forest::GridLayout::kPaddedBytes};
+  forest::PredictOptions options;  // the default layout and kernel
+  options.num_threads = config_.num_threads;
   std::vector<float> posteriors;
   if (config_.keep_voxels) {
     posteriors.resize(static_cast<size_t>(n) * kNumParts);

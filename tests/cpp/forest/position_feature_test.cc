@@ -7,6 +7,7 @@
 
 #include "voxmocap/forest/model_io.h"
 #include "voxmocap/forest/predict.h"
+#include "predict_options.h"
 #include "voxmocap/forest/synthetic.h"
 #include "voxmocap/forest/trainer.h"
 
@@ -136,15 +137,12 @@ TEST(ForestPositionTest, FastEqualsReferenceAndTheFileRoundTrips) {
     std::vector<uint8_t> ref_labels(n);
     PredictVoxelsReference(g, v, idx.data(), n, ref_post.data(), ref_labels.data());
     const VoxelForestPredictor predictor(g);
-    for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
-      for (int threads : {1, 2}) {
-        std::vector<float> post(n * c.num_classes, -1.0f);
-        std::vector<uint8_t> labels(n, 255);
-        predictor.Predict(v, idx.data(), n, post.data(), labels.data(), {threads, layout});
-        EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
-            << "layout " << static_cast<int>(layout) << ", " << threads << " threads";
-        EXPECT_EQ(labels, ref_labels);
-      }
+    for (const PredictOptions& options : EveryPredictOption()) {
+      std::vector<float> post(n * c.num_classes, -1.0f);
+      std::vector<uint8_t> labels(n, 255);
+      predictor.Predict(v, idx.data(), n, post.data(), labels.data(), options);
+      EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float))) << Describe(options);
+      EXPECT_EQ(labels, ref_labels) << Describe(options);
     }
   }
 }

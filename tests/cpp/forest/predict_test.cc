@@ -1,9 +1,10 @@
-// Fast inference against the reference, exactly, for every layout and thread count.
+// Fast inference against the reference, exactly, for every layout, kernel and thread count.
 #include <gtest/gtest.h>
 
 #include <cstring>
 
 #include "voxmocap/forest/predict.h"
+#include "predict_options.h"
 #include "voxmocap/forest/synthetic.h"
 #include "voxmocap/forest/trainer.h"
 
@@ -63,15 +64,12 @@ void ExpectFastEqualsReference(const Forest& f, const SyntheticScene& s) {
     std::vector<uint8_t> ref_labels(m);
     PredictVoxelsReference(f, g, idx->data(), m, ref_post.data(), ref_labels.data());
     VoxelForestPredictor predictor(f);
-    for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
-      for (int threads : {1, 2}) {
-        std::vector<float> post(m * f.num_classes, -1.0f);
-        std::vector<uint8_t> labels(m, 255);
-        predictor.Predict(g, idx->data(), m, post.data(), labels.data(), {threads, layout});
-        EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
-            << "layout " << static_cast<int>(layout) << ", " << threads << " threads";
-        EXPECT_EQ(labels, ref_labels) << "layout " << static_cast<int>(layout) << ", " << threads << " threads";
-      }
+    for (const PredictOptions& options : EveryPredictOption()) {
+      std::vector<float> post(m * f.num_classes, -1.0f);
+      std::vector<uint8_t> labels(m, 255);
+      predictor.Predict(g, idx->data(), m, post.data(), labels.data(), options);
+      EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float))) << Describe(options);
+      EXPECT_EQ(labels, ref_labels) << Describe(options);
     }
   }
 }
@@ -130,21 +128,19 @@ TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
         std::vector<float> ref_post(m * f.num_classes);
         std::vector<uint8_t> ref_labels(m);
         PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
-        for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
-          for (int threads : {1, 2}) {
-            std::vector<float> post(m * f.num_classes, -1.0f);
-            std::vector<uint8_t> labels(m, 255);
-            predictor.Predict(g, idx.data(), m, post.data(), labels.data(), {threads, layout});
-            EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
-                << m << " voxels, layout " << static_cast<int>(layout) << ", " << threads << " threads";
-            EXPECT_EQ(labels, ref_labels) << m << " voxels, layout " << static_cast<int>(layout);
-            std::vector<uint8_t> only_labels(m, 255);
-            predictor.Predict(g, idx.data(), m, nullptr, only_labels.data(), {threads, layout});
-            EXPECT_EQ(only_labels, ref_labels);
-            std::vector<float> only_post(m * f.num_classes, -1.0f);
-            predictor.Predict(g, idx.data(), m, only_post.data(), nullptr, {threads, layout});
-            EXPECT_EQ(0, std::memcmp(only_post.data(), ref_post.data(), only_post.size() * sizeof(float)));
-          }
+        for (const PredictOptions& options : EveryPredictOption()) {
+          std::vector<float> post(m * f.num_classes, -1.0f);
+          std::vector<uint8_t> labels(m, 255);
+          predictor.Predict(g, idx.data(), m, post.data(), labels.data(), options);
+          EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
+              << m << " voxels, " << Describe(options);
+          EXPECT_EQ(labels, ref_labels) << m << " voxels, " << Describe(options);
+          std::vector<uint8_t> only_labels(m, 255);
+          predictor.Predict(g, idx.data(), m, nullptr, only_labels.data(), options);
+          EXPECT_EQ(only_labels, ref_labels);
+          std::vector<float> only_post(m * f.num_classes, -1.0f);
+          predictor.Predict(g, idx.data(), m, only_post.data(), nullptr, options);
+          EXPECT_EQ(0, std::memcmp(only_post.data(), ref_post.data(), only_post.size() * sizeof(float)));
         }
       }
     }
@@ -174,16 +170,14 @@ TEST(ForestPredict, ClassSubsetEqualsThoseColumnsOfTheFullPosteriors) {
   for (const std::vector<int>& classes : subsets) {
     const ClassSubset subset(predictor, classes);
     const int k = subset.num_classes();
-    for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
-      for (int threads : {1, 2}) {
-        std::vector<float> part(n * k, -1.0f);
-        predictor.Predict(g, s.indices.data(), n, subset, part.data(), {threads, layout});
-        bool same = true;
-        for (int64_t i = 0; i < n; ++i) {
-          for (int c = 0; c < k; ++c) same &= std::memcmp(&part[i * k + c], &full[i * f.num_classes + classes[c]], 4) == 0;
-        }
-        EXPECT_TRUE(same) << k << " classes, layout " << static_cast<int>(layout) << ", " << threads << " threads";
+    for (const PredictOptions& options : EveryPredictOption()) {
+      std::vector<float> part(n * k, -1.0f);
+      predictor.Predict(g, s.indices.data(), n, subset, part.data(), options);
+      bool same = true;
+      for (int64_t i = 0; i < n; ++i) {
+        for (int c = 0; c < k; ++c) same &= std::memcmp(&part[i * k + c], &full[i * f.num_classes + classes[c]], 4) == 0;
       }
+      EXPECT_TRUE(same) << k << " classes, " << Describe(options);
     }
   }
   EXPECT_THROW(ClassSubset(predictor, {}), std::invalid_argument);
