@@ -94,7 +94,8 @@ void BindForest(py::module_& m) {
   py::enum_<forest::GridLayout>(m, "GridLayout", "The occupancy copy that fast inference probes.")
       .value("BIT_PACKED", forest::GridLayout::kBitPacked)
       .value("PADDED_BYTES", forest::GridLayout::kPaddedBytes)
-      .value("DIRECT", forest::GridLayout::kDirect);
+      .value("DIRECT", forest::GridLayout::kDirect)
+      .value("AUTO", forest::GridLayout::kAuto, "bit-packed with the vector kernel, padded bytes without (the default)");
   m.def("vector_kernel_available", &forest::VectorKernelAvailable,
         "Whether this CPU runs the AVX-512 forest inference kernel.");
 

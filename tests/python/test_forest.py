@@ -44,7 +44,8 @@ def test_fast_inference_equals_the_reference(box_scenes, model):
     ref = model.predict(occupancy, indices, reference=True)
     assert fast[0].tobytes() == ref[0].tobytes()
     assert np.array_equal(fast[1], ref[1])
-    for layout in (_core.GridLayout.BIT_PACKED, _core.GridLayout.PADDED_BYTES, _core.GridLayout.DIRECT):
+    for layout in (_core.GridLayout.BIT_PACKED, _core.GridLayout.PADDED_BYTES, _core.GridLayout.DIRECT,
+                   _core.GridLayout.AUTO):
         for vector_kernel in (False, True):
             other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=vector_kernel)
             assert other[0].tobytes() == ref[0].tobytes()

@@ -550,8 +550,10 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   const int threads = options.num_threads > 0 ? options.num_threads : std::max(1, omp_get_max_threads());
   GridLayout layout = options.layout;
   VOXMOCAP_CHECK(layout == GridLayout::kBitPacked || layout == GridLayout::kPaddedBytes ||
-                     layout == GridLayout::kDirect,
+                     layout == GridLayout::kDirect || layout == GridLayout::kAuto,
                  "predict: unknown grid layout " << static_cast<int>(layout));
+  const bool vector = options.vector_kernel && VectorKernelAvailable() && n < (int64_t{1} << 29);
+  if (layout == GridLayout::kAuto) layout = vector ? GridLayout::kBitPacked : GridLayout::kPaddedBytes;
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
   if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;
@@ -570,8 +572,8 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   }
   const uint8_t* copy = scratch.grid.data();
 #if VOXMOCAP_HAVE_AVX512_KERNEL
-  // The vector kernel's position gathers index the indices with int32 (3 * n + 2).
-  if (options.vector_kernel && VectorKernelAvailable() && n < (int64_t{1} << 29)) {
+  // (vector: the kernel's position gathers index the indices with int32, 3 * n + 2.)
+  if (vector) {
     Share(n, threads, [&](int64_t lo, int64_t hi) {
       if (bits) {
         RunRangeAvx512<true>(copy, job, lo, hi);

@@ -9,8 +9,8 @@
 // worked out when the walk reaches it, so nothing is compiled per call (session 5 compiled
 // every split, ~0.8 ms a call on two cores for the demo model). Two kernels partition: a
 // scalar one (any layout) and an AVX-512 one (16 voxels a step, gathers and compress; the
-// padded layouts), chosen at run time where the CPU has it. The default, the bit-packed
-// copy with the vector kernel, took 5.4-8.8 ms on the demo model and 70k voxels on two
+// padded layouts), chosen at run time where the CPU has it. The default there, the
+// bit-packed copy with the vector kernel, took 5.4-8.8 ms on the demo model and 70k voxels on two
 // cores where the scalar kernel on padded bytes (session 5's default) took 9.3-16.5, in
 // the same runs (session 6, this Xeon). The bounds-checked view (no copy, scalar) is for
 // frames too large for 32-bit offsets. The copy and the walk's buffers live in per-thread
@@ -30,14 +30,18 @@
 namespace voxmocap::forest {
 
 enum class GridLayout : int {
-  kBitPacked = 0,    // padded, 1 bit a voxel (the default: fastest, see above)
+  kBitPacked = 0,    // padded, 1 bit a voxel
   kPaddedBytes = 1,  // padded, 1 byte a voxel
   kDirect = 2,       // the caller's bytes, bounds-checked probes, no copy
+  // The default, the fastest for the kernel that runs: bit-packed for the vector kernel
+  // (the 8x smaller copy stays in L2, its shifts are cheap in vectors), padded bytes for the
+  // scalar one (one load a probe; bit-packed is ~0.7x as fast there).
+  kAuto = 3,
 };
 
 struct PredictOptions {
   int num_threads = 0;  // 0 = every core; does not change the result
-  GridLayout layout = GridLayout::kBitPacked;
+  GridLayout layout = GridLayout::kAuto;
   // The AVX-512 kernel for the padded layouts where the CPU has it (VectorKernelAvailable);
   // false, or a CPU without it: the scalar kernel. Neither changes the result.
   bool vector_kernel = true;

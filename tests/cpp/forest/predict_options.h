@@ -12,7 +12,7 @@ namespace voxmocap::forest {
 
 inline std::vector<PredictOptions> EveryPredictOption() {
   std::vector<PredictOptions> all;
-  for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect}) {
+  for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect, GridLayout::kAuto}) {
     // The vector kernel exists for the padded layouts; without AVX-512 it is the scalar one.
     for (bool vector_kernel : {false, true}) {
       if (vector_kernel && layout == GridLayout::kDirect) continue;
