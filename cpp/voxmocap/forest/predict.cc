@@ -421,6 +421,41 @@ struct Avx512Partition {
 };
 #pragma GCC diagnostic pop
 
+// AverageLeafRows, 16 classes a step: the same IEEE additions and division per class, so
+// the same bits.
+__attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* rows, int T, const LeafTable& table,
+                                                              int64_t lo, int64_t m, float* posteriors,
+                                                              uint8_t* labels) {
+  constexpr int64_t kAhead = 8;
+  const int C = table.columns;
+  std::vector<float> scratch(static_cast<size_t>(C));
+  const __m512 zero = _mm512_setzero_ps(), num_trees = _mm512_set1_ps(static_cast<float>(T));
+  for (int64_t i = 0; i < m; ++i) {
+    const int32_t* rr = rows + i * T;
+    if (i + kAhead < m) {
+      for (int t = 0; t < T; ++t) {
+        const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(rr[kAhead * T + t]) * table.stride);
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + C * sizeof(float) - 1);
+      }
+    }
+    float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
+    for (int c = 0; c < C; c += 16) {
+      const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
+      __m512 sum = zero;
+      for (int t = 0; t < T; ++t) {
+        sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(lanes, table.rows + static_cast<int64_t>(rr[t]) * table.stride + c));
+      }
+      _mm512_mask_storeu_ps(out + c, lanes, _mm512_div_ps(sum, num_trees));
+    }
+    if (labels) {
+      int best = 0;
+      for (int c = 1; c < C; ++c) best = out[c] > out[best] ? c : best;
+      labels[lo + i] = static_cast<uint8_t>(best);
+    }
+  }
+}
+
 template <bool kBits>
 void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int64_t hi) {
   const int64_t m = hi - lo;
@@ -434,7 +469,7 @@ void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int6
   };
   WalkTrees<int32_t>(job.splits, job.roots, job.T, m, w, base_of,
                      Avx512Partition<kBits>{layout, &frame, indices, job.reference});
-  AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
+  AverageLeafRowsAvx512(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
 }
 #endif
 
