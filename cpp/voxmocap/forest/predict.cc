@@ -419,7 +419,6 @@ struct Avx512Partition {
     return l;
   }
 };
-#pragma GCC diagnostic pop
 
 // AverageLeafRows, 16 classes a step: the same IEEE additions and division per class, so
 // the same bits.
@@ -449,12 +448,28 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
       _mm512_mask_storeu_ps(out + c, lanes, _mm512_div_ps(sum, num_trees));
     }
     if (labels) {
+      // The first class holding the largest posterior, as the scalar loop's strict ">"
+      // picks (the rows are finite: Forest::Validate).
+      __m512 top = _mm512_set1_ps(-1.0f);
+      for (int c = 0; c < C; c += 16) {
+        const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
+        top = _mm512_mask_max_ps(top, lanes, top, _mm512_maskz_loadu_ps(lanes, out + c));
+      }
+      const __m512 best_value = _mm512_set1_ps(_mm512_reduce_max_ps(top));
       int best = 0;
-      for (int c = 1; c < C; ++c) best = out[c] > out[best] ? c : best;
+      for (int c = 0; c < C; c += 16) {
+        const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
+        const __mmask16 hit = _mm512_mask_cmp_ps_mask(lanes, _mm512_maskz_loadu_ps(lanes, out + c), best_value, _CMP_EQ_OQ);
+        if (hit) {
+          best = c + __builtin_ctz(hit);
+          break;
+        }
+      }
       labels[lo + i] = static_cast<uint8_t>(best);
     }
   }
 }
+#pragma GCC diagnostic pop
 
 template <bool kBits>
 void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int64_t hi) {
