@@ -129,10 +129,7 @@ CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
       std::copy(from, from + n.z(), to);
     }
   }
-  for (int ix = 0; ix < n.x(); ++ix)
-    for (int iy = 0; iy < n.y(); ++iy)
-      for (int iz = 0; iz < n.z(); ++iz)
-        if (out.occupancy[out.grid.Linear(ix, iy, iz)]) out.indices.insert(out.indices.end(), {ix, iy, iz});
+  out.indices = OccupiedIndices(out.occupancy, n);
   return out;
 }
 

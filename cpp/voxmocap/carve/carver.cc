@@ -232,22 +232,30 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     }
   }
 
-  // Occupied indices in linear order: count per x slab, then fill each slab's stretch,
-  // skipping empty stretches eight bytes at a time.
+  result.indices = OccupiedIndices(result.occupancy, n, threads);
+  return result;
+}
+
+std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, const Eigen::Vector3i& n, int threads) {
+  VOXMOCAP_CHECK(n.minCoeff() >= 0 && static_cast<int64_t>(occupancy.size()) == int64_t{n.x()} * n.y() * n.z(),
+                 "occupied_indices: " << occupancy.size() << " bytes for a grid of " << n.transpose());
+  if (threads <= 0) threads = std::max(1, omp_get_max_threads());
+  // Count per x slab, then fill each slab's stretch, skipping empty stretches eight bytes
+  // at a time.
   std::vector<int64_t> slab_start(n.x() + 1, 0);
   const int64_t slab = int64_t{n.y()} * n.z();
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int ix = 0; ix < n.x(); ++ix) {
-    const uint8_t* o = result.occupancy.data() + ix * slab;
-    slab_start[ix + 1] = std::count(o, o + slab, uint8_t{1});
+    const uint8_t* o = occupancy.data() + ix * slab;
+    slab_start[ix + 1] = std::count_if(o, o + slab, [](uint8_t v) { return v != 0; });
   }
   for (int ix = 0; ix < n.x(); ++ix) slab_start[ix + 1] += slab_start[ix];
-  result.indices.resize(3 * slab_start[n.x()]);
+  std::vector<int32_t> indices(3 * slab_start[n.x()]);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int ix = 0; ix < n.x(); ++ix) {
     if (slab_start[ix + 1] == slab_start[ix]) continue;
-    const uint8_t* o = result.occupancy.data() + ix * slab;
-    int32_t* out = result.indices.data() + 3 * slab_start[ix];
+    const uint8_t* o = occupancy.data() + ix * slab;
+    int32_t* out = indices.data() + 3 * slab_start[ix];
     int64_t j = 0;
     while (j < slab) {
       if (j + 8 <= slab) {
@@ -266,7 +274,7 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
       ++j;
     }
   }
-  return result;
+  return indices;
 }
 
 std::vector<float> OccupiedCentres(const CarveResult& carved) {

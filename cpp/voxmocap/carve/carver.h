@@ -68,6 +68,10 @@ struct CarveResult {
   int64_t NumOccupied() const { return static_cast<int64_t>(indices.size() / 3); }
 };
 
+// The nonzero voxels of an occupancy grid of size n (GridSpec::Linear layout) as
+// (ix, iy, iz) triples in linear order, x slabs shared between `threads` cores (0 = all).
+std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, const Eigen::Vector3i& n, int threads = 0);
+
 // World centres of the occupied voxels as float (x, y, z) triples, in the order of indices:
 // the points that mean shift runs on.
 std::vector<float> OccupiedCentres(const CarveResult& carved);

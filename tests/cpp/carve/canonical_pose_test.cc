@@ -42,6 +42,14 @@ TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
     EXPECT_NEAR(std::remainder(h.yaw_rad - yaw, 2 * M_PI), 0.0, 0.03) << yaw;
     const CarveResult turned = TurnToHeading(body, h);
     EXPECT_NEAR(double(turned.NumOccupied()) / body.NumOccupied(), 1.0, 0.03);
+    // Its indices are its occupied voxels, in linear order.
+    std::vector<int32_t> occupied;
+    const Eigen::Vector3i n = turned.grid.size_vox;
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z)
+          if (turned.occupancy[turned.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
+    EXPECT_EQ(turned.indices, occupied) << yaw;
     EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, 2 * M_PI), 0.0, 0.03) << yaw;
     // A point and its round trip through the turned frame.
     const Eigen::Vector3d p(0.7, -0.1, 1.0);
