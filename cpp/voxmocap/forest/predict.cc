@@ -246,10 +246,11 @@ void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_
 // leaf rows and, if asked, labels (the argmax; only for a table of every class). The same
 // operations in the same order as the reference: 0 + tree 0 + tree 1 + ..., then divided by
 // the number of trees. The rows are scattered over the table (megabytes): the next voxels'
-// are prefetched (5-8% of the whole call, session 6).
+// are prefetched, 16 voxels ahead (5-8% of the whole call against none; 16 ahead slightly
+// better than 4, 8 or 32, session 6).
 void AverageLeafRows(const int32_t* rows, int T, const LeafTable& table, int64_t lo, int64_t m, float* posteriors,
                      uint8_t* labels) {
-  constexpr int64_t kAhead = 8;
+  constexpr int64_t kAhead = 16;
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const float num_trees = static_cast<float>(T);
@@ -425,7 +426,7 @@ struct Avx512Partition {
 __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* rows, int T, const LeafTable& table,
                                                               int64_t lo, int64_t m, float* posteriors,
                                                               uint8_t* labels) {
-  constexpr int64_t kAhead = 8;
+  constexpr int64_t kAhead = 16;
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const __m512 zero = _mm512_setzero_ps(), num_trees = _mm512_set1_ps(static_cast<float>(T));
