@@ -148,14 +148,17 @@ Step Shift(const Cloud& c, const Eigen::Vector3d& x, double r) {
   SquaredDistances(c, x, &d2);
   const double r2 = r * r;
   double sx = 0, sy = 0, sz = 0, ksum = 0, wsum = 0;
+  // Branchless: about half the cells of a neighbourhood fall outside the window, in no
+  // order a predictor can follow. An outside cell adds exact zeros (+0 to a sum that starts
+  // at +0 changes no bit), so the sums are the same floats as when it is skipped.
   for (size_t i = 0; i < c.size(); ++i) {
-    if (d2[i] >= r2) continue;
-    const double k = c.w[i] * (1.0 - d2[i] / r2);
+    const bool inside = d2[i] < r2;
+    const double k = inside ? c.w[i] * (1.0 - d2[i] / r2) : 0.0;
     sx += k * c.x[i];
     sy += k * c.y[i];
     sz += k * c.z[i];
     ksum += k;
-    wsum += c.w[i];
+    wsum += inside ? c.w[i] : 0.0;
   }
   return {ksum > 0 ? Eigen::Vector3d(sx / ksum, sy / ksum, sz / ksum) : x, ksum, wsum};
 }
