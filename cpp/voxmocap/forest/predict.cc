@@ -430,6 +430,12 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const __m512 zero = _mm512_setzero_ps(), num_trees = _mm512_set1_ps(static_cast<float>(T));
+  constexpr int kMaxChunks = 256 / 16;  // Forest::Validate: at most 256 classes
+  const int chunks = (C + 15) / 16;
+  __mmask16 lanes[kMaxChunks];
+  for (int k = 0; k < chunks; ++k) {
+    lanes[k] = C - 16 * k >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - 16 * k)) - 1);
+  }
   for (int64_t i = 0; i < m; ++i) {
     const int32_t* rr = rows + i * T;
     if (i + kAhead < m) {
@@ -440,29 +446,29 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
       }
     }
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
-    for (int c = 0; c < C; c += 16) {
-      const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
+    // The averages stay in registers for the label: reading them back from the masked
+    // stores would wait for them (a masked store does not forward to a load).
+    __m512 average[kMaxChunks];
+    for (int k = 0; k < chunks; ++k) {
+      const int c = 16 * k;
       __m512 sum = zero;
       for (int t = 0; t < T; ++t) {
-        sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(lanes, table.rows + static_cast<int64_t>(rr[t]) * table.stride + c));
+        sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(lanes[k], table.rows + static_cast<int64_t>(rr[t]) * table.stride + c));
       }
-      _mm512_mask_storeu_ps(out + c, lanes, _mm512_div_ps(sum, num_trees));
+      average[k] = _mm512_div_ps(sum, num_trees);
+      _mm512_mask_storeu_ps(out + c, lanes[k], average[k]);
     }
     if (labels) {
       // The first class holding the largest posterior, as the scalar loop's strict ">"
       // picks (the rows are finite: Forest::Validate).
       __m512 top = _mm512_set1_ps(-1.0f);
-      for (int c = 0; c < C; c += 16) {
-        const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
-        top = _mm512_mask_max_ps(top, lanes, top, _mm512_maskz_loadu_ps(lanes, out + c));
-      }
+      for (int k = 0; k < chunks; ++k) top = _mm512_mask_max_ps(top, lanes[k], top, average[k]);
       const __m512 best_value = _mm512_set1_ps(_mm512_reduce_max_ps(top));
       int best = 0;
-      for (int c = 0; c < C; c += 16) {
-        const __mmask16 lanes = C - c >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << (C - c)) - 1);
-        const __mmask16 hit = _mm512_mask_cmp_ps_mask(lanes, _mm512_maskz_loadu_ps(lanes, out + c), best_value, _CMP_EQ_OQ);
+      for (int k = 0; k < chunks; ++k) {
+        const __mmask16 hit = _mm512_mask_cmp_ps_mask(lanes[k], average[k], best_value, _CMP_EQ_OQ);
         if (hit) {
-          best = c + __builtin_ctz(hit);
+          best = 16 * k + __builtin_ctz(hit);
           break;
         }
       }
