@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "voxmocap/core/check.h"
 
@@ -62,6 +63,10 @@ struct SensorContext {
   // on them: background read beyond the grid's far end (or any background, if scenery in
   // front carves), and what the policies make carving.
   std::vector<int32_t> certain_sum;
+  // What StartCertainSum settles for BuildCertainRow.
+  int person = 0;
+  bool no_reading_carves = false, occluded_carves = false, scene_carves = false;
+  uint32_t free_beyond_mm = 65536;
 
   bool ProjectVoxel(const Eigen::Vector3d& p, int* col, int* row) const {
     if (!(p.z() > 0)) return false;
@@ -75,17 +80,20 @@ struct SensorContext {
     return PixelOf(k, k.fx * x + k.cx, k.fy * y + k.cy, col, row);
   }
 
-  // far_z_m: the largest camera depth of the grid's corners; a background reading beyond it
-  // (plus the tolerance) puts every voxel of the grid in free space.
-  void BuildCertainSum(int person, const CarveConfig& c, double far_z_m) {
+  // Prepares the integral image for BuildCertainRow and SumCertainColumns. far_z_m: the
+  // largest camera depth of the grid's corners; a background reading beyond it (plus the
+  // tolerance) puts every voxel of the grid in free space.
+  void StartCertainSum(int person_label, const CarveConfig& c, double far_z_m) {
     const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
-    certain_sum.assign(static_cast<size_t>(w + 1) * (h + 1), 0);
-    const bool no_reading_carves = c.no_reading == CarvePolicy::kCarve;
-    const bool occluded_carves = c.occluded == CarvePolicy::kCarve;
-    const bool scene_carves = c.behind_scene == CarvePolicy::kCarve;
+    certain_sum.resize(static_cast<size_t>(w + 1) * (h + 1));
+    std::fill(certain_sum.begin(), certain_sum.begin() + (w + 1), 0);  // the row above the first
+    person = person_label;
+    no_reading_carves = c.no_reading == CarvePolicy::kCarve;
+    occluded_carves = c.occluded == CarvePolicy::kCarve;
+    scene_carves = c.behind_scene == CarvePolicy::kCarve;
     // Millimetres beyond which a background reading frees the whole grid: the smallest d with
     // far_z_m < d - tolerance(d), found by stepping (the tolerance grows with d).
-    uint32_t free_beyond_mm = 65536;
+    free_beyond_mm = 65536;
     for (uint32_t mm = static_cast<uint32_t>(std::max(0.0, far_z_m * 1e3)); mm < 65536; ++mm) {
       const double depth_m = mm * 1e-3;
       if (far_z_m < depth_m - carve_detail::FreeSpaceTolerance(c, depth_m)) {
@@ -93,19 +101,36 @@ struct SensorContext {
         break;
       }
     }
-    for (int row = 0; row < h; ++row) {
-      int32_t run = 0;
-      const uint16_t* d = images->depth.data + static_cast<size_t>(row) * w;
-      const uint8_t* l = images->labels.data + static_cast<size_t>(row) * w;
-      int32_t* above = &certain_sum[static_cast<size_t>(row) * (w + 1)];
-      int32_t* out = above + (w + 1);
-      for (int col = 0; col < w; ++col) {
-        const bool certain =
-            d[col] == 0 ? (no_reading_carves || l[col] == kNoSurfaceLabel)
-                        : (l[col] == 0 ? (scene_carves || d[col] >= free_beyond_mm) : (l[col] != person && occluded_carves));
-        run += certain;
-        out[col + 1] = above[col + 1] + run;
-      }
+  }
+
+  // Row `row` of the integral image before the columns are summed: the running count of
+  // certain pixels along the row. Rows are independent (the cores share them).
+  void BuildCertainRow(int row) {
+    const int w = sensor->intrinsics.width;
+    const uint16_t* d = images->depth.data + static_cast<size_t>(row) * w;
+    const uint8_t* l = images->labels.data + static_cast<size_t>(row) * w;
+    int32_t* out = &certain_sum[static_cast<size_t>(row + 1) * (w + 1)];
+    out[0] = 0;
+    int32_t run = 0;
+    for (int col = 0; col < w; ++col) {
+      // Branchless: which case holds changes from pixel to pixel along a silhouette.
+      const bool certain_without_reading = no_reading_carves | (l[col] == kNoSurfaceLabel);
+      const bool certain_scenery = scene_carves | (d[col] >= free_beyond_mm);
+      const bool certain_other = (l[col] != person) & occluded_carves;
+      const bool certain = d[col] == 0 ? certain_without_reading : (l[col] == 0 ? certain_scenery : certain_other);
+      run += certain;
+      out[col + 1] = run;
+    }
+  }
+
+  // Completes the integral image: each row adds the one above it, a row at a time (the
+  // compiler vectorises the row).
+  void SumCertainColumns() {
+    const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
+    for (int row = 1; row <= h; ++row) {
+      int32_t* out = &certain_sum[static_cast<size_t>(row) * (w + 1)];
+      const int32_t* above = out - (w + 1);
+      for (int col = 0; col <= w; ++col) out[col] += above[col];
     }
   }
 
@@ -164,8 +189,21 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     }
     far_z[s] += grid.voxel_size_m;  // margin for rounding
   }
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-  for (int s = 0; s < num_sensors; ++s) sensors[s].BuildCertainSum(person, config, far_z[s]);
+  // The integral images of certain pixels, every row of every sensor shared between the
+  // cores (a parallel loop over sensors left a core idle with 3 sensors on 2 cores, and was
+  // most of the carve: session 6).
+  std::vector<std::pair<int, int>> rows;  // (sensor, row)
+  for (int s = 0; s < num_sensors; ++s) {
+    sensors[s].StartCertainSum(person, config, far_z[s]);
+    for (int row = 0; row < rig.sensors[s].intrinsics.height; ++row) rows.emplace_back(s, row);
+  }
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp for schedule(static)
+    for (size_t k = 0; k < rows.size(); ++k) sensors[rows[k].first].BuildCertainRow(rows[k].second);
+#pragma omp for schedule(static, 1)
+    for (int s = 0; s < num_sensors; ++s) sensors[s].SumCertainColumns();
+  }
 
   CarveResult result;
   result.grid = grid;
