@@ -192,7 +192,19 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
       const Eigen::Vector3d p = best->turned.grid.Centre(best->sample[i], best->sample[i + 1], best->sample[i + 2]);
       for (int a = 0; a < 3; ++a) centres[i + a] = static_cast<float>(p[a]);
     }
-    const auto joints = EstimateJoints(centres.data(), best->posteriors.data(), m, kNumParts, config_.mean_shift);
+    // Only the four joints of the side axis: each joint's mean shift is its own, so they
+    // come out the same as among all thirteen, at a third of the cost. Their parts' columns:
+    std::vector<int> parts;
+    for (int p = 0; p < kNumParts; ++p) {
+      const int j = kBodyParts[p].feeds_joint;
+      if (j == kLShoulder || j == kRShoulder || j == kLHip || j == kRHip) parts.push_back(p);
+    }
+    const int k = static_cast<int>(parts.size());
+    std::vector<float> columns(static_cast<size_t>(m) * k);
+    for (int64_t v = 0; v < m; ++v) {
+      for (int c = 0; c < k; ++c) columns[v * k + c] = best->posteriors[v * kNumParts + parts[c]];
+    }
+    const auto joints = EstimateJointsFromParts(centres.data(), columns.data(), m, parts, config_.mean_shift);
     double correction = 0;
     if (SideAxisYaw(joints, &correction) && std::abs(correction) < M_PI / 2) {
       Heading refined = best->heading;
