@@ -37,13 +37,18 @@ void BindJoints(py::module_& m) {
       .def("validate", &MeanShiftConfig::Validate);
 
   py::class_<LimbPairConfig>(m, "LimbPairConfig",
-                             "The repair of knees and feet that mean shift put on one limb (joints/limb_pairs.h).")
+                             "The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of "
+                             "reach of the joint above (joints/limb_pairs.h).")
       .def(py::init<>())
       .def_readwrite("enabled", &LimbPairConfig::enabled)
       .def_readwrite("min_separation_m", &LimbPairConfig::min_separation_m)
       .def_readwrite("suppression_radius_m", &LimbPairConfig::suppression_radius_m)
       .def_readwrite("min_second_share", &LimbPairConfig::min_second_share)
       .def_readwrite("feet_follow_knees", &LimbPairConfig::feet_follow_knees)
+      .def_readwrite("elbow_reach_m", &LimbPairConfig::elbow_reach_m,
+                     "an elbow is sought among its cells within this of its shoulder (0: off)")
+      .def_readwrite("wrist_reach_m", &LimbPairConfig::wrist_reach_m,
+                     "a wrist is sought among its cells within this of its elbow (0: off)")
       .def("validate", &LimbPairConfig::Validate);
 
   m.def(
@@ -96,7 +101,7 @@ void BindJoints(py::module_& m) {
       "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{}, "limb_pairs"_a = py::none(),
       "The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of "
       "positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives "
-      "no joints and no error. With limb_pairs (a LimbPairConfig), knees and feet are then repaired as the "
+      "no joints and no error. With limb_pairs (a LimbPairConfig), knees, feet, elbows and wrists are then repaired as the "
       "one-call pipeline does.");
 }
 

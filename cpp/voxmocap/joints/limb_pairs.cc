@@ -14,6 +14,8 @@ void LimbPairConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(suppression_radius_m) && suppression_radius_m > 0,
                  "limb_pairs.suppression_radius_m: must be > 0");
   VOXMOCAP_CHECK(min_second_share >= 0 && min_second_share <= 1, "limb_pairs.min_second_share: must be in [0, 1]");
+  VOXMOCAP_CHECK(std::isfinite(elbow_reach_m) && elbow_reach_m >= 0, "limb_pairs.elbow_reach_m: must be >= 0");
+  VOXMOCAP_CHECK(std::isfinite(wrist_reach_m) && wrist_reach_m >= 0, "limb_pairs.wrist_reach_m: must be >= 0");
 }
 
 namespace {
@@ -83,6 +85,19 @@ void FeetFollowKnees(std::array<JointEstimate, kNumJoints>* joints) {
   if (crossed < kept) std::swap(j[kRFoot], j[kLFoot]);
 }
 
+// Rule 3 for one joint: its mode among its cells within reach of `from` (see the header).
+void SeekWithinReach(const float* points, const float* posteriors, int64_t n, const std::vector<int>& parts,
+                     const MeanShiftConfig& ms, int joint, const Eigen::Vector3d& from, double reach,
+                     JointEstimate* out) {
+  std::vector<float> w = JointWeights(posteriors, n, parts, joint);
+  const double r2 = reach * reach;
+  for (int64_t i = 0; i < n; ++i) {
+    if (!(SquaredDistance(points + 3 * i, from) < r2)) w[i] = 0;
+  }
+  const JointEstimate near = MeanShiftMode(points, w.data(), n, ms);
+  if (near.found) *out = near;
+}
+
 }  // namespace
 
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
@@ -103,6 +118,20 @@ void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n,
                        mean_shift, config, &j[a], &j[b]);
   }
   if (config.feet_follow_knees) FeetFollowKnees(joints);
+  // Rule 3, shoulder to elbow before elbow to wrist, so that a wrist is sought near its
+  // repaired elbow.
+  const struct {
+    int from, joint;
+    double reach;
+  } arm_links[] = {{kRShoulder, kRElbow, config.elbow_reach_m},
+                   {kLShoulder, kLElbow, config.elbow_reach_m},
+                   {kRElbow, kRWrist, config.wrist_reach_m},
+                   {kLElbow, kLWrist, config.wrist_reach_m}};
+  for (const auto& link : arm_links) {
+    if (link.reach <= 0 || !j[link.from].found) continue;
+    SeekWithinReach(points_m, posteriors, n, parts, mean_shift, link.joint, j[link.from].position_m, link.reach,
+                    &j[link.joint]);
+  }
 }
 
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const MeanShiftConfig& mean_shift,

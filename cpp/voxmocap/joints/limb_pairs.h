@@ -1,4 +1,4 @@
-// Left and right limbs after mean shift. The forest tells a knee or a foot from the rest of
+// Limb joints after mean shift: left and right legs, and arms within reach. The forest tells a knee or a foot from the rest of
 // the body well, but left from right less well: far from the position tests' reach, with the
 // legs in line, it often labels both feet (or both knees) with one side's part. Mean shift
 // then puts both joints of the pair on the same limb, within a few cm of each other, while
@@ -14,7 +14,19 @@
 //     in sum (legs do not cross at the shin), since the forest's foot sides are the weakest
 //     of its labels and the knees', nearer the hips, are surer.
 //
-// Knees are resolved before feet, so that rule 2 sees the repaired knees.
+// Knees are resolved before feet, so that rule 2 sees the repaired knees. A third rule
+// keeps the arm joints within reach of the joint above them:
+//
+//  3. Arms within reach: each elbow's mode is sought again among the cells within
+//     elbow_reach_m of its shoulder's mode, then each wrist's among those within
+//     wrist_reach_m of its (new) elbow's. The forest confuses wrist voxels with thighs and
+//     forearms (session 5: 0.22-0.25 and 0.18 of them), so a wrist's cloud holds a far
+//     cluster on the thigh that pulls mean shift away from the hand, above all with the
+//     arms in front of the body (punches). A joint whose restricted cloud has no mode keeps
+//     its first one. Measured on dumps of the demo model's posteriors (session 6,
+//     /work/exp/s6/chainlab2.py): mAP@10cm on a second held-out draw 0.896 -> 0.910 (wrists
+//     0.62/0.58 -> 0.73/0.63), on the demo's test set 0.911 -> 0.918, with the offsets
+//     fitted without the rule; 0.40 and 0.38 m were the best of 0.40-0.50 and 0.33-0.38.
 #pragma once
 
 #include <array>
@@ -32,10 +44,12 @@ struct LimbPairConfig {
   double suppression_radius_m = 0.15;  // the second mode is sought this far from the first
   double min_second_share = 0.2;       // ... and must hold this share of the first's support
   bool feet_follow_knees = true;       // rule 2
+  double elbow_reach_m = 0.40;         // rule 3: an elbow's cells within this of its shoulder; 0 = off
+  double wrist_reach_m = 0.38;         // ... a wrist's within this of its elbow; 0 = off
   void Validate() const;  // std::invalid_argument naming the field
 };
 
-// Repairs the knees and feet of `joints`, which EstimateJoints or EstimateJointsFromParts
+// Repairs the knees, feet, elbows and wrists of `joints`, which EstimateJoints or EstimateJointsFromParts
 // found from the same cells: points N x 3, posteriors N x parts.size() (column c is part
 // parts[c]). Joints not found are left alone; so is everything when !config.enabled.
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,

@@ -133,6 +133,51 @@ TEST(LimbPairs, PartSubsetGivesTheFullPosteriorsResult) {
   EXPECT_TRUE(full[kRFoot].found && full[kLFoot].found && full[kRKnee].found);
 }
 
+// An arm held out in front (a punch): shoulder, elbow 28 cm ahead, the hand 25 cm further,
+// and a denser clump of wrist-labelled cells on the thigh, where the forest confuses them.
+Cells PunchingArm(bool with_elbow = true) {
+  Cells c;
+  const Eigen::Vector3d shoulder(0.0, -0.18, 1.40), elbow(0.28, -0.18, 1.38), hand(0.53, -0.18, 1.36);
+  c.Add(shoulder, 300, {{kRShoulder + 1, 0.9f}});
+  if (with_elbow) c.Add(elbow, 200, {{kRElbow + 1, 0.9f}});
+  c.Add(hand, 150, {{kRWrist + 1, 0.7f}});
+  c.Add(Eigen::Vector3d(0.05, -0.12, 0.80), 400, {{kRWrist + 1, 0.4f}});  // the thigh
+  return c;
+}
+
+TEST(LimbPairs, AWristIsSoughtWithinReachOfItsElbow) {
+  const Eigen::Vector3d hand(0.53, -0.18, 1.36);
+  const Cells c = PunchingArm();
+  LimbPairConfig off;
+  off.wrist_reach_m = 0;
+  const auto before = c.Joints(off);
+  ASSERT_TRUE(before[kRWrist].found);
+  ASSERT_GT((before[kRWrist].position_m - hand).norm(), 0.2);  // pulled to the thigh: what rule 3 repairs
+  const auto after = c.Joints({});
+  ASSERT_TRUE(after[kRWrist].found);
+  EXPECT_LT((after[kRWrist].position_m - hand).norm(), 0.03);
+  // The elbow and shoulder were where they belong already: rule 3 finds the same modes.
+  EXPECT_LT((after[kRElbow].position_m - before[kRElbow].position_m).norm(), 1e-9);
+  EXPECT_EQ(after[kRShoulder].position_m, before[kRShoulder].position_m);
+}
+
+TEST(LimbPairs, AnArmJointWithNothingWithinReachKeepsItsMode) {
+  // No elbow found: the wrist has nothing to be near, and keeps its first mode.
+  const Cells c = PunchingArm(false);
+  LimbPairConfig off;
+  off.wrist_reach_m = off.elbow_reach_m = 0;
+  const auto before = c.Joints(off);
+  const auto after = c.Joints({});
+  ASSERT_FALSE(after[kRElbow].found);
+  EXPECT_EQ(after[kRWrist].position_m, before[kRWrist].position_m);
+  // A reach too short for any cell: the joint keeps its mode too.
+  LimbPairConfig tiny;
+  tiny.wrist_reach_m = 0.001;
+  const auto kept = PunchingArm().Joints(tiny);
+  const auto first = PunchingArm().Joints(off);
+  EXPECT_EQ(kept[kRWrist].position_m, first[kRWrist].position_m);
+}
+
 TEST(LimbPairs, NoCellsAndMissingJointsAreNoError) {
   std::array<JointEstimate, kNumJoints> joints{};
   ResolveLimbPairs(nullptr, nullptr, 0, MeanShiftConfig{}, LimbPairConfig{}, &joints);
@@ -151,6 +196,14 @@ TEST(LimbPairs, ValidateNamesTheField) {
   c = LimbPairConfig{};
   c.suppression_radius_m = 0;
   EXPECT_THROW(c.Validate(), std::invalid_argument);
+  c = LimbPairConfig{};
+  c.wrist_reach_m = -1;
+  try {
+    c.Validate();
+    FAIL() << "accepted a negative reach";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("limb_pairs.wrist_reach_m"), std::string::npos);
+  }
 }
 
 }  // namespace
