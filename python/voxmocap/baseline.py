@@ -216,7 +216,7 @@ class PixelModel:
         self.joint_offsets_m = (np.zeros(NUM_JOINTS) if joint_offsets_m is None
                                 else np.asarray(joint_offsets_m, dtype=np.float64).reshape(NUM_JOINTS))
         self.mean_shift = mean_shift or mean_shift_config()
-        # The same repair of knees and feet as the fused method's (joints/limb_pairs.h), so
+        # The same repair of limb joints as the fused method's (joints/limb_pairs.h), so
         # that the comparison measures the two methods' labels, not their post-processing.
         self.limb_pairs = _core.LimbPairConfig()
         self.provenance = dict(provenance or {})

@@ -13,7 +13,8 @@ import numpy as np
 from voxmocap import _core
 from voxmocap.forest import ForestModel
 from voxmocap.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
-from voxmocap.joint_offsets import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, mean_shift_of_model, offset_arrays
+from voxmocap.joint_offsets import (PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, limb_pairs_of_model,
+                                    mean_shift_of_model, offset_arrays)
 from voxmocap.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
 
 
@@ -53,9 +54,11 @@ class SkeletonTracker:
         # The model's own settings unless the caller overrides them: its joint corrections
         # were fitted with them.
         self.mean_shift = mean_shift or mean_shift_of_model(model)
-        # Knees and feet that mean shift put on one limb are repaired (joints/limb_pairs.h);
-        # LimbPairConfig(enabled=False) leaves the modes as mean shift found them.
-        self.limb_pairs = limb_pairs or _core.LimbPairConfig()
+        # Knees and feet that mean shift put on one limb are repaired, and elbows and wrists
+        # sought within reach of the joint above (joints/limb_pairs.h);
+        # LimbPairConfig(enabled=False) leaves the modes as mean shift found them. By default
+        # the repairs the model's offsets were fitted after.
+        self.limb_pairs = limb_pairs or limb_pairs_of_model(model)
         self.limb_pairs.validate()
         self.keep_voxels = keep_voxels
         self.canonical_heading = bool(model.provenance.get("canonical_heading", False))

@@ -94,7 +94,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     model = load_forest(args.model)
     ds = Dataset(args.dataset)
-    limb_pairs = _core.LimbPairConfig()
+    from voxmocap.joint_offsets import limb_pairs_of_model
+
+    limb_pairs = limb_pairs_of_model(model)  # the repairs its offsets were fitted after
     limb_pairs.enabled = not args.no_limb_pairs
     evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet, limb_pairs=limb_pairs)
     results = {"fused": evaluation.summary(),
@@ -191,7 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--frame-step", type=int, default=1)
     ev.add_argument("--baseline", help="a single-sensor pixel model to compare against")
     ev.add_argument("--no-limb-pairs", action="store_true",
-                    help="leave knees and feet as mean shift found them (to measure the repair of collapsed pairs)")
+                    help="leave the limb joints as mean shift found them (to measure the repairs: collapsed "
+                         "knee and foot pairs, arm joints out of reach)")
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_cmd_evaluate)
 

@@ -53,6 +53,35 @@ def mean_shift_from_dict(d: dict) -> "_core.MeanShiftConfig":
     return c
 
 
+# The limb repairs (joints/limb_pairs.h) that the offsets were fitted after: capture applies
+# the same ones.
+LIMB_PAIRS_KEY = "limb_pairs"
+_LP_FIELDS = ("enabled", "min_separation_m", "suppression_radius_m", "min_second_share", "feet_follow_knees",
+              "elbow_reach_m", "wrist_reach_m")
+
+
+def limb_pairs_to_dict(c: "_core.LimbPairConfig") -> dict:
+    return {k: getattr(c, k) for k in _LP_FIELDS}
+
+
+def limb_pairs_from_dict(d: dict) -> "_core.LimbPairConfig":
+    """A config from a dict of its fields (missing ones: the engine's default; others
+    ignored); ValueError for a bad value."""
+    c = _core.LimbPairConfig()
+    for k, v in d.items():
+        if k in _LP_FIELDS:
+            setattr(c, k, v)
+    c.validate()
+    return c
+
+
+def limb_pairs_of_model(model) -> "_core.LimbPairConfig":
+    """The limb repairs a model's offsets were fitted after (its provenance), or the engine's
+    default for models from before they were recorded."""
+    d = model.provenance.get(LIMB_PAIRS_KEY)
+    return limb_pairs_from_dict(d) if d is not None else _core.LimbPairConfig()
+
+
 def fused_mean_shift() -> "_core.MeanShiftConfig":
     """The mean shift that training fits the offsets with, and capture then uses."""
     c = _core.MeanShiftConfig()

@@ -16,8 +16,8 @@ from voxmocap.dataset import Dataset, Sequence
 from voxmocap.forest import ForestConfig, ForestModel, train_forest
 from voxmocap.progress import Progress
 from voxmocap.heading import FOREST_SIGN, HEADING_SIGN_KEY, turn_with_truth
-from voxmocap.joint_offsets import (MEAN_SHIFT_KEY, PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets, fused_mean_shift,
-                                    mean_shift_to_dict, modes_of_frames)
+from voxmocap.joint_offsets import (LIMB_PAIRS_KEY, MEAN_SHIFT_KEY, PROVENANCE_KEY as OFFSETS_KEY, fit_joint_offsets,
+                                    fused_mean_shift, limb_pairs_to_dict, mean_shift_to_dict, modes_of_frames)
 from voxmocap.reconstruction import ReconstructionConfig, person_nearest, pelvis, reconstruct, to_turned
 from voxmocap.skeleton import MIRRORED_PART
 
@@ -153,11 +153,12 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
     bar.close()
     if canonical_heading:
         # The mode-to-joint corrections, on the training frames (joint_offsets.py), with the
-        # mean shift that capture will then use (the model carries both).
-        mean_shift = fused_mean_shift()
-        modes, truths = modes_of_frames(model, frames, mean_shift)
+        # mean shift and limb repairs that capture will then use (the model carries all three).
+        mean_shift, limb_pairs = fused_mean_shift(), _core.LimbPairConfig()
+        modes, truths = modes_of_frames(model, frames, mean_shift, limb_pairs=limb_pairs)
         provenance[OFFSETS_KEY] = fit_joint_offsets(modes, truths)
         provenance[MEAN_SHIFT_KEY] = mean_shift_to_dict(mean_shift)
+        provenance[LIMB_PAIRS_KEY] = limb_pairs_to_dict(limb_pairs)
         model._core.provenance_json = json.dumps(provenance, sort_keys=True)
     return model
 

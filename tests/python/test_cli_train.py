@@ -7,6 +7,7 @@ import pytest
 
 pytest.importorskip("anny")
 
+from voxmocap import _core  # noqa: E402
 from voxmocap.cli import main  # noqa: E402
 from voxmocap.forest import load_forest  # noqa: E402
 from voxmocap.studio.simulate import SimulateConfig, simulate  # noqa: E402
@@ -26,6 +27,7 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
     assert (config.position_share, config.min_samples_leaf, config.subsample_fraction) == (0.1, 10, 0.02)
     assert model.provenance["mirrored"] is True
     assert model.provenance["mean_shift"]["target_radius_m"] == 0.15
+    assert model.provenance["limb_pairs"]["wrist_reach_m"] == _core.LimbPairConfig().wrist_reach_m
     capsys.readouterr()
     assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "report"), "--quiet"]) == 0
     results = json.loads((tmp_path / "report" / "results.json").read_text())
