@@ -39,18 +39,23 @@ _MS_FIELDS = ("start_radius_m", "target_radius_m", "shrink", "min_density_ratio"
               "tolerance_m", "min_weight", "min_support")
 
 
+def _config_from_dict(config, fields: tuple, d: dict):
+    """`config` with the fields of d that it knows set (others ignored), validated
+    (ValueError for a bad value)."""
+    for k, v in d.items():
+        if k in fields:
+            setattr(config, k, v)
+    config.validate()
+    return config
+
+
 def mean_shift_to_dict(c: "_core.MeanShiftConfig") -> dict:
     return {k: getattr(c, k) for k in _MS_FIELDS}
 
 
 def mean_shift_from_dict(d: dict) -> "_core.MeanShiftConfig":
     """A config from a dict of its fields (others ignored); ValueError for a bad value."""
-    c = _core.MeanShiftConfig()
-    for k, v in d.items():
-        if k in _MS_FIELDS:
-            setattr(c, k, v)
-    c.validate()
-    return c
+    return _config_from_dict(_core.MeanShiftConfig(), _MS_FIELDS, d)
 
 
 # The limb repairs (joints/limb_pairs.h) that the offsets were fitted after: capture applies
@@ -67,12 +72,7 @@ def limb_pairs_to_dict(c: "_core.LimbPairConfig") -> dict:
 def limb_pairs_from_dict(d: dict) -> "_core.LimbPairConfig":
     """A config from a dict of its fields (missing ones: the engine's default; others
     ignored); ValueError for a bad value."""
-    c = _core.LimbPairConfig()
-    for k, v in d.items():
-        if k in _LP_FIELDS:
-            setattr(c, k, v)
-    c.validate()
-    return c
+    return _config_from_dict(_core.LimbPairConfig(), _LP_FIELDS, d)
 
 
 def limb_pairs_of_model(model) -> "_core.LimbPairConfig":

@@ -242,6 +242,15 @@ void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_
   }
 }
 
+// Asks for the first and last line of a voxel's T leaf rows.
+inline void PrefetchLeafRows(const LeafTable& table, const int32_t* rows, int T) {
+  for (int t = 0; t < T; ++t) {
+    const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(rows[t]) * table.stride);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + table.columns * sizeof(float) - 1);
+  }
+}
+
 // Writes the averaged posteriors (the table's columns) of voxels lo + [0, m) from their
 // leaf rows and, if asked, labels (the argmax; only for a table of every class). The same
 // operations in the same order as the reference: 0 + tree 0 + tree 1 + ..., then divided by
@@ -256,13 +265,7 @@ void AverageLeafRows(const int32_t* rows, int T, const LeafTable& table, int64_t
   const float num_trees = static_cast<float>(T);
   for (int64_t i = 0; i < m; ++i) {
     const int32_t* rr = rows + i * T;
-    if (i + kAhead < m) {
-      for (int t = 0; t < T; ++t) {
-        const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(rr[kAhead * T + t]) * table.stride);
-        __builtin_prefetch(p);
-        __builtin_prefetch(p + C * sizeof(float) - 1);
-      }
-    }
+    if (i + kAhead < m) PrefetchLeafRows(table, rr + kAhead * T, T);
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
     const float* row0 = table.rows + static_cast<int64_t>(rr[0]) * table.stride;
     for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
@@ -438,13 +441,7 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
   }
   for (int64_t i = 0; i < m; ++i) {
     const int32_t* rr = rows + i * T;
-    if (i + kAhead < m) {
-      for (int t = 0; t < T; ++t) {
-        const char* p = reinterpret_cast<const char*>(table.rows + static_cast<int64_t>(rr[kAhead * T + t]) * table.stride);
-        __builtin_prefetch(p);
-        __builtin_prefetch(p + C * sizeof(float) - 1);
-      }
-    }
+    if (i + kAhead < m) PrefetchLeafRows(table, rr + kAhead * T, T);
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
     // The averages stay in registers for the label: reading them back from the masked
     // stores would wait for them (a masked store does not forward to a load).
