@@ -1,6 +1,7 @@
 // Joints by mean shift.
 #include <pybind11/stl.h>
 
+#include <numeric>
 #include <optional>
 
 #include "bindings.h"
@@ -80,8 +81,12 @@ void BindJoints(py::module_& m) {
           auto p = RequireArray<float>(points, "points_m", {-1, 3});
           auto q = RequireArray<float>(posteriors, "posteriors", {p.shape(0), kNumParts});
           py::gil_scoped_release release;
-          joints = EstimateJoints(p.data(), q.data(), p.shape(0), kNumParts, config);
-          if (limb_pairs) ResolveLimbPairs(p.data(), q.data(), p.shape(0), config, *limb_pairs, &joints);
+          // As the one-call pipeline does: the repairs reuse the joints' cells.
+          std::vector<int> parts(kNumParts);
+          std::iota(parts.begin(), parts.end(), 0);
+          JointCells cells;
+          joints = EstimateJointsFromParts(p.data(), q.data(), p.shape(0), parts, config, &cells);
+          if (limb_pairs) ResolveLimbPairs(p.data(), q.data(), p.shape(0), parts, config, *limb_pairs, &joints, &cells);
         }
         std::vector<double> pos(kNumJoints * 3), support(kNumJoints), confidence(kNumJoints);
         std::vector<uint8_t> found(kNumJoints);

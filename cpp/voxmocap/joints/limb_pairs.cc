@@ -127,7 +127,7 @@ void SeekWithinReach(const float* points, const float* posteriors, int64_t n, co
 
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
                       const MeanShiftConfig& mean_shift, const LimbPairConfig& config,
-                      std::array<JointEstimate, kNumJoints>* joints) {
+                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells) {
   config.Validate();
   mean_shift.Validate();
   for (size_t c = 0; c < parts.size(); ++c) {
@@ -158,8 +158,13 @@ void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n,
     for (int side = 0; side < 2; ++side) {
       const auto& link = arm_links[2 * step + side];
       if (link.reach <= 0 || !j[link.from].found) continue;
-      SeekWithinReach(points_m, posteriors, n, parts, mean_shift, link.joint, j[link.from].position_m, link.reach,
-                      &j[link.joint]);
+      if (cells && !cells->empty()) {
+        const JointEstimate near = cells->ModeWithinReach(link.joint, j[link.from].position_m, link.reach);
+        if (near.found) j[link.joint] = near;
+      } else {
+        SeekWithinReach(points_m, posteriors, n, parts, mean_shift, link.joint, j[link.from].position_m, link.reach,
+                        &j[link.joint]);
+      }
     }
   }
 }

@@ -52,9 +52,12 @@ struct LimbPairConfig {
 // Repairs the knees, feet, elbows and wrists of `joints`, which EstimateJoints or EstimateJointsFromParts
 // found from the same cells: points N x 3, posteriors N x parts.size() (column c is part
 // parts[c]). Joints not found are left alone; so is everything when !config.enabled.
+// cells: what EstimateJointsFromParts kept of the same call, or null; with them rule 3 reads
+// only the arm joints' own cells instead of every cell's posteriors (the same joints, ~4x
+// cheaper: session 6).
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
                       const MeanShiftConfig& mean_shift, const LimbPairConfig& config,
-                      std::array<JointEstimate, kNumJoints>* joints);
+                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells = nullptr);
 
 // The same for posteriors of every part (N x kNumParts).
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const MeanShiftConfig& mean_shift,

@@ -287,9 +287,40 @@ std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points, const 
   return EstimateJointsFromParts(points, posteriors, n, parts, cfg);
 }
 
+struct JointCells::Clouds {
+  std::array<Cloud, kNumJoints> cloud;
+  MeanShiftConfig config;
+};
+
+JointCells::JointCells() = default;
+JointCells::~JointCells() = default;
+JointCells::JointCells(JointCells&&) noexcept = default;
+JointCells& JointCells::operator=(JointCells&&) noexcept = default;
+
+JointEstimate JointCells::ModeWithinReach(int joint, const Eigen::Vector3d& from, double reach) const {
+  VOXMOCAP_CHECK(joint >= 0 && joint < kNumJoints, "joint_cells: no joint " << joint);
+  if (!clouds_) return {};
+  const Cloud& all = clouds_->cloud[joint];
+  // The cells hold the float points exactly (as doubles): the same float test as a scan of
+  // the points would make.
+  const float fx = static_cast<float>(from.x()), fy = static_cast<float>(from.y()), fz = static_cast<float>(from.z());
+  const float r2 = static_cast<float>(reach * reach);
+  Cloud near;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const float dx = static_cast<float>(all.x[i]) - fx, dy = static_cast<float>(all.y[i]) - fy,
+                dz = static_cast<float>(all.z[i]) - fz;
+    if (!((dx * dx + dy * dy + dz * dz) < r2)) continue;
+    near.x.push_back(all.x[i]);
+    near.y.push_back(all.y[i]);
+    near.z.push_back(all.z[i]);
+    near.w.push_back(all.w[i]);
+  }
+  return Run(near, clouds_->config);
+}
+
 std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points, const float* posteriors, int64_t n,
                                                               const std::vector<int>& parts,
-                                                              const MeanShiftConfig& cfg) {
+                                                              const MeanShiftConfig& cfg, JointCells* keep) {
   cfg.Validate();
   VOXMOCAP_CHECK(n >= 0, "estimate_joints: negative cell count");
   JointColumns feeds_from;
@@ -304,7 +335,14 @@ std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* point
     feeds_from.slots = std::max(feeds_from.slots, used[joint]);
   }
   const int columns = static_cast<int>(parts.size());
-  return JointsOf(GatherJoints(points, posteriors, n, columns, feeds_from, cfg.min_weight), cfg);
+  std::array<Cloud, kNumJoints> clouds = GatherJoints(points, posteriors, n, columns, feeds_from, cfg.min_weight);
+  const std::array<JointEstimate, kNumJoints> joints = JointsOf(clouds, cfg);
+  if (keep) {
+    keep->clouds_ = std::make_unique<JointCells::Clouds>();
+    keep->clouds_->cloud = std::move(clouds);
+    keep->clouds_->config = cfg;
+  }
+  return joints;
 }
 
 JointEstimate MeanShiftModeReference(const float* points, const float* weights, int64_t n,

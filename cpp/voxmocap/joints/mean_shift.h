@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -53,12 +54,37 @@ JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t
 std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points_m, const float* posteriors, int64_t n,
                                                      int num_parts, const MeanShiftConfig& config = {});
 
+// Each joint's cells as its mean shift took them (weight >= min_weight, in cell order), kept
+// by EstimateJointsFromParts for a repair that looks at one joint's cells again
+// (limb_pairs.h) without reading every cell's posteriors a second time. Move-only.
+class JointCells {
+ public:
+  JointCells();
+  ~JointCells();
+  JointCells(JointCells&&) noexcept;
+  JointCells& operator=(JointCells&&) noexcept;
+
+  bool empty() const { return clouds_ == nullptr; }
+  // The mode of `joint`'s cells strictly within reach of `from` (squared distances in float,
+  // as the points are), with the config they were gathered with; not found when none is.
+  JointEstimate ModeWithinReach(int joint, const Eigen::Vector3d& from, double reach) const;
+
+ private:
+  friend std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float*, const float*, int64_t,
+                                                                       const std::vector<int>&,
+                                                                       const MeanShiftConfig&, JointCells*);
+  struct Clouds;
+  std::unique_ptr<Clouds> clouds_;
+};
+
 // The same from the posteriors of some parts only (N x parts.size(); column c is part
 // parts[c], ids increasing): parts left out weigh nothing, so the joints equal
-// EstimateJoints' whenever every part that feeds a joint is among them.
+// EstimateJoints' whenever every part that feeds a joint is among them. keep: if not null,
+// receives each joint's cells.
 std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points_m, const float* posteriors,
                                                               int64_t n, const std::vector<int>& parts,
-                                                              const MeanShiftConfig& config = {});
+                                                              const MeanShiftConfig& config = {},
+                                                              JointCells* keep = nullptr);
 
 // The plain implementation the fast one is tested against: every cell every iteration.
 JointEstimate MeanShiftModeReference(const float* points_m, const float* weights, int64_t n,

@@ -257,8 +257,10 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
     return all;
   }();
   const std::vector<int>& parts = config_.keep_voxels ? kEveryPart : joint_parts_.classes();
-  out.joints = EstimateJointsFromParts(centres.data(), posteriors.data(), n, parts, config_.mean_shift);
-  ResolveLimbPairs(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_pairs, &out.joints);
+  JointCells cells;
+  out.joints = EstimateJointsFromParts(centres.data(), posteriors.data(), n, parts, config_.mean_shift, &cells);
+  ResolveLimbPairs(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_pairs, &out.joints,
+                   &cells);
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {

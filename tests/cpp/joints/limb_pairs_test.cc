@@ -161,6 +161,39 @@ TEST(LimbPairs, AWristIsSoughtWithinReachOfItsElbow) {
   EXPECT_EQ(after[kRShoulder].position_m, before[kRShoulder].position_m);
 }
 
+// The repairs with the joints' kept cells give the same joints as those that scan every
+// cell's posteriors again, to the bit, on the punching arm and on noisy random cells.
+TEST(LimbPairs, KeptCellsGiveTheSameRepairsAsTheScan) {
+  std::vector<Cells> cases;
+  cases.push_back(PunchingArm());
+  Cells noisy = PunchingArm();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.3, 0.8);
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng) - 0.2, 0.6 + u(rng));
+    noisy.Add(p, 1, {{kRWrist + 1, static_cast<float>(0.3 * (u(rng) + 0.3))}, {kRElbow + 1, 0.2f}});
+  }
+  cases.push_back(noisy);
+  std::vector<int> all(kNumParts);
+  for (int p = 0; p < kNumParts; ++p) all[p] = p;
+  const MeanShiftConfig ms;
+  for (const Cells& c : cases) {
+    const auto scanned = c.Joints({}, ms);
+    JointCells cells;
+    auto kept = EstimateJointsFromParts(c.points.data(), c.posteriors.data(), c.size(), all, ms, &cells);
+    ASSERT_FALSE(cells.empty());
+    ResolveLimbPairs(c.points.data(), c.posteriors.data(), c.size(), all, ms, LimbPairConfig{}, &kept, &cells);
+    for (int j = 0; j < kNumJoints; ++j) {
+      ASSERT_EQ(kept[j].found, scanned[j].found) << kJointNames[j];
+      if (!scanned[j].found) continue;
+      EXPECT_EQ(kept[j].position_m, scanned[j].position_m) << kJointNames[j];
+      EXPECT_EQ(kept[j].support, scanned[j].support) << kJointNames[j];
+    }
+  }
+  EXPECT_THROW(JointCells().ModeWithinReach(kNumJoints, Eigen::Vector3d::Zero(), 0.3), std::invalid_argument);
+  EXPECT_FALSE(JointCells().ModeWithinReach(kRWrist, Eigen::Vector3d::Zero(), 0.3).found);
+}
+
 TEST(LimbPairs, AnArmJointWithNothingWithinReachKeepsItsMode) {
   // No elbow found: the wrist has nothing to be near, and keeps its first mode.
   const Cells c = PunchingArm(false);
