@@ -199,13 +199,13 @@ struct WalkBuffers {
 };
 
 // Per worker thread, reused between calls: only grown, never cleared (every slot read is
-// written first in the same call). kSlack: room past the end for a vector kernel's loads.
+// written first in the same call). The vector kernel's loads and stores past a range's end
+// are masked, so no slack is needed.
 template <class BaseInt>
 WalkBuffers<BaseInt>& ThreadWalkBuffers(int64_t m, int T) {
-  constexpr int64_t kSlack = 16;
   static thread_local WalkBuffers<BaseInt> w;
-  if (w.id[0].size() < static_cast<size_t>(m + kSlack)) {
-    for (int k = 0; k < 2; ++k) w.base[k].resize(m + kSlack), w.id[k].resize(m + kSlack);
+  if (w.id[0].size() < static_cast<size_t>(m)) {
+    for (int k = 0; k < 2; ++k) w.base[k].resize(m), w.id[k].resize(m);
   }
   if (w.rows.size() < static_cast<size_t>(m) * T) w.rows.resize(static_cast<size_t>(m) * T);
   return w;
@@ -242,6 +242,9 @@ void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_
   }
 }
 
+// How many voxels ahead the averaging prefetches leaf rows (see AverageLeafRows).
+constexpr int64_t kLeafRowsAhead = 16;
+
 // Asks for the first and last line of a voxel's T leaf rows.
 inline void PrefetchLeafRows(const LeafTable& table, const int32_t* rows, int T) {
   for (int t = 0; t < T; ++t) {
@@ -259,13 +262,12 @@ inline void PrefetchLeafRows(const LeafTable& table, const int32_t* rows, int T)
 // better than 4, 8 or 32, session 6).
 void AverageLeafRows(const int32_t* rows, int T, const LeafTable& table, int64_t lo, int64_t m, float* posteriors,
                      uint8_t* labels) {
-  constexpr int64_t kAhead = 16;
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const float num_trees = static_cast<float>(T);
   for (int64_t i = 0; i < m; ++i) {
     const int32_t* rr = rows + i * T;
-    if (i + kAhead < m) PrefetchLeafRows(table, rr + kAhead * T, T);
+    if (i + kLeafRowsAhead < m) PrefetchLeafRows(table, rr + kLeafRowsAhead * T, T);
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
     const float* row0 = table.rows + static_cast<int64_t>(rr[0]) * table.stride;
     for (int c = 0; c < C; ++c) out[c] = 0.0f + row0[c];
@@ -350,7 +352,8 @@ void RunRangeScalar(const Grid& grid, const RangeJob& job, int64_t lo, int64_t h
 // The gathers read 4 bytes from each probe's byte: the layouts keep 64 spare bytes at the
 // end, and the right lanes keep their order (not reversed as in the scalar kernel), which
 // changes only the order of voxels within a node, never a leaf. Measured on the demo model
-// and 70k voxels of a person (session 6, this Xeon, same run, /work/exp/s6/ab.cc): scalar
+// and 70k voxels of a person (session 6, this Xeon, one run; tools/bench_forest.py (e) gives
+// the default against scalar padded bytes): scalar
 // padded bytes 17.8 ms on two cores, vector bytes 13.6, vector bits 10.1 (1 core: 33.3,
 // 25.5, 20.6): the bit copy (0.8 MB against 6.4) stays in L2, and the vector shifts and
 // masks that a bit probe costs are cheap.
@@ -429,7 +432,6 @@ struct Avx512Partition {
 __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* rows, int T, const LeafTable& table,
                                                               int64_t lo, int64_t m, float* posteriors,
                                                               uint8_t* labels) {
-  constexpr int64_t kAhead = 16;
   const int C = table.columns;
   std::vector<float> scratch(static_cast<size_t>(C));
   const __m512 zero = _mm512_setzero_ps(), num_trees = _mm512_set1_ps(static_cast<float>(T));
@@ -441,7 +443,7 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
   }
   for (int64_t i = 0; i < m; ++i) {
     const int32_t* rr = rows + i * T;
-    if (i + kAhead < m) PrefetchLeafRows(table, rr + kAhead * T, T);
+    if (i + kLeafRowsAhead < m) PrefetchLeafRows(table, rr + kLeafRowsAhead * T, T);
     float* out = posteriors ? posteriors + (lo + i) * C : scratch.data();
     // The averages stay in registers for the label: reading them back from the masked
     // stores would wait for them (a masked store does not forward to a load).

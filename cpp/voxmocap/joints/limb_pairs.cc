@@ -85,44 +85,6 @@ void FeetFollowKnees(std::array<JointEstimate, kNumJoints>* joints) {
   if (crossed < kept) std::swap(j[kRFoot], j[kLFoot]);
 }
 
-// Rule 3 for one joint: its mode among its cells within reach of `from` (see the header).
-// The distances first, branchless, in float (the points are float): a cell is within reach
-// when its float squared distance is below the float squared reach. Then only the cells
-// within reach are read and copied, in their order (reading one posterior column of every
-// row would stream the whole table).
-void SeekWithinReach(const float* points, const float* posteriors, int64_t n, const std::vector<int>& parts,
-                     const MeanShiftConfig& ms, int joint, const Eigen::Vector3d& from, double reach,
-                     JointEstimate* out) {
-  std::vector<int> columns;
-  for (size_t c = 0; c < parts.size(); ++c) {
-    if (kBodyParts[parts[c]].feeds_joint == joint) columns.push_back(static_cast<int>(c));
-  }
-  const float fx = static_cast<float>(from.x()), fy = static_cast<float>(from.y()), fz = static_cast<float>(from.z());
-  const float r2 = static_cast<float>(reach * reach);
-  thread_local std::vector<uint8_t> within;
-  within.resize(static_cast<size_t>(n));
-  for (int64_t i = 0; i < n; ++i) {
-    const float dx = points[3 * i] - fx, dy = points[3 * i + 1] - fy, dz = points[3 * i + 2] - fz;
-    within[i] = (dx * dx + dy * dy + dz * dz) < r2;
-  }
-  const size_t stride = parts.size();
-  const float min_weight = static_cast<float>(ms.min_weight);
-  std::vector<float> near_points, near_weights;
-  for (int64_t i = 0; i < n; ++i) {
-    if (!within[i]) continue;
-    float w = 0;
-    for (int c : columns) w += posteriors[static_cast<size_t>(i) * stride + c];
-    // The cells mean shift would drop anyway (MeanShiftMode keeps w >= min_weight, w > 0,
-    // compared in float).
-    if (!(w >= min_weight && w > 0)) continue;
-    near_points.insert(near_points.end(), points + 3 * i, points + 3 * i + 3);
-    near_weights.push_back(w);
-  }
-  const JointEstimate near = MeanShiftMode(near_points.data(), near_weights.data(),
-                                           static_cast<int64_t>(near_weights.size()), ms);
-  if (near.found) *out = near;
-}
-
 }  // namespace
 
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
@@ -153,18 +115,20 @@ void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n,
                    {kRElbow, kRWrist, config.wrist_reach_m},
                    {kLElbow, kLWrist, config.wrist_reach_m}};
   // The two sides of each step on the two cores (each writes only its own joint).
+  // Without the cells of the call that found the joints, they are gathered here (a read of
+  // every cell's posteriors), only if a link is on.
+  JointCells gathered;
+  if ((!cells || cells->empty()) && (config.elbow_reach_m > 0 || config.wrist_reach_m > 0)) {
+    gathered = GatherJointCells(points_m, posteriors, n, parts, mean_shift);
+    cells = &gathered;
+  }
   for (int step = 0; step < 2; ++step) {
 #pragma omp parallel for schedule(static, 1) num_threads(2)
     for (int side = 0; side < 2; ++side) {
       const auto& link = arm_links[2 * step + side];
       if (link.reach <= 0 || !j[link.from].found) continue;
-      if (cells && !cells->empty()) {
-        const JointEstimate near = cells->ModeWithinReach(link.joint, j[link.from].position_m, link.reach);
-        if (near.found) j[link.joint] = near;
-      } else {
-        SeekWithinReach(points_m, posteriors, n, parts, mean_shift, link.joint, j[link.from].position_m, link.reach,
-                        &j[link.joint]);
-      }
+      const JointEstimate near = cells->ModeWithinReach(link.joint, j[link.from].position_m, link.reach);
+      if (near.found) j[link.joint] = near;
     }
   }
 }

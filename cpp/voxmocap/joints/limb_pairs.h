@@ -23,10 +23,11 @@
 //     forearms (session 5: 0.22-0.25 and 0.18 of them), so a wrist's cloud holds a far
 //     cluster on the thigh that pulls mean shift away from the hand, above all with the
 //     arms in front of the body (punches). A joint whose restricted cloud has no mode keeps
-//     its first one. Measured on dumps of the demo model's posteriors (session 6,
-//     /work/exp/s6/chainlab2.py): mAP@10cm on a second held-out draw 0.896 -> 0.910 (wrists
-//     0.62/0.58 -> 0.73/0.63), on the demo's test set 0.911 -> 0.918, with the offsets
-//     fitted without the rule; 0.40 and 0.38 m were the best of 0.40-0.50 and 0.33-0.38.
+//     its first one. Measured (session 6) on the demo model's posteriors of two held-out
+//     draws, offsets fitted without the rule: mAP@10cm 0.896 -> 0.910 on the second draw
+//     (wrists 0.62/0.58 -> 0.73/0.61), 0.911 -> 0.918 on the demo's test set; 0.40 and
+//     0.38 m were the best of 0.40-0.50 and 0.33-0.38. `voxmocap demo`, offsets refitted
+//     after the rule: 0.911 -> 0.918.
 #pragma once
 
 #include <array>
@@ -52,9 +53,9 @@ struct LimbPairConfig {
 // Repairs the knees, feet, elbows and wrists of `joints`, which EstimateJoints or EstimateJointsFromParts
 // found from the same cells: points N x 3, posteriors N x parts.size() (column c is part
 // parts[c]). Joints not found are left alone; so is everything when !config.enabled.
-// cells: what EstimateJointsFromParts kept of the same call, or null; with them rule 3 reads
-// only the arm joints' own cells instead of every cell's posteriors (the same joints, ~4x
-// cheaper: session 6).
+// cells: what EstimateJointsFromParts kept of the same call, or null (rule 3 then gathers
+// them again from the posteriors: the same joints, ~4x dearer, 5.3 against 1.3 ms on 166k
+// cells of 13 parts, session 6). The pipeline and _core.estimate_joints pass them.
 void ResolveLimbPairs(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
                       const MeanShiftConfig& mean_shift, const LimbPairConfig& config,
                       std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells = nullptr);

@@ -318,9 +318,13 @@ JointEstimate JointCells::ModeWithinReach(int joint, const Eigen::Vector3d& from
   return Run(near, clouds_->config);
 }
 
-std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points, const float* posteriors, int64_t n,
-                                                              const std::vector<int>& parts,
-                                                              const MeanShiftConfig& cfg, JointCells* keep) {
+std::array<JointEstimate, kNumJoints> JointCells::Modes() const {
+  if (!clouds_) return {};
+  return JointsOf(clouds_->cloud, clouds_->config);
+}
+
+JointCells GatherJointCells(const float* points, const float* posteriors, int64_t n, const std::vector<int>& parts,
+                            const MeanShiftConfig& cfg) {
   cfg.Validate();
   VOXMOCAP_CHECK(n >= 0, "estimate_joints: negative cell count");
   JointColumns feeds_from;
@@ -334,14 +338,20 @@ std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* point
     feeds_from.column[used[joint]++][joint] = static_cast<int>(c);
     feeds_from.slots = std::max(feeds_from.slots, used[joint]);
   }
-  const int columns = static_cast<int>(parts.size());
-  std::array<Cloud, kNumJoints> clouds = GatherJoints(points, posteriors, n, columns, feeds_from, cfg.min_weight);
-  const std::array<JointEstimate, kNumJoints> joints = JointsOf(clouds, cfg);
-  if (keep) {
-    keep->clouds_ = std::make_unique<JointCells::Clouds>();
-    keep->clouds_->cloud = std::move(clouds);
-    keep->clouds_->config = cfg;
-  }
+  JointCells cells;
+  cells.clouds_ = std::make_unique<JointCells::Clouds>();
+  cells.clouds_->cloud =
+      GatherJoints(points, posteriors, n, static_cast<int>(parts.size()), feeds_from, cfg.min_weight);
+  cells.clouds_->config = cfg;
+  return cells;
+}
+
+std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points, const float* posteriors, int64_t n,
+                                                              const std::vector<int>& parts,
+                                                              const MeanShiftConfig& cfg, JointCells* keep) {
+  JointCells cells = GatherJointCells(points, posteriors, n, parts, cfg);
+  const std::array<JointEstimate, kNumJoints> joints = cells.Modes();
+  if (keep) *keep = std::move(cells);
   return joints;
 }
 

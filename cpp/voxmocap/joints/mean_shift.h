@@ -54,9 +54,10 @@ JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t
 std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points_m, const float* posteriors, int64_t n,
                                                      int num_parts, const MeanShiftConfig& config = {});
 
-// Each joint's cells as its mean shift took them (weight >= min_weight, in cell order), kept
-// by EstimateJointsFromParts for a repair that looks at one joint's cells again
-// (limb_pairs.h) without reading every cell's posteriors a second time. Move-only.
+// Each joint's cells as its mean shift takes them (weight >= min_weight, in cell order), with
+// the config they were gathered for: what EstimateJointsFromParts runs mean shift on, and
+// what a repair that looks at one joint's cells again (limb_pairs.h) reads instead of every
+// cell's posteriors. Move-only; made by GatherJointCells.
 class JointCells {
  public:
   JointCells();
@@ -65,22 +66,28 @@ class JointCells {
   JointCells& operator=(JointCells&&) noexcept;
 
   bool empty() const { return clouds_ == nullptr; }
+  // Every joint's mode, the joints shared between the cores (empty cells: none found).
+  std::array<JointEstimate, kNumJoints> Modes() const;
   // The mode of `joint`'s cells strictly within reach of `from` (squared distances in float,
-  // as the points are), with the config they were gathered with; not found when none is.
+  // as the points are); not found when none is.
   JointEstimate ModeWithinReach(int joint, const Eigen::Vector3d& from, double reach) const;
 
  private:
-  friend std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float*, const float*, int64_t,
-                                                                       const std::vector<int>&,
-                                                                       const MeanShiftConfig&, JointCells*);
+  friend JointCells GatherJointCells(const float*, const float*, int64_t, const std::vector<int>&,
+                                     const MeanShiftConfig&);
   struct Clouds;
   std::unique_ptr<Clouds> clouds_;
 };
 
-// The same from the posteriors of some parts only (N x parts.size(); column c is part
-// parts[c], ids increasing): parts left out weigh nothing, so the joints equal
-// EstimateJoints' whenever every part that feeds a joint is among them. keep: if not null,
-// receives each joint's cells.
+// The cells of every joint from cells with the posteriors of some parts (N x parts.size();
+// column c is part parts[c], ids increasing), read once: joint j is fed by the parts whose
+// feeds_joint is j, its weight their sum.
+JointCells GatherJointCells(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
+                            const MeanShiftConfig& config);
+
+// The same as EstimateJoints from the posteriors of some parts only (as GatherJointCells):
+// parts left out weigh nothing, so the joints equal EstimateJoints' whenever every part
+// that feeds a joint is among them. keep: if not null, receives the joints' cells.
 std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points_m, const float* posteriors,
                                                               int64_t n, const std::vector<int>& parts,
                                                               const MeanShiftConfig& config = {},

@@ -30,8 +30,8 @@ struct PipelineConfig {
   double voxel_size_m = 0.01;  // must be the model's
   double padding_m = 0.05;     // around each person's fused points
   MeanShiftConfig mean_shift;
-  // Knees and feet that mean shift put on one limb, and feet on the wrong knee, repaired
-  // before the learnt corrections (joints/limb_pairs.h).
+  // Limb joints repaired before the learnt corrections (joints/limb_pairs.h): knees and
+  // feet that mean shift put on one limb, feet on the wrong knee, arm joints out of reach.
   LimbPairConfig limb_pairs;
   // Turn each person so its shoulder axis runs along x before the forest: must match how
   // the model was trained (its provenance says).

@@ -161,9 +161,9 @@ TEST(LimbPairs, AWristIsSoughtWithinReachOfItsElbow) {
   EXPECT_EQ(after[kRShoulder].position_m, before[kRShoulder].position_m);
 }
 
-// The repairs with the joints' kept cells give the same joints as those that scan every
-// cell's posteriors again, to the bit, on the punching arm and on noisy random cells.
-TEST(LimbPairs, KeptCellsGiveTheSameRepairsAsTheScan) {
+// The repairs with the joints' kept cells give the same joints as those that gather the
+// cells again from the posteriors, to the bit, on the punching arm and on noisy cells.
+TEST(LimbPairs, KeptCellsGiveTheSameRepairsAsGatheringThemAgain) {
   std::vector<Cells> cases;
   cases.push_back(PunchingArm());
   Cells noisy = PunchingArm();
