@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(voxmocap VERSION 0.1.0 LANGUAGES CXX)
+project(voxmocap LANGUAGES CXX)  # the version lives in pyproject.toml alone
 
 option(VOXMOCAP_BUILD_PYTHON "Build the pybind11 module voxmocap._core" OFF)
 option(BUILD_TESTING "Build the GoogleTest suite" ON)

@@ -3,7 +3,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.h"
-#include "voxmocap/carve/canonical_pose.h"
+#include "voxmocap/carve/heading.h"
 #include "voxmocap/carve/carver.h"
 
 namespace voxmocap::bindings {

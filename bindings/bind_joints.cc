@@ -5,7 +5,7 @@
 #include <optional>
 
 #include "bindings.h"
-#include "voxmocap/joints/limb_pairs.h"
+#include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 
 namespace voxmocap::bindings {
@@ -37,20 +37,20 @@ void BindJoints(py::module_& m) {
       .def_readwrite("min_support", &MeanShiftConfig::min_support)
       .def("validate", &MeanShiftConfig::Validate);
 
-  py::class_<LimbPairConfig>(m, "LimbPairConfig",
+  py::class_<LimbRepairConfig>(m, "LimbRepairConfig",
                              "The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of "
-                             "reach of the joint above (joints/limb_pairs.h).")
+                             "reach of the joint above (joints/limb_repair.h).")
       .def(py::init<>())
-      .def_readwrite("enabled", &LimbPairConfig::enabled)
-      .def_readwrite("min_separation_m", &LimbPairConfig::min_separation_m)
-      .def_readwrite("suppression_radius_m", &LimbPairConfig::suppression_radius_m)
-      .def_readwrite("min_second_share", &LimbPairConfig::min_second_share)
-      .def_readwrite("feet_follow_knees", &LimbPairConfig::feet_follow_knees)
-      .def_readwrite("elbow_reach_m", &LimbPairConfig::elbow_reach_m,
+      .def_readwrite("enabled", &LimbRepairConfig::enabled)
+      .def_readwrite("min_separation_m", &LimbRepairConfig::min_separation_m)
+      .def_readwrite("suppression_radius_m", &LimbRepairConfig::suppression_radius_m)
+      .def_readwrite("min_second_share", &LimbRepairConfig::min_second_share)
+      .def_readwrite("feet_follow_knees", &LimbRepairConfig::feet_follow_knees)
+      .def_readwrite("elbow_reach_m", &LimbRepairConfig::elbow_reach_m,
                      "an elbow is sought among its cells within this of its shoulder (0: off)")
-      .def_readwrite("wrist_reach_m", &LimbPairConfig::wrist_reach_m,
+      .def_readwrite("wrist_reach_m", &LimbRepairConfig::wrist_reach_m,
                      "a wrist is sought among its cells within this of its elbow (0: off)")
-      .def("validate", &LimbPairConfig::Validate);
+      .def("validate", &LimbRepairConfig::Validate);
 
   m.def(
       "mean_shift_mode",
@@ -71,7 +71,7 @@ void BindJoints(py::module_& m) {
   m.def(
       "estimate_joints",
       [](const py::object& points, const py::object& posteriors, const MeanShiftConfig& config,
-         const std::optional<LimbPairConfig>& limb_pairs) {
+         const std::optional<LimbRepairConfig>& limb_repair) {
         const int64_t n = py::isinstance<py::array>(points) ? py::reinterpret_borrow<py::array>(points).shape(0) : 0;
         std::array<JointEstimate, kNumJoints> joints;
         if (n == 0) {
@@ -86,7 +86,7 @@ void BindJoints(py::module_& m) {
           std::iota(parts.begin(), parts.end(), 0);
           JointCells cells;
           joints = EstimateJointsFromParts(p.data(), q.data(), p.shape(0), parts, config, &cells);
-          if (limb_pairs) ResolveLimbPairs(p.data(), q.data(), p.shape(0), parts, config, *limb_pairs, &joints, &cells);
+          if (limb_repair) RepairLimbJoints(p.data(), q.data(), p.shape(0), parts, config, *limb_repair, &joints, &cells);
         }
         std::vector<double> pos(kNumJoints * 3), support(kNumJoints), confidence(kNumJoints);
         std::vector<uint8_t> found(kNumJoints);
@@ -103,10 +103,10 @@ void BindJoints(py::module_& m) {
         out["confidence"] = ArrayFromVector(std::move(confidence), {kNumJoints});
         return out;
       },
-      "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{}, "limb_pairs"_a = py::none(),
+      "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{}, "limb_repair"_a = py::none(),
       "The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of "
       "positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives "
-      "no joints and no error. With limb_pairs (a LimbPairConfig), knees, feet, elbows and wrists are then repaired as the "
+      "no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the "
       "one-call pipeline does.");
 }
 

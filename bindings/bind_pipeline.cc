@@ -66,7 +66,7 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("voxel_size_m", &PipelineConfig::voxel_size_m)
       .def_readwrite("padding_m", &PipelineConfig::padding_m)
       .def_readwrite("mean_shift", &PipelineConfig::mean_shift)
-      .def_readwrite("limb_pairs", &PipelineConfig::limb_pairs)
+      .def_readwrite("limb_repair", &PipelineConfig::limb_repair)
       .def_readwrite("canonical_heading", &PipelineConfig::canonical_heading,
                      "Turn each person to its canonical heading before the forest (as the model was trained).")
       .def_property(
@@ -85,16 +85,16 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("sign_sample_every", &PipelineConfig::sign_sample_every)
       .def_readwrite("refine_heading", &PipelineConfig::refine_heading)
       .def_property(
-          "joint_constant_m",
+          "turned_joint_constant_m",
           [](const PipelineConfig& c) {
-            return ArrayFromVector(std::vector<double>(c.joint_constant_m.begin(), c.joint_constant_m.end()),
+            return ArrayFromVector(std::vector<double>(c.turned_joint_constant_m.begin(), c.turned_joint_constant_m.end()),
                                    {kNumJoints, 3});
           },
           [](PipelineConfig& c, const py::object& value) {
-            auto a = RequireArray<double>(value, "joint_constant_m", {kNumJoints, 3});
-            std::copy(a.data(), a.data() + 3 * kNumJoints, c.joint_constant_m.begin());
+            auto a = RequireArray<double>(value, "turned_joint_constant_m", {kNumJoints, 3});
+            std::copy(a.data(), a.data() + 3 * kNumJoints, c.turned_joint_constant_m.begin());
           },
-          "(13, 3) float64: each mode's constant correction in the turned frame (joint_offsets.py).")
+          "(13, 3) float64: each mode's constant correction in the turned frame (joint_corrections.py).")
       .def_property(
           "joint_pull_m",
           [](const PipelineConfig& c) {
@@ -104,7 +104,7 @@ void BindPipeline(py::module_& m) {
             auto a = RequireArray<double>(value, "joint_pull_m", {kNumJoints});
             std::copy(a.data(), a.data() + kNumJoints, c.joint_pull_m.begin());
           },
-          "(13,) float64: each mode's pull towards its parent joint, in metres (joint_offsets.py).")
+          "(13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).")
       .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
                      "Keep each person's grid and full posteriors (diagnostics).")
       .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")
@@ -139,16 +139,16 @@ void BindPipeline(py::module_& m) {
           "carved",
           [](py::object self) -> py::object {
             const PersonSkeleton& s = self.cast<const PersonSkeleton&>();
-            if (!s.grid) return py::none();
-            return py::cast(&*s.grid, py::return_value_policy::reference_internal, self);
+            if (!s.turned_carving) return py::none();
+            return py::cast(&*s.turned_carving, py::return_value_policy::reference_internal, self);
           },
           "The grid the forest saw (keep_voxels only, else None); a view into this skeleton.")
       .def_property_readonly(
           "posteriors",
           [](py::object self) -> py::object {
             const PersonSkeleton& s = self.cast<const PersonSkeleton&>();
-            if (!s.grid) return py::none();
-            return ReadOnlyView(s.posteriors.data(), {static_cast<py::ssize_t>(s.grid->NumOccupied()), kNumParts}, self);
+            if (!s.turned_carving) return py::none();
+            return ReadOnlyView(s.posteriors.data(), {static_cast<py::ssize_t>(s.turned_carving->NumOccupied()), kNumParts}, self);
           },
           "Read-only view (N, NUM_PARTS) float32 of the carved voxels' posteriors (keep_voxels only, else None).");
 

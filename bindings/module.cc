@@ -6,8 +6,8 @@
 
 PYBIND11_MODULE(_core, m) {
   // Every frame set allocates a few MB of results (voxel grids, images). Above glibc's
-  // mmap threshold each of them would be fresh pages (page faults, zeroing, munmap):
-  // measured 1-2 ms of a 4 ms carve. Serve them from the heap instead, which reuses them.
+  // mmap threshold each of them would be fresh pages (page faults, zeroing, munmap), a
+  // large share of a carve. Serve them from the heap instead, which reuses them.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   m.doc() = "voxmocap engine: camera and rig types, analytic rendering, segmentation, carving.";

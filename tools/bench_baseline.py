@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from voxmocap.baseline import PixelConfig, add_baseline_to_results, load_pixel_model, train_pixel_forest
-from voxmocap.dataset import Dataset
-from voxmocap.evaluation import ORIENTATIONS
+from voxmocap.evaluation.baseline import PixelConfig, add_baseline_to_results, load_pixel_model, train_pixel_forest
+from voxmocap.io.dataset import Dataset
+from voxmocap.evaluation.metrics import ORIENTATIONS
 
 
 def main() -> int:

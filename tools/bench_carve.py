@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.rig import ring_rig
-from voxmocap.scenes import render_rig, room, stand_in_person
+from voxmocap.io.rig import ring_rig
+from voxmocap.studio.scenes import render_rig, room, stand_in_person
 
 
 def median_time(fn, repeats: int) -> float:

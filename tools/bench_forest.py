@@ -35,16 +35,16 @@ import time
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.forest import ForestConfig, train_forest
+from voxmocap.training.forest import ForestConfig, train_forest
 
 BODY_CLASSES = 12
 BOX_CLASSES = 5
 
 
 def carved_person():
-    """Occupancy and voxels of a stand-in person carved from a 3-sensor ring (demo.py's recipe)."""
-    from voxmocap.rig import ring_rig
-    from voxmocap.scenes import render_rig, room, stand_in_person
+    """Occupancy and voxels of a stand-in person carved from a 3-sensor ring (the solids demo's recipe)."""
+    from voxmocap.io.rig import ring_rig
+    from voxmocap.studio.scenes import render_rig, room, stand_in_person
 
     rig = ring_rig(num_sensors=3, radius_m=2.6, height_m=1.3, seed=0)
     backgrounds = [d for d, _ in render_rig(rig, room())]
@@ -176,8 +176,8 @@ def bench_test_families(quick: bool) -> None:
 
 
 def bench_large(dataset: str, samples: int, candidates: int) -> None:
-    from voxmocap.dataset import Dataset
-    from voxmocap.training import label_frames
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.training.train import label_frames
 
     frames = label_frames(Dataset(dataset))
     voxels = sum(int((f.labels > 0).sum()) for f in frames)
@@ -198,9 +198,9 @@ def bench_large(dataset: str, samples: int, candidates: int) -> None:
 
 
 def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, repeats: int = 15) -> None:
-    from voxmocap.dataset import Dataset
-    from voxmocap.forest import load_forest
-    from voxmocap.training import label_frames
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import load_forest
+    from voxmocap.training.train import label_frames
 
     model = load_forest(model_path)
     ds = Dataset(dataset)
@@ -216,7 +216,7 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
     ref = f.position_reference if model.uses_position else None
     expect = model._core.predict(f.occupancy, indices, reference=True, position_reference=ref)
     # The default (bit-packed copy, the vector kernel where the CPU has it) against the
-    # scalar kernel on padded bytes (session 5's default), interleaved.
+    # scalar kernel on padded bytes (the kernel any CPU has), interleaved.
     variants = {"default": {}, "scalar padded bytes": {"layout": _core.GridLayout.PADDED_BYTES, "vector_kernel": False}}
     for threads in (1, 2):
         times = {k: [] for k in variants}

@@ -28,10 +28,10 @@ STAGES = ("segment", "carve", "turn", "classify", "joints", "total")
 
 def small_dataset_and_model(work: Path) -> tuple[Path, Path]:
     """A simulated held-out set and a model trained on another simulated set (cached in work)."""
-    from voxmocap.dataset import Dataset
-    from voxmocap.forest import ForestConfig
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import ForestConfig
     from voxmocap.studio.simulate import SimulateConfig, simulate
-    from voxmocap.training import label_frames, train_on_frames
+    from voxmocap.training.train import label_frames, train_on_frames
 
     test, model_path = work / "test", work / "model.vxf"
     if not model_path.exists():
@@ -60,9 +60,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3, help="runs of each frame set by each route")
     args = ap.parse_args()
 
-    from voxmocap.capture import SkeletonTracker
-    from voxmocap.dataset import Dataset
-    from voxmocap.forest import load_forest
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import load_forest
 
     if (args.dataset is None) != (args.model is None):
         ap.error("give both --dataset and --model, or neither")

@@ -15,8 +15,8 @@ import time
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.rig import ring_rig
-from voxmocap.scenes import render_rig, room
+from voxmocap.io.rig import ring_rig
+from voxmocap.studio.scenes import render_rig, room
 from voxmocap.studio.body import StudioBody
 from voxmocap.studio.pose_sampler import sample_poses
 from voxmocap.studio.retarget import load_anny_model

@@ -5,8 +5,8 @@
 
 import argparse
 
-from voxmocap.dataset import Dataset
-from voxmocap.label_agreement import label_agreement
+from voxmocap.io.dataset import Dataset
+from voxmocap.training.label_agreement import label_agreement
 from voxmocap.skeleton import PART_NAMES
 
 if __name__ == "__main__":

@@ -34,5 +34,5 @@ PYTHON=${PYTHON:-python3}
 "$PYTHON" -m pip install --quiet "scikit-build-core>=0.10" "pybind11>=2.12" ninja
 # torch is pinned: 2.13.0 is the CPU wheel on this machine's disk; any other version
 # downloads several GB of CUDA.
-"$PYTHON" -m pip install --quiet --no-build-isolation "torch==2.13.0" ".[studio,test]"
+"$PYTHON" -m pip install --quiet --no-build-isolation "torch==2.13.0" ".[studio,test,bench]"
 echo "setup: done ($("$PYTHON" -c 'import voxmocap, voxmocap._core; print("voxmocap", voxmocap.__version__)'))"

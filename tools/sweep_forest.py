@@ -21,11 +21,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from voxmocap.dataset import Dataset
-from voxmocap.evaluate import evaluate_fused
-from voxmocap.forest import ForestConfig
-from voxmocap.report import _plt
-from voxmocap.training import label_frames, train_on_frames, voxel_accuracy
+from voxmocap.io.dataset import Dataset
+from voxmocap.evaluation.evaluate import evaluate_fused
+from voxmocap.io.model_file import ForestConfig
+from voxmocap.evaluation.report import _plt
+from voxmocap.training.train import label_frames, train_on_frames, voxel_accuracy
 
 VARIABLES = {"num_candidates": int, "subsample_fraction": float, "max_depth": int, "window_vox": int, "num_trees": int}
 

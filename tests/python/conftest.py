@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.rig import ring_rig
-from voxmocap.scenes import render_rig, room, stand_in_person
+from voxmocap.io.rig import ring_rig
+from voxmocap.studio.scenes import render_rig, room, stand_in_person
 
 
 @pytest.fixture(scope="session")

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.baseline import (PixelConfig, PixelModel, add_baseline_to_results, load_pixel_model, occluded_share,
+from voxmocap.evaluation.baseline import (PixelConfig, PixelModel, add_baseline_to_results, load_pixel_model, occluded_share,
                                person_masks, train_pixel_forest)
-from voxmocap.dataset import Dataset
+from voxmocap.io.dataset import Dataset
 from voxmocap.skeleton import JOINT_NAMES, NUM_JOINTS, NUM_PARTS
 
 
@@ -106,8 +106,8 @@ def test_joints_are_pushed_back_along_the_ray(tiny_model, tiny_dataset):
 
 
 def test_baseline_results_on_the_fused_frames(tiny_model, tiny_dataset, tmp_path):
-    from voxmocap.evaluate import Evaluation, FrameRecord
-    from voxmocap.report import write_report
+    from voxmocap.evaluation.evaluate import Evaluation, FrameRecord
+    from voxmocap.evaluation.report import write_report
 
     rng = np.random.default_rng(0)
     records = []
@@ -142,8 +142,8 @@ def test_occluded_share():
 
 
 def test_facing_only_training_keeps_the_frontal_views_and_is_reproducible(tiny_dataset):
-    from voxmocap.baseline import training_images
-    from voxmocap.evaluation import angle_to_sensor_deg
+    from voxmocap.evaluation.baseline import training_images
+    from voxmocap.evaluation.metrics import angle_to_sensor_deg
 
     every = training_images(tiny_dataset, PixelConfig(pixels_per_image=100, seed=1), progress=False)
     frontal = training_images(tiny_dataset, PixelConfig(pixels_per_image=100, seed=1, facing_within_deg=90),

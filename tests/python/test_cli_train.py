@@ -9,7 +9,7 @@ pytest.importorskip("anny")
 
 from voxmocap import _core  # noqa: E402
 from voxmocap.cli import main  # noqa: E402
-from voxmocap.forest import load_forest  # noqa: E402
+from voxmocap.io.model_file import load_forest  # noqa: E402
 from voxmocap.studio.simulate import SimulateConfig, simulate  # noqa: E402
 
 
@@ -27,15 +27,17 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
     assert (config.position_share, config.min_samples_leaf, config.subsample_fraction) == (0.1, 10, 0.02)
     assert model.provenance["mirrored"] is True
     assert model.provenance["mean_shift"]["target_radius_m"] == 0.15
-    assert model.provenance["limb_pairs"]["wrist_reach_m"] == _core.LimbPairConfig().wrist_reach_m
+    assert model.provenance["limb_pairs"]["wrist_reach_m"] == _core.LimbRepairConfig().wrist_reach_m
+    # The command recorded is the one given to main(), not the interpreter's (pytest's) argv.
+    assert model.provenance["command"].startswith(f"voxmocap train {data} --out {model_path}")
     capsys.readouterr()
     assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "report"), "--quiet"]) == 0
     results = json.loads((tmp_path / "report" / "results.json").read_text())
     assert results["fused"]["overall"]["frames"] > 0
     assert results["context"]["limb pairs repaired"] is True
     # The repair of collapsed knees and feet can be switched off, to measure it.
-    assert main(["evaluate", str(model_path), str(data), "--report", str(tmp_path / "raw"), "--no-limb-pairs",
-                 "--quiet"]) == 0
+    assert main(["--quiet", "evaluate", str(model_path), str(data), "--report", str(tmp_path / "raw"),
+                 "--no-limb-pairs"]) == 0
     raw = json.loads((tmp_path / "raw" / "results.json").read_text())
     assert raw["context"]["limb pairs repaired"] is False
     assert raw["fused"]["overall"]["frames"] == results["fused"]["overall"]["frames"]

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.dataset import Dataset, DatasetError, DatasetWriter, SequenceWriter
-from voxmocap.rig import ring_rig
+from voxmocap.io.dataset import Dataset, DatasetError, DatasetWriter, SequenceWriter
+from voxmocap.io.rig import ring_rig
 from voxmocap.skeleton import JOINT_NAMES
 
 

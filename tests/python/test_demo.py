@@ -3,12 +3,12 @@
 import pytest
 
 from voxmocap.cli import main
-from voxmocap.demo import run_demo
+from voxmocap.studio.solids_demo import run_solids_demo
 
 
 def test_demo_finds_both_stand_ins():
     lines = []
-    found = run_demo(print_fn=lines.append)
+    found = run_solids_demo(print_fn=lines.append)
     assert len(found) == 2
     for person in found:
         assert person.covered_fraction > 0.95
@@ -28,7 +28,7 @@ def test_cli_demo_and_errors(capsys):
 
 @pytest.mark.slow
 def test_quick_main_demo_runs_end_to_end(tmp_path):
-    from voxmocap.main_demo import run_main_demo
+    from voxmocap.cli.demo import run_main_demo
 
     lines = []
     results = run_main_demo(tmp_path / "demo", quick=True, print_fn=lines.append)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from voxmocap.evaluation import (average_precision, confusion_matrix, facing_direction, joint_errors,
+from voxmocap.evaluation.metrics import (average_precision, confusion_matrix, facing_direction, joint_errors,
                                  map_curve, mean_average_precision, mpjpe_m, orientation_to_sensor)
 from voxmocap.skeleton import JOINT_NAMES
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.forest import ForestConfig, ForestModel, forest_from_bytes, load_forest, train_forest
+from voxmocap.io.model_file import ForestConfig, ForestModel, forest_from_bytes, load_forest
+from voxmocap.training.forest import train_forest
 
 BOX_CLASSES = 5
 
@@ -38,18 +39,42 @@ def test_learns_the_known_answer_on_held_out_scenes(box_scenes, model):
     assert right / total >= 0.95
 
 
+LAYOUTS = (_core.GridLayout.BIT_PACKED, _core.GridLayout.PADDED_BYTES, _core.GridLayout.DIRECT,
+           _core.GridLayout.AUTO)
+
+
 def test_fast_inference_equals_the_reference(box_scenes, model):
     occupancy, indices, _ = box_scenes[1][0]
     fast = model.predict(occupancy, indices)
     ref = model.predict(occupancy, indices, reference=True)
     assert fast[0].tobytes() == ref[0].tobytes()
     assert np.array_equal(fast[1], ref[1])
-    for layout in (_core.GridLayout.BIT_PACKED, _core.GridLayout.PADDED_BYTES, _core.GridLayout.DIRECT,
-                   _core.GridLayout.AUTO):
-        for vector_kernel in (False, True):
-            other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=vector_kernel)
-            assert other[0].tobytes() == ref[0].tobytes()
-    assert isinstance(_core.vector_kernel_available(), bool)
+    for layout in LAYOUTS:
+        other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=False)
+        assert other[0].tobytes() == ref[0].tobytes()
+
+
+def _cpu_has_avx512f() -> bool:
+    try:
+        flags = next(line for line in open("/proc/cpuinfo") if line.startswith("flags"))
+    except (OSError, StopIteration):
+        pytest.skip("no /proc/cpuinfo to read the CPU's features from")
+    return "avx512f" in flags.split()
+
+
+def test_vector_kernel_is_offered_exactly_where_the_cpu_has_avx512():
+    assert _core.vector_kernel_available() == _cpu_has_avx512f()
+
+
+@pytest.mark.skipif(not _core.vector_kernel_available(), reason="this CPU has no AVX-512: the vector kernel "
+                    "cannot run here (predict falls back to the scalar kernel)")
+def test_vector_kernel_equals_the_reference(box_scenes, model):
+    occupancy, indices, _ = box_scenes[1][0]
+    ref = model.predict(occupancy, indices, reference=True)
+    for layout in LAYOUTS:
+        other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=True)
+        assert other[0].tobytes() == ref[0].tobytes()
+        assert np.array_equal(other[1], ref[1])
 
 
 def test_same_seed_same_bytes_with_one_or_two_threads(box_scenes):

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.forest import ForestConfig, forest_from_bytes, train_forest
+from voxmocap.io.model_file import forest_from_bytes
+from voxmocap.training.forest import ForestConfig, train_forest
 
 
 def _sided(seed):

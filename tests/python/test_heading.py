@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.evaluation import facing_direction
-from voxmocap.heading import faces_minus_y, turn_with_truth
-from voxmocap.reconstruction import reconstruct, to_turned
-from voxmocap.scenes import Solid, render_rig, room
+from voxmocap.evaluation.metrics import facing_direction
+from voxmocap.tracking.heading import faces_minus_y, turn_with_truth
+from voxmocap.tracking.reconstruction import reconstruct, to_turned
+from voxmocap.studio.scenes import Solid, render_rig, room
 from voxmocap.skeleton import JOINT_NAMES
 
 

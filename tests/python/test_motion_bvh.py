@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from voxmocap.studio.bvh import (BvhError, Motion, euler_to_matrix, matrix_to_quaternion,
+from voxmocap.io.bvh import (BvhError, Motion, euler_to_matrix, matrix_to_quaternion,
                                  parse_bvh, quaternion_to_matrix, read_bvh)
-from voxmocap.studio.deepmimic import (HUMANOID3D_JOINTS, DeepMimicError, load_character,
+from voxmocap.io.deepmimic import (HUMANOID3D_JOINTS, DeepMimicError, load_character,
                                        read_deepmimic)
 from voxmocap.studio.retarget import load_motion, resample
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from voxmocap.studio.bvh import parse_bvh
+from voxmocap.io.bvh import parse_bvh
 from voxmocap.studio.retarget import (ANNY_BONES, NAMINGS, AnnyBody, RetargetError,
                                       bone_direction_errors, bone_sources, detect_naming,
                                       detect_units, load_motion, pose_anny, retarget)

@@ -3,7 +3,7 @@
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.scenes import FURNITURE_ID
+from voxmocap.studio.scenes import FURNITURE_ID
 
 
 def test_two_people_are_separated_and_matched_across_sensors(two_people_frame_set):

@@ -127,7 +127,7 @@ def test_bad_fields_are_caught_by_validate_and_apply():
 
 
 def test_overlap_mask_and_interference(rig3):
-    from voxmocap.scenes import render_rig, room
+    from voxmocap.studio.scenes import render_rig, room
 
     depths = [d for d, _ in render_rig(rig3, room())]
     mask = _core.overlap_mask(rig3, 0, depths)

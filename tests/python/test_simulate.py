@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("anny")
 
-from voxmocap.dataset import Dataset  # noqa: E402
+from voxmocap.io.dataset import Dataset  # noqa: E402
 from voxmocap.studio.simulate import SimulateConfig, simulate  # noqa: E402
 
 
@@ -65,3 +65,22 @@ def test_config_is_checked():
         SimulateConfig.from_dict({"sequencez": 3})
     with pytest.raises(ValueError, match="background_frames"):
         config(background_frames=0).validate()
+
+
+@pytest.mark.slow
+def test_the_command_prints_no_library_chatter(tmp_path):
+    """Warp (under anny) announces itself in every worker process and times each kernel
+    module it loads; that goes to the log, shown with --verbose, not between the lines."""
+    import os
+    import subprocess
+    import sys
+
+    import voxmocap
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(os.path.dirname(os.path.dirname(voxmocap.__file__))),
+                                                       os.environ.get("PYTHONPATH", "")]))
+    run = subprocess.run([sys.executable, "-m", "voxmocap", "simulate", str(tmp_path / "d"), "--sequences", "2",
+                          "--frames", "2", "--workers", "2"], capture_output=True, text=True, env=env, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip().splitlines() == [f"dataset written: {tmp_path / 'd'}"]
+    assert "Warp" not in run.stderr and "Module" not in run.stderr, run.stderr

@@ -3,7 +3,7 @@
 import numpy as np
 
 from voxmocap.skeleton import JOINT_NAMES, MIRRORED_JOINT, MIRRORED_PART, PART_NAMES
-from voxmocap.training import mirrored
+from voxmocap.training.train import mirrored
 
 
 def test_the_mirror_tables_swap_sides_and_keep_the_middle():
@@ -49,8 +49,8 @@ def test_a_mirrored_frame_reflects_its_position_reference():
 def test_mirroring_needs_the_canonical_heading():
     import pytest
 
-    from voxmocap.forest import ForestConfig
-    from voxmocap.training import train_on_frames
+    from voxmocap.io.model_file import ForestConfig
+    from voxmocap.training.train import train_on_frames
 
     with pytest.raises(ValueError, match="canonical heading"):
         train_on_frames([object()], ForestConfig(), mirror=True, canonical_heading=False, progress=False)
@@ -58,8 +58,8 @@ def test_mirroring_needs_the_canonical_heading():
 
 def test_the_engine_mirrors_without_copies_to_the_same_forest():
     from voxmocap import _core
-    from voxmocap.forest import ForestConfig, train_forest
-    from voxmocap.training import mirrored_view
+    from voxmocap.training.forest import ForestConfig, train_forest
+    from voxmocap.training.train import mirrored_view
 
     scenes = [_core.forest_body_scene(60 + i) for i in range(2)]
     frames = [(o, i, l, (30, 40, 0)) for o, i, l in scenes]

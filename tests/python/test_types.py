@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from voxmocap import _core, skeleton
-from voxmocap.rig import load_rig, look_at, rig_from_dict, ring_rig
+from voxmocap.io.rig import load_rig, look_at, rig_from_dict, ring_rig
 
 
 def rig_dict(**sensor_overrides):

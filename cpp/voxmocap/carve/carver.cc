@@ -190,8 +190,7 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     far_z[s] += grid.voxel_size_m;  // margin for rounding
   }
   // The integral images of certain pixels, every row of every sensor shared between the
-  // cores (a parallel loop over sensors left a core idle with 3 sensors on 2 cores, and was
-  // most of the carve: session 6).
+  // cores: a parallel loop over sensors leaves a core idle with 3 sensors on 2 cores.
   std::vector<std::pair<int, int>> rows;  // (sensor, row)
   for (int s = 0; s < num_sensors; ++s) {
     sensors[s].StartCertainSum(person, config, far_z[s]);

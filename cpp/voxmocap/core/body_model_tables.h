@@ -29,7 +29,7 @@ extern const std::array<const char*, kNumJoints> kJointNames;
 
 // The next joint up each limb (elbow for a wrist, knee for a foot, shoulder or hip for an
 // elbow or knee); -1 for the head, shoulders and hips. The learnt joint corrections pull
-// a mode towards it (pipeline/skeleton_pipeline.h, python/voxmocap/joint_offsets.py).
+// a mode towards it (pipeline/skeleton_pipeline.h, python/voxmocap/tracking/joint_corrections.py).
 constexpr std::array<int, kNumJoints> kJointParent = {
     -1, -1, kRShoulder, kRElbow, -1, kLShoulder, kLElbow, -1, kRHip, kRKnee, -1, kLHip, kLKnee};
 

@@ -19,7 +19,7 @@ struct Intrinsics {
   // k1, k2, p1, p2, k3 in OpenCV's order.
   std::array<double, 5> distortion{0, 0, 0, 0, 0};
 
-  // The Asus Xtion PRO LIVE / Kinect v1 depth camera at 640x480 (DESIGN.md).
+  // The Asus Xtion PRO LIVE / Kinect v1 depth camera at 640x480 (docs/architecture.md, conventions).
   static Intrinsics XtionDefault();
 
   bool HasDistortion() const;

@@ -179,11 +179,9 @@ struct DirectGrid {
 // at a tree's root; at each split the voxels that reached it are tested with the split's
 // offsets held in registers and partitioned into its two children's ranges, which are
 // split in turn (depth first, an explicit stack). A voxel-level then costs its five probes
-// and a partition write. The voxel-by-voxel descent this replaced (16 interleaved lanes,
-// each loading its own node every level) was bound by those per-lane instructions: on the
-// demo model (3 trees, 209k nodes) and 70k voxels of a person it took 16-20 ms on two
-// cores, this 12-14 (session 5). Each voxel still ends in the same leaf, so the posteriors
-// are the same bits. The voxels are two arrays (structure of arrays): where each one's
+// and a partition write, where a voxel-by-voxel descent (each lane loading its own node
+// every level) is bound by those per-lane loads. Each voxel still ends in the same leaf,
+// so the posteriors are the same bits. The voxels are two arrays (structure of arrays): where each one's
 // probes start in the layout (base) and which voxel of the range it is (id).
 template <class BaseInt>
 struct WalkBuffers {
@@ -257,9 +255,8 @@ inline void PrefetchLeafRows(const LeafTable& table, const int32_t* rows, int T)
 // Writes the averaged posteriors (the table's columns) of voxels lo + [0, m) from their
 // leaf rows and, if asked, labels (the argmax; only for a table of every class). The same
 // operations in the same order as the reference: 0 + tree 0 + tree 1 + ..., then divided by
-// the number of trees. The rows are scattered over the table (megabytes): the next voxels'
-// are prefetched, 16 voxels ahead (5-8% of the whole call against none; 16 ahead slightly
-// better than 4, 8 or 32, session 6).
+// the number of trees. The rows are scattered over the table (megabytes), so the next
+// voxels' rows are prefetched, far enough ahead to cover a miss to memory.
 void AverageLeafRows(const int32_t* rows, int T, const LeafTable& table, int64_t lo, int64_t m, float* posteriors,
                      uint8_t* labels) {
   const int C = table.columns;
@@ -351,12 +348,9 @@ void RunRangeScalar(const Grid& grid, const RangeJob& job, int64_t lo, int64_t h
 // their five probes gathered, the partition done by compressing the left and right lanes.
 // The gathers read 4 bytes from each probe's byte: the layouts keep 64 spare bytes at the
 // end, and the right lanes keep their order (not reversed as in the scalar kernel), which
-// changes only the order of voxels within a node, never a leaf. Measured on the demo model
-// and 70k voxels of a person (session 6, this Xeon, one run; tools/bench_forest.py (e) gives
-// the default against scalar padded bytes): scalar
-// padded bytes 17.8 ms on two cores, vector bytes 13.6, vector bits 10.1 (1 core: 33.3,
-// 25.5, 20.6): the bit copy (0.8 MB against 6.4) stays in L2, and the vector shifts and
-// masks that a bit probe costs are cheap.
+// changes only the order of voxels within a node, never a leaf. The bit-packed copy is the
+// faster layout here (tools/bench_forest.py compares them): it is an eighth of the bytes,
+// so it stays in L2, and the vector shifts and masks that a bit probe costs are cheap.
 // GCC 12's unmasked AVX-512 intrinsics start from _mm512_undefined_epi32(), a
 // self-initialised variable that -Wmaybe-uninitialized reports once inlined: a false alarm.
 #pragma GCC diagnostic push

@@ -5,20 +5,14 @@
 // needs a bounds check (outside the grid reads as the zero padding, the same "empty" as
 // the definition). The trees are walked node by node: all of a core's voxels start at the
 // root, and each split partitions the voxels that reached it between its children
-// (predict.cc says why and what it gained). A split's probe offsets in the layout are
-// worked out when the walk reaches it, so nothing is compiled per call (session 5 compiled
-// every split, ~0.8 ms a call on two cores for the demo model). Two kernels partition: a
-// scalar one (any layout) and an AVX-512 one (16 voxels a step, gathers and compress; the
-// padded layouts), chosen at run time where the CPU has it. The default there, the
-// bit-packed copy with the vector kernel, took 5.4-8.8 ms on the demo model and 70k voxels on two
-// cores where the scalar kernel on padded bytes (session 5's default) took 9.3-16.5, in
-// the same runs (session 6, this Xeon). The bounds-checked view (no copy, scalar) is for
-// frames too large for 32-bit offsets. The copy and the walk's buffers live in per-thread
-// buffers reused between calls. Tried and not kept (sessions 3-6): an AVX-512 voxel-by-
-// voxel descent (gathers microcoded on Zen 4, 15-25% slower), prefetching the probes,
-// transparent huge pages for the tables (no gain on this Xeon, slower on two threads), and
-// adding each leaf's row to its voxels' posteriors at the leaf (scattered writes: slower
-// than the separate averaging pass).
+// (predict.cc says why). A split's probe offsets in the layout are worked out when the walk
+// reaches it, so nothing is compiled per call. Two kernels partition: a scalar one (any
+// layout) and an AVX-512 one (16 voxels a step, gathers and compress; the padded layouts),
+// chosen at run time where the CPU has it; the default there is the bit-packed copy with
+// the vector kernel (tools/bench_forest.py measures every combination). The bounds-checked
+// view (no copy, scalar) is for frames too large for 32-bit offsets. The copy and the
+// walk's buffers live in per-thread buffers reused between calls. What was tried and not
+// kept is in docs/decisions.md.
 #pragma once
 
 #include <cstdint>

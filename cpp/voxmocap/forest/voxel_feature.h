@@ -27,7 +27,7 @@ namespace voxmocap::forest {
 struct OccupancyView {
   const uint8_t* data = nullptr;
   Eigen::Vector3i size_vox = Eigen::Vector3i::Zero();
-  // The grid index that position tests measure from (PositionReference in canonical_pose.h).
+  // The grid index that position tests measure from (PositionReference in heading.h).
   // Only a model with position tests reads it, and it refuses a view without one.
   bool has_reference = false;
   Eigen::Vector3i reference_vox = Eigen::Vector3i::Zero();

@@ -15,7 +15,7 @@ struct Image {
   std::vector<T> pixels;  // row-major
 };
 
-// compression: zlib level 0-9 (1 is about 3x faster than the default and 10% larger).
+// compression: zlib level 0-9 (1 is several times faster than the default, for a slightly larger file).
 void WritePng16(const std::string& path, const uint16_t* pixels, int width, int height, int compression = 1);
 void WritePng8(const std::string& path, const uint8_t* pixels, int width, int height, int compression = 1);
 Image<uint16_t> ReadPng16(const std::string& path);

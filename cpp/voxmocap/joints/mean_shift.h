@@ -56,7 +56,7 @@ std::array<JointEstimate, kNumJoints> EstimateJoints(const float* points_m, cons
 
 // Each joint's cells as its mean shift takes them (weight >= min_weight, in cell order), with
 // the config they were gathered for: what EstimateJointsFromParts runs mean shift on, and
-// what a repair that looks at one joint's cells again (limb_pairs.h) reads instead of every
+// what a repair that looks at one joint's cells again (limb_repair.h) reads instead of every
 // cell's posteriors. Move-only; made by GatherJointCells.
 class JointCells {
  public:

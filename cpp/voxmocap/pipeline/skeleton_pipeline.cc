@@ -64,8 +64,8 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
   const std::array<JointEstimate, kNumJoints> modes = *joints;
   for (int j = 0; j < kNumJoints; ++j) {
     if (!modes[j].found) continue;
-    Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.joint_constant_m[3 * j], c.joint_constant_m[3 * j + 1],
-                                                              c.joint_constant_m[3 * j + 2]);
+    Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.turned_joint_constant_m[3 * j], c.turned_joint_constant_m[3 * j + 1],
+                                                              c.turned_joint_constant_m[3 * j + 2]);
     const int parent = kJointParent[j];
     if (parent >= 0 && modes[parent].found) {
       const Eigen::Vector3d d = modes[parent].position_m - modes[j].position_m;
@@ -82,13 +82,13 @@ void PipelineConfig::Validate() const {
   segment.Validate();
   carve.Validate();
   mean_shift.Validate();
-  limb_pairs.Validate();
+  limb_repair.Validate();
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
   for (int j = 0; j < kNumJoints; ++j) {
-    VOXMOCAP_CHECK(std::isfinite(joint_constant_m[3 * j]) && std::isfinite(joint_constant_m[3 * j + 1]) &&
-                       std::isfinite(joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),
+    VOXMOCAP_CHECK(std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
+                       std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),
                    "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
@@ -259,7 +259,7 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   const std::vector<int>& parts = config_.keep_voxels ? kEveryPart : joint_parts_.classes();
   JointCells cells;
   out.joints = EstimateJointsFromParts(centres.data(), posteriors.data(), n, parts, config_.mean_shift, &cells);
-  ResolveLimbPairs(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_pairs, &out.joints,
+  RepairLimbJoints(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_repair, &out.joints,
                    &cells);
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
@@ -270,7 +270,7 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   timings->joints_ms += MillisecondsSince(t);
 
   if (config_.keep_voxels) {
-    out.grid = std::move(carved);
+    out.turned_carving = std::move(carved);
     out.posteriors = std::move(posteriors);
   }
   return out;

@@ -14,11 +14,11 @@
 #include <utility>
 #include <vector>
 
-#include "voxmocap/carve/canonical_pose.h"
+#include "voxmocap/carve/heading.h"
 #include "voxmocap/carve/carver.h"
 #include "voxmocap/core/rig.h"
 #include "voxmocap/forest/predict.h"
-#include "voxmocap/joints/limb_pairs.h"
+#include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 #include "voxmocap/segment/person_matching.h"
 
@@ -30,13 +30,13 @@ struct PipelineConfig {
   double voxel_size_m = 0.01;  // must be the model's
   double padding_m = 0.05;     // around each person's fused points
   MeanShiftConfig mean_shift;
-  // Limb joints repaired before the learnt corrections (joints/limb_pairs.h): knees and
+  // Limb joints repaired before the learnt corrections (joints/limb_repair.h): knees and
   // feet that mean shift put on one limb, feet on the wrong knee, arm joints out of reach.
-  LimbPairConfig limb_pairs;
+  LimbRepairConfig limb_repair;
   // Turn each person so its shoulder axis runs along x before the forest: must match how
   // the model was trained (its provenance says).
   bool canonical_heading = false;
-  // How the half turn of that axis is decided (python/voxmocap/heading.py says why):
+  // How the half turn of that axis is decided (python/voxmocap/tracking/heading.py says why):
   //   feet:   EstimateHeading's toes-ahead-of-shins cue (models trained with it);
   //   forest: the half turn the forest is surer of (mean largest posterior over every
   //           sign_sample_every-th voxel), for models trained facing -y by the true joints;
@@ -44,14 +44,14 @@ struct PipelineConfig {
   //           the forest's shoulders and hips on those same voxels.
   enum class HeadingSign { kFeet, kForest };
   HeadingSign heading_sign = HeadingSign::kFeet;
-  int sign_sample_every = 8;  // python/voxmocap/heading.py's turn_by_forest says why 8
+  int sign_sample_every = 8;  // python/voxmocap/tracking/heading.py's turn_by_forest says why 8
   bool refine_heading = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
-  // with canonical_heading): joint = mode + joint_constant_m + joint_pull_m * unit(mode of
-  // the parent joint - mode) (python/voxmocap/joint_offsets.py fits them and says why).
+  // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
+  // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).
   // Zero leaves a mode as it is. (Plain doubles: {} zeroes them, where Eigen vectors would
-  // be left uninitialised.) joint_constant_m holds (x, y, z) a joint.
-  std::array<double, 3 * kNumJoints> joint_constant_m{};
+  // be left uninitialised.) turned_joint_constant_m holds (x, y, z) a joint.
+  std::array<double, 3 * kNumJoints> turned_joint_constant_m{};
   std::array<double, kNumJoints> joint_pull_m{};
   // Keep each person's grid (as the forest saw it) and its full posteriors, for diagnostics;
   // without, the forest computes only the parts that feed joints.
@@ -66,8 +66,8 @@ struct PersonSkeleton {
   std::array<JointEstimate, kNumJoints> joints;  // positions in world metres, NaN when not found
   int64_t num_voxels = 0;                        // occupied voxels carved for the person
   Heading heading;  // the turn from the world to the forest's grid (zero when not turned)
-  // With keep_voxels only: the grid the forest saw and its posteriors (N x kNumParts).
-  std::optional<CarveResult> grid;
+  // With keep_voxels only: the turned carving the forest saw and its posteriors (N x kNumParts).
+  std::optional<CarveResult> turned_carving;
   std::vector<float> posteriors;
 };
 

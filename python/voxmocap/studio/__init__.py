@@ -1,8 +1,9 @@
 """The synthetic capture studio: real motion (BVH, DeepMimic) retargeted onto the anny body,
-and random poses within joint limits. torch and anny are imported only when a body is made."""
+random poses within joint limits, and scenes of analytic solids. The motion readers live in
+voxmocap.io (re-exported here); torch and anny are imported only when a body is made."""
 
-from .bvh import BvhError, Motion, parse_bvh, read_bvh
-from .deepmimic import DeepMimicError, read_deepmimic
+from voxmocap.io.bvh import BvhError, Motion, parse_bvh, read_bvh
+from voxmocap.io.deepmimic import DeepMimicError, read_deepmimic
 from .retarget import (ANNY_BONES, AnnyBody, Retargeted, RetargetError, bone_direction_errors,
                        load_motion, pose_anny, resample, retarget)
 from .body import (REFERENCE_PHENOTYPES, StudioBody, face_parts, joints_from_bones,

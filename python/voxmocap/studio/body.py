@@ -3,7 +3,7 @@
 * :func:`sample_phenotypes` draws anny phenotypes (adults by default) with a seeded numpy
   Generator; :data:`REFERENCE_PHENOTYPES` names a few fixed bodies for tests and demos.
 * :func:`joints_from_bones` turns anny's ``cmu_mb`` bone ends into the 13 joints of
-  :data:`voxmocap.skeleton.JOINT_NAMES` (DESIGN.md: left/right are the subject's own,
+  :data:`voxmocap.skeleton.JOINT_NAMES` (docs/architecture.md: left/right are the subject's own,
   foot = ankle centre, wrist = wrist centre, head = head centre).
 * :func:`face_parts` labels every mesh triangle with a part of
   :data:`voxmocap.skeleton.BODY_PARTS` (1..26), from the skin weights and the part table,
@@ -449,10 +449,9 @@ class StudioBody:
         float64; metres, world frame, Z up.
 
         ``num_threads``: torch's intra-op threads while posing (restored after; None: leave
-        torch's setting). One thread is the fastest here: anny's kinematics are many small
-        tensor ops, which threads slow down (on this 2-core machine, batches of 128: 0.9 ms a
-        frame with vertices, 0.05 ms bones only, on 1 thread; 3.1 and 1.9 ms on 2), and
-        the studio runs frames in a pool of processes anyway."""
+        torch's setting). One thread is the fastest: anny's kinematics are many small
+        tensor ops, which threads slow down (tools/bench_studio.py), and the studio runs
+        frames in a pool of processes anyway."""
         if batch_size < 1:
             raise ValueError(f"batch_size must be >= 1, got {batch_size}")
         if isinstance(retargeted, Retargeted) and retargeted.phenotype and \

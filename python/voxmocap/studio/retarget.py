@@ -41,8 +41,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .bvh import Motion, matrix_to_quaternion, quaternion_to_matrix, read_bvh
-from .deepmimic import read_deepmimic
+from voxmocap.io.bvh import Motion, matrix_to_quaternion, quaternion_to_matrix, read_bvh
+from voxmocap.io.deepmimic import read_deepmimic
 
 __all__ = [
     "ANNY_BONES", "NAMINGS", "BoneSource", "AnnyBody", "Retargeted", "RetargetError",
@@ -416,9 +416,22 @@ def detect_units(motion: Motion, naming: str | None = None) -> tuple[str, float]
 def load_anny_model(rig: str = "cmu_mb"):
     """anny's model (CPU torch, float64), built once per process: the first build on a
     machine fills anny's cache (~/.cache/anny) and takes a minute or more."""
-    import anny  # noqa: PLC0415 - heavy, optional
+    from voxmocap.terminal import library_output_to_log, verbose
 
-    model = anny.Anny(rig=rig)
+    # anny skins on Warp, which prints a banner when it starts (once per process: every
+    # studio worker) and a line each time it loads a kernel module.
+    with library_output_to_log("anny"):
+        try:
+            import warp  # noqa: PLC0415
+
+            warp.config.quiet = not verbose()
+            if not verbose() and hasattr(warp, "LOG_WARNING"):
+                warp.config.log_level = warp.LOG_WARNING  # its kernel-module load timings are INFO
+        except ImportError:
+            pass
+        import anny  # noqa: PLC0415 - heavy, optional
+
+        model = anny.Anny(rig=rig)
     if tuple(model.bone_labels) != ANNY_BONES and rig == "cmu_mb":
         raise RetargetError(f"anny's cmu_mb bones changed: {model.bone_labels}")
     return model

@@ -76,7 +76,7 @@ class SimulateConfig:
 
 def builtin_motion_files() -> list[Path]:
     """The DeepMimic clips that pip's pybullet ships (empty when it is not installed)."""
-    from voxmocap.studio.deepmimic import pybullet_motions_dir
+    from voxmocap.io.deepmimic import pybullet_motions_dir
 
     folder = pybullet_motions_dir()
     if folder is None:
@@ -104,7 +104,7 @@ def resolve_motions(entries: list[str]) -> list[Path]:
 
 
 def build_rig(config: SimulateConfig):
-    from voxmocap.rig import load_rig, ring_rig
+    from voxmocap.io.rig import load_rig, ring_rig
 
     if config.rig:
         return load_rig(config.rig)
@@ -199,7 +199,7 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
 def simulate_sequence(plan: dict) -> dict:
     """Renders and writes one sequence; returns its SequenceInfo fields."""
     from voxmocap import _core
-    from voxmocap.dataset import SequenceWriter
+    from voxmocap.io.dataset import SequenceWriter
     from voxmocap.studio.body import StudioBody
 
     config: SimulateConfig = _STATE["config"]
@@ -244,7 +244,7 @@ def simulate_sequence(plan: dict) -> dict:
 
 def render_backgrounds(rig, furnished: bool = True) -> list[tuple[np.ndarray, np.ndarray]]:
     """Per sensor the static room (depth mm, object ids): rendered once, reused every frame."""
-    from voxmocap.scenes import render_rig, room
+    from voxmocap.studio.scenes import render_rig, room
 
     return render_rig(rig, room(chair=furnished))
 
@@ -252,8 +252,8 @@ def render_backgrounds(rig, furnished: bool = True) -> list[tuple[np.ndarray, np
 def simulate(config: SimulateConfig, out: str | Path, progress: bool = True, overwrite: bool = False) -> Path:
     """Writes the dataset of `config` into `out`; returns the dataset.json path."""
     from voxmocap import __version__, _core
-    from voxmocap.dataset import DatasetWriter, SequenceInfo
-    from voxmocap.progress import Progress
+    from voxmocap.io.dataset import DatasetWriter, SequenceInfo
+    from voxmocap.terminal import Progress
 
     config.validate()
     rig = build_rig(config)

@@ -39,7 +39,7 @@ TEST(BodyTables, EveryJointIsFedByItsOwnPartAndAnchorsAreValid) {
   }
   for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(feeding[j], 1) << kJointNames[j];
   EXPECT_STREQ(kBodyParts[kBackgroundPart].name, "background");
-  // The supernumerary parts of DESIGN.md: neck, 4 torso quadrants, 8 limb segments.
+  // The supernumerary parts (paper, VI.A): neck, 4 torso quadrants, 8 limb segments.
   EXPECT_EQ(kNumParts, 1 + 13 + 1 + 4 + 8);
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <string>
 
 #include "test_scenes.h"
 #include "voxmocap/forest/random.h"
@@ -116,11 +117,11 @@ PipelineResult Composed(const Scene& scene, const VoxelForestPredictor& forest, 
     forest.Predict({grid.occupancy.data(), grid.grid.size_vox}, grid.indices.data(), n, post.data(), nullptr);
     const std::vector<float> centres = OccupiedCentres(grid);
     s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
-    ResolveLimbPairs(centres.data(), post.data(), n, c.mean_shift, c.limb_pairs, &s.joints);
+    RepairLimbJoints(centres.data(), post.data(), n, c.mean_shift, c.limb_repair, &s.joints);
     for (JointEstimate& j : s.joints) {
       if (c.canonical_heading && j.found) j.position_m = FromTurned(j.position_m, s.heading);
     }
-    s.grid = std::move(grid);
+    s.turned_carving = std::move(grid);
     s.posteriors = std::move(post);
     out.skeletons.push_back(std::move(s));
   }
@@ -146,9 +147,9 @@ void ExpectSameSkeletons(const PipelineResult& a, const PipelineResult& b, bool 
     }
     EXPECT_GT(found, 6) << "a comparison of missing joints proves little";
     if (!compare_voxels) continue;
-    ASSERT_TRUE(x.grid && y.grid);
-    EXPECT_EQ(x.grid->indices, y.grid->indices);
-    EXPECT_EQ(x.grid->occupancy, y.grid->occupancy);
+    ASSERT_TRUE(x.turned_carving && y.turned_carving);
+    EXPECT_EQ(x.turned_carving->indices, y.turned_carving->indices);
+    EXPECT_EQ(x.turned_carving->occupancy, y.turned_carving->occupancy);
     ASSERT_EQ(x.posteriors.size(), y.posteriors.size());
     EXPECT_EQ(0, std::memcmp(x.posteriors.data(), y.posteriors.data(), x.posteriors.size() * sizeof(float)));
   }
@@ -167,7 +168,7 @@ TEST(SkeletonPipeline, OneCallEqualsComposingTheStages) {
       SCOPED_TRACE(::testing::Message() << "canonical " << canonical << ", keep_voxels " << keep);
       EXPECT_EQ(got.skeletons.size(), 2u);
       ExpectSameSkeletons(got, Composed(scene, *forest, c), keep);
-      if (!keep) EXPECT_FALSE(got.skeletons[0].grid.has_value());
+      if (!keep) EXPECT_FALSE(got.skeletons[0].turned_carving.has_value());
       const StageTimings& t = got.timings;
       EXPECT_GE(t.total_ms, t.segment_ms + t.carve_ms + t.turn_ms + t.classify_ms + t.joints_ms);
       EXPECT_GT(t.classify_ms, 0.0);
@@ -186,32 +187,49 @@ TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
   EXPECT_EQ(r.timings.classify_ms, 0.0);
 }
 
+// Runs f, which must throw std::invalid_argument whose message holds `expected`.
+template <class F>
+void ExpectInvalidArgument(F&& f, const std::string& expected) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception; expected one saying '" << expected << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos)
+        << "message '" << e.what() << "' does not say '" << expected << "'";
+  }
+}
+
 TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   const Scene scene({});
   auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
   const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, {});
+  const std::string second = scene.rig.sensors[1].name;
   auto views = scene.Views(scene.depths);
   views.pop_back();
-  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);  // a frame short
+  ExpectInvalidArgument([&] { pipeline.Process(views); }, "got 2 depth frames for 3 sensors");
   views = scene.Views(scene.depths);
   views[1].width = 320;
-  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);  // wrong image size
+  ExpectInvalidArgument([&] { pipeline.Process(views); }, "320");
   views[1] = {nullptr, 640, 480};
-  EXPECT_THROW(pipeline.Process(views), std::invalid_argument);
+  ExpectInvalidArgument([&] { pipeline.Process(views); }, "no depth frame for sensor '" + second + "'");
 
   auto short_backgrounds = scene.backgrounds;
   short_backgrounds[2].resize(100);
-  EXPECT_THROW(SkeletonPipeline(scene.rig, short_backgrounds, forest, {}), std::invalid_argument);
-  EXPECT_THROW(SkeletonPipeline(scene.rig, {scene.backgrounds[0]}, forest, {}), std::invalid_argument);
-  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, nullptr, {}), std::invalid_argument);
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, short_backgrounds, forest, {}); },
+                        "background of sensor '" + scene.rig.sensors[2].name + "' has 100 pixels");
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, {scene.backgrounds[0]}, forest, {}); },
+                        "got 1 backgrounds for 3 sensors");
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, nullptr, {}); }, "no forest");
   PipelineConfig bad;
   bad.padding_m = -1;
-  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad), std::invalid_argument);
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); }, "pipeline.padding_m");
   // A model of another voxel size, or of another part table.
   auto coarse = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.02));
-  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}), std::invalid_argument);
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}); },
+                        "trained on 0.02 m voxels");
   auto other_parts = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.01, 9));
-  EXPECT_THROW(SkeletonPipeline(scene.rig, scene.backgrounds, other_parts, {}), std::invalid_argument);
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, other_parts, {}); },
+                        "the model has 9 classes");
 }
 
 }  // namespace

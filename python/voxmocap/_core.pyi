@@ -1,0 +1,1355 @@
+"""
+voxmocap engine: camera and rig types, analytic rendering, segmentation, carving.
+"""
+from __future__ import annotations
+import collections.abc
+import numpy
+import numpy.typing
+import typing
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SkeletonPipeline', 'Solid', 'TestFamily', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'estimate_heading', 'estimate_joints', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'mean_shift_mode', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'render_meshes', 'render_meshes_rig', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'write_png16', 'write_png8']
+class Intrinsics:
+    """
+    Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
+    """
+    __hash__: typing.ClassVar[None] = None
+    @staticmethod
+    def from_json(text: str) -> Intrinsics:
+        ...
+    @staticmethod
+    def xtion_default() -> Intrinsics:
+        ...
+    def __eq__(self, arg0: Intrinsics) -> bool:
+        ...
+    @typing.overload
+    def __init__(self) -> None:
+        """
+        The Xtion / Kinect v1 defaults at 640x480.
+        """
+    @typing.overload
+    def __init__(self, width: typing.SupportsInt | typing.SupportsIndex, height: typing.SupportsInt | typing.SupportsIndex, fx: typing.SupportsFloat | typing.SupportsIndex, fy: typing.SupportsFloat | typing.SupportsIndex, cx: typing.SupportsFloat | typing.SupportsIndex, cy: typing.SupportsFloat | typing.SupportsIndex, distortion: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(5)"] = [0.0, 0.0, 0.0, 0.0, 0.0]) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def has_distortion(self) -> bool:
+        ...
+    def project(self, points_camera: typing.Any) -> numpy.ndarray:
+        """
+        Camera-frame points (N, 3) float64 -> pixel coordinates (N, 2) (new array).
+        """
+    def to_json(self) -> str:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def cx(self) -> float:
+        ...
+    @cx.setter
+    def cx(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def cy(self) -> float:
+        ...
+    @cy.setter
+    def cy(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def distortion(self) -> typing.Annotated[list[float], "FixedSize(5)"]:
+        ...
+    @distortion.setter
+    def distortion(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(5)"]) -> None:
+        ...
+    @property
+    def fx(self) -> float:
+        ...
+    @fx.setter
+    def fx(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fy(self) -> float:
+        ...
+    @fy.setter
+    def fy(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def height(self) -> int:
+        ...
+    @height.setter
+    def height(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def width(self) -> int:
+        ...
+    @width.setter
+    def width(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class Sensor:
+    """
+    One depth sensor: name, intrinsics, world_from_camera (4x4), time offset.
+    """
+    def __init__(self, name: str, intrinsics: Intrinsics, world_from_camera: typing.Any, time_offset_us: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def camera_from_world(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+        ...
+    @property
+    def centre_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def intrinsics(self) -> Intrinsics:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def time_offset_us(self) -> int:
+        ...
+    @property
+    def world_from_camera(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+        ...
+class Rig:
+    """
+    The sensor rig (rig.json).
+    """
+    @staticmethod
+    def from_json(text: str) -> Rig:
+        ...
+    @staticmethod
+    def load(path: str) -> Rig:
+        ...
+    def __init__(self, sensors: collections.abc.Sequence[Sensor]) -> None:
+        ...
+    def __len__(self) -> int:
+        ...
+    def index_of(self, name: str) -> int:
+        ...
+    def save(self, path: str) -> None:
+        ...
+    def to_json(self) -> str:
+        ...
+    @property
+    def sensors(self) -> list[Sensor]:
+        ...
+class DepthFrame:
+    """
+    One depth image (uint16 mm, 0 = no reading) with its sensor and time.
+    """
+    @staticmethod
+    def from_json(text: str) -> DepthFrame:
+        ...
+    def __init__(self, sensor: str, timestamp_us: typing.SupportsInt | typing.SupportsIndex, depth_mm: typing.Any) -> None:
+        """
+        Copies the pixels.
+        """
+    def to_json(self) -> str:
+        ...
+    @property
+    def depth_mm(self) -> numpy.ndarray:
+        """
+        Read-only view (H, W) uint16 of the frame's pixels.
+        """
+    @property
+    def sensor(self) -> str:
+        ...
+    @property
+    def timestamp_us(self) -> int:
+        ...
+class Solid:
+    """
+    An analytic solid with an object id (1..255).
+    """
+    @staticmethod
+    def box(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], half_extents: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], world_from_box: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"] = ..., object_id: typing.SupportsInt | typing.SupportsIndex = 1) -> Solid:
+        ...
+    @staticmethod
+    def cylinder(start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], end: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, object_id: typing.SupportsInt | typing.SupportsIndex) -> Solid:
+        ...
+    @staticmethod
+    def plane(point: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], normal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], object_id: typing.SupportsInt | typing.SupportsIndex) -> Solid:
+        ...
+    @staticmethod
+    def sphere(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, object_id: typing.SupportsInt | typing.SupportsIndex) -> Solid:
+        ...
+    def contains(self, points: typing.Any) -> typing.Any:
+        """
+        Whether each world point (N, 3) float64 lies inside (N,) bool.
+        """
+    def volume(self) -> float:
+        ...
+    @property
+    def object_id(self) -> int:
+        ...
+class AnalyticScene:
+    """
+    A scene of analytic solids, ray cast into depth images.
+    """
+    def __init__(self, solids: collections.abc.Sequence[Solid]) -> None:
+        ...
+    def render(self, sensor: Sensor, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> tuple[numpy.ndarray, numpy.ndarray]:
+        """
+        (depth_mm (H, W) uint16, object_ids (H, W) uint8), new arrays: exact depth along the optical axis rounded to mm, 0 where nothing is hit.
+        """
+    @property
+    def solids(self) -> list[Solid]:
+        ...
+class BackgroundModel:
+    """
+    Per-pixel median depth of the empty scene.
+    """
+    def __init__(self, width: typing.SupportsInt | typing.SupportsIndex, height: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def add(self, depth_mm: typing.Any) -> None:
+        """
+        Adds one (H, W) uint16 frame of the empty scene (copied).
+        """
+    def finalize(self, min_valid_fraction: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
+        ...
+    @property
+    def depth_mm(self) -> numpy.ndarray:
+        """
+        Read-only view (H, W) uint16 of the background, 0 = unknown.
+        """
+    @property
+    def finalized(self) -> bool:
+        ...
+    @property
+    def num_frames(self) -> int:
+        ...
+class SegmentConfig:
+    """
+    Parameters of foreground segmentation and person matching.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def depth_jump_m(self) -> float:
+        ...
+    @depth_jump_m.setter
+    def depth_jump_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def depth_jump_per_m2(self) -> float:
+        ...
+    @depth_jump_per_m2.setter
+    def depth_jump_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def margin_m(self) -> float:
+        ...
+    @margin_m.setter
+    def margin_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def margin_per_m2(self) -> float:
+        ...
+    @margin_per_m2.setter
+    def margin_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def match_radius_m(self) -> float:
+        ...
+    @match_radius_m.setter
+    def match_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_persons(self) -> int:
+        ...
+    @max_persons.setter
+    def max_persons(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_component_px(self) -> int:
+        ...
+    @min_component_px.setter
+    def min_component_px(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def no_surface_margin_px(self) -> int:
+        ...
+    @no_surface_margin_px.setter
+    def no_surface_margin_px(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def open_radius_px(self) -> int:
+        ...
+    @open_radius_px.setter
+    def open_radius_px(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def volume_max_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @volume_max_m.setter
+    def volume_max_m(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def volume_min_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @volume_min_m.setter
+    def volume_min_m(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+class Person:
+    """
+    A person found in a frame set.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def centroid_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def id(self) -> int:
+        ...
+    @property
+    def pixels_per_sensor(self) -> list[int]:
+        ...
+class Segmentation:
+    """
+    Per-sensor label images and the persons they label.
+    """
+    @property
+    def labels(self) -> list:
+        """
+        Per sensor, a read-only (H, W) uint8 view: 0 = background, k = person k, 255 = free space (no reading now nor in the empty scene, away from every person).
+        """
+    @property
+    def persons(self) -> list[Person]:
+        ...
+class GridSpec:
+    """
+    A world-aligned voxel grid: origin (corner), size in voxels, voxel size.
+    """
+    def __init__(self, origin_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], size_vox: typing.Annotated[numpy.typing.ArrayLike, numpy.int32, "[3, 1]"], voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def num_voxels(self) -> int:
+        ...
+    @property
+    def origin_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def size_vox(self) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[3, 1]"]:
+        ...
+    @property
+    def voxel_size_m(self) -> float:
+        ...
+class CarvePolicy:
+    """
+    What a sensor says of a voxel it cannot test.
+    
+    Members:
+    
+      KEEP
+    
+      CARVE
+    """
+    CARVE: typing.ClassVar[CarvePolicy]
+    KEEP: typing.ClassVar[CarvePolicy]
+    __members__: typing.ClassVar[dict[str, CarvePolicy]]
+    @typing.overload
+    def __eq__(self, other: CarvePolicy) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: CarvePolicy) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class CarveConfig:
+    """
+    Carving tolerances and the policies for untestable voxels.
+    """
+    behind_scene: CarvePolicy
+    no_reading: CarvePolicy
+    occluded: CarvePolicy
+    outside_image: CarvePolicy
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def behind_scene_min_views(self) -> int:
+        ...
+    @behind_scene_min_views.setter
+    def behind_scene_min_views(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def floor_z_m(self) -> float:
+        ...
+    @floor_z_m.setter
+    def floor_z_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def free_space_tolerance_m(self) -> float:
+        ...
+    @free_space_tolerance_m.setter
+    def free_space_tolerance_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def free_space_tolerance_per_m2(self) -> float:
+        ...
+    @free_space_tolerance_per_m2.setter
+    def free_space_tolerance_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_threads(self) -> int:
+        ...
+    @num_threads.setter
+    def num_threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class CarveResult:
+    """
+    The carved grid of one person.
+    """
+    @property
+    def centres_m(self) -> numpy.ndarray:
+        """
+        World centres (N, 3) float32 of the occupied voxels (new array).
+        """
+    @property
+    def grid(self) -> GridSpec:
+        ...
+    @property
+    def indices(self) -> numpy.ndarray:
+        """
+        Read-only view (N, 3) int32 of the occupied voxels (ix, iy, iz), in linear order; no copy.
+        """
+    @property
+    def num_occupied(self) -> int:
+        ...
+    @property
+    def occupancy(self) -> numpy.ndarray:
+        """
+        Read-only view (nx, ny, nz) uint8, 1 = occupied; no copy.
+        """
+class SensorModelConfig:
+    """
+    Parameters of the structured-light sensor model (Xtion / Kinect v1 defaults); every effect has an `<effect>_enabled` flag. See cpp/voxmocap/render/sensor_model.h for the models and their sources.
+    """
+    __hash__: typing.ClassVar[None] = None
+    axial_noise_enabled: bool
+    edge_holes_enabled: bool
+    grazing_enabled: bool
+    interference_enabled: bool
+    lateral_noise_enabled: bool
+    quantisation_enabled: bool
+    range_enabled: bool
+    shadow_enabled: bool
+    @staticmethod
+    def all_off() -> SensorModelConfig:
+        """
+        Every effect off: apply_sensor_model is the identity.
+        """
+    @staticmethod
+    def from_json(text: str) -> SensorModelConfig:
+        """
+        Missing keys take their defaults; unknown keys and bad values raise ValueError.
+        """
+    def __eq__(self, arg0: SensorModelConfig) -> bool:
+        ...
+    def __getstate__(self) -> str:
+        ...
+    def __init__(self) -> None:
+        """
+        The defaults: every effect on except interference.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: str) -> None:
+        ...
+    def depth_step_m(self, intrinsics: Intrinsics, z_m: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The quantisation step of depth at z_m (m): z^2 / (f b steps).
+        """
+    def expected_depth_error(self, intrinsics: Intrinsics, z_m: typing.SupportsFloat | typing.SupportsIndex) -> tuple[float, float]:
+        """
+        (mean_m, sigma_m) of measured minus true depth on a surface at exactly z_m, summed over the quantisation levels: what apply_sensor_model measures on a fronto-parallel plane.
+        """
+    def predicted_sigma_z_m(self, intrinsics: Intrinsics, z_m: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        First-order standard deviation (m) of a measured depth at z_m: sqrt(sigma_d^2 + step^2/12) * z^2 / (f b), with the mm rounding.
+        """
+    def to_json(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the field ('sensor_model.<field>: ...').
+        """
+    @property
+    def baseline_m(self) -> float:
+        ...
+    @baseline_m.setter
+    def baseline_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def edge_hole_probability(self) -> float:
+        ...
+    @edge_hole_probability.setter
+    def edge_hole_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def edge_hole_width_px(self) -> int:
+        ...
+    @edge_hole_width_px.setter
+    def edge_hole_width_px(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def grazing_full_deg(self) -> float:
+        ...
+    @grazing_full_deg.setter
+    def grazing_full_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def grazing_start_deg(self) -> float:
+        ...
+    @grazing_start_deg.setter
+    def grazing_start_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def interference_dropout(self) -> float:
+        ...
+    @interference_dropout.setter
+    def interference_dropout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def jump_disparity_px(self) -> float:
+        ...
+    @jump_disparity_px.setter
+    def jump_disparity_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lateral_sigma_px(self) -> float:
+        ...
+    @lateral_sigma_px.setter
+    def lateral_sigma_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def matching_width_px(self) -> int:
+        ...
+    @matching_width_px.setter
+    def matching_width_px(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_range_m(self) -> float:
+        ...
+    @max_range_m.setter
+    def max_range_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_range_m(self) -> float:
+        ...
+    @min_range_m.setter
+    def min_range_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def projector_side(self) -> int:
+        ...
+    @projector_side.setter
+    def projector_side(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def shadow_tolerance_px(self) -> float:
+        ...
+    @shadow_tolerance_px.setter
+    def shadow_tolerance_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_disparity_px(self) -> float:
+        ...
+    @sigma_disparity_px.setter
+    def sigma_disparity_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def subpixel_steps(self) -> int:
+        ...
+    @subpixel_steps.setter
+    def subpixel_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class TestFamily:
+    """
+    How a split node tests the feature's bin.
+    
+    Members:
+    
+      THRESHOLD : bin < tau goes left (the paper's)
+    
+      SUBSET : bin in a learned set goes left
+    """
+    SUBSET: typing.ClassVar[TestFamily]
+    THRESHOLD: typing.ClassVar[TestFamily]
+    __members__: typing.ClassVar[dict[str, TestFamily]]
+    @typing.overload
+    def __eq__(self, other: TestFamily) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: TestFamily) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class GridLayout:
+    """
+    The occupancy copy that fast inference probes.
+    
+    Members:
+    
+      BIT_PACKED
+    
+      PADDED_BYTES
+    
+      DIRECT
+    
+      AUTO : bit-packed with the vector kernel, padded bytes without (the default)
+    """
+    AUTO: typing.ClassVar[GridLayout]
+    BIT_PACKED: typing.ClassVar[GridLayout]
+    DIRECT: typing.ClassVar[GridLayout]
+    PADDED_BYTES: typing.ClassVar[GridLayout]
+    __members__: typing.ClassVar[dict[str, GridLayout]]
+    @typing.overload
+    def __eq__(self, other: GridLayout) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: GridLayout) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ForestTrainConfig:
+    """
+    Forest training parameters (see voxmocap.forest.ForestConfig).
+    """
+    test_family: TestFamily
+    def __init__(self) -> None:
+        ...
+    def to_json(self) -> str:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def level_split_samples(self) -> int:
+        ...
+    @level_split_samples.setter
+    def level_split_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_depth(self) -> int:
+        ...
+    @max_depth.setter
+    def max_depth(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_split_samples(self) -> int:
+        ...
+    @max_split_samples.setter
+    def max_split_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_gain_nats(self) -> float:
+        ...
+    @min_gain_nats.setter
+    def min_gain_nats(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_samples_leaf(self) -> int:
+        ...
+    @min_samples_leaf.setter
+    def min_samples_leaf(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_candidates(self) -> int:
+        ...
+    @num_candidates.setter
+    def num_candidates(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_classes(self) -> int:
+        ...
+    @num_classes.setter
+    def num_classes(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_threads(self) -> int:
+        ...
+    @num_threads.setter
+    def num_threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_trees(self) -> int:
+        ...
+    @num_trees.setter
+    def num_trees(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position_share(self) -> float:
+        ...
+    @position_share.setter
+    def position_share(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def subsample_fraction(self) -> float:
+        ...
+    @subsample_fraction.setter
+    def subsample_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def voxel_size_m(self) -> float:
+        ...
+    @voxel_size_m.setter
+    def voxel_size_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def window_vox(self) -> int:
+        ...
+    @window_vox.setter
+    def window_vox(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class ForestTrainProgress:
+    """
+    What training reports after each tree level.
+    """
+    @property
+    def depth(self) -> int:
+        ...
+    @property
+    def elapsed_s(self) -> float:
+        ...
+    @property
+    def fraction(self) -> float:
+        ...
+    @property
+    def level_nodes(self) -> int:
+        ...
+    @property
+    def level_samples(self) -> int:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def num_trees(self) -> int:
+        ...
+    @property
+    def tree(self) -> int:
+        ...
+    @property
+    def tree_nodes(self) -> int:
+        ...
+class Forest:
+    """
+    A trained random forest (voxel feature).
+    """
+    @staticmethod
+    def from_bytes(data: bytes) -> Forest:
+        """
+        A model from a model file's bytes; ValueError for anything invalid.
+        """
+    @staticmethod
+    def load(path: str) -> Forest:
+        """
+        RuntimeError if the file cannot be read, ValueError if it is not a valid model.
+        """
+    def predict(self, occupancy: typing.Any, indices: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, layout: GridLayout = GridLayout.AUTO, vector_kernel: bool = True, reference: bool = False, position_reference: typing.Any = None) -> tuple:
+        """
+        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels `indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). vector_kernel=False runs the scalar kernel where the CPU has the AVX-512 one (vector_kernel_available()); no option changes the result. reference=True runs the plain reference implementation. position_reference: the grid's (ix, iy, iz) that position tests measure from (position_reference(carved)); a model with position tests refuses None.
+        """
+    def save(self, path: str) -> None:
+        ...
+    def to_bytes(self) -> bytes:
+        """
+        The model file's bytes.
+        """
+    @property
+    def feature_kind(self) -> str:
+        ...
+    @property
+    def max_depth(self) -> int:
+        ...
+    @property
+    def num_classes(self) -> int:
+        ...
+    @property
+    def num_leaves(self) -> int:
+        ...
+    @property
+    def num_nodes(self) -> int:
+        ...
+    @property
+    def num_trees(self) -> int:
+        ...
+    @property
+    def part_table_json(self) -> str:
+        ...
+    @property
+    def provenance_json(self) -> str:
+        """
+        What the data was (JSON object); checked when saved.
+        """
+    @provenance_json.setter
+    def provenance_json(self, arg1: str) -> None:
+        ...
+    @property
+    def training_config_json(self) -> str:
+        ...
+    @property
+    def uses_position(self) -> bool:
+        """
+        Whether the model has position tests: predict then needs position_reference.
+        """
+    @property
+    def voxel_size_m(self) -> float:
+        ...
+    @property
+    def window_vox(self) -> int:
+        ...
+class PixelFeatureConfig:
+    """
+    The depth-pixel feature's training parameters (see voxmocap.baseline).
+    """
+    def __init__(self) -> None:
+        ...
+    def to_json(self) -> str:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def background_m(self) -> float:
+        ...
+    @background_m.setter
+    def background_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_offset_px_m(self) -> float:
+        ...
+    @max_offset_px_m.setter
+    def max_offset_px_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_threshold_scale_m(self) -> float:
+        ...
+    @max_threshold_scale_m.setter
+    def max_threshold_scale_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_threshold_scale_m(self) -> float:
+        ...
+    @min_threshold_scale_m.setter
+    def min_threshold_scale_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def unary_probability(self) -> float:
+        ...
+    @unary_probability.setter
+    def unary_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PixelForest:
+    """
+    A trained random forest (depth-pixel feature).
+    """
+    @staticmethod
+    def from_bytes(data: bytes) -> PixelForest:
+        """
+        A model from a model file's bytes; ValueError for anything invalid or of another kind.
+        """
+    @staticmethod
+    def load(path: str) -> PixelForest:
+        """
+        RuntimeError if the file cannot be read, ValueError if it is not a valid pixel model.
+        """
+    def predict(self, depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, reference: bool = False) -> tuple:
+        """
+        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the foreground pixels (N, 2) int32 (col, row) of depth_mm (H, W) uint16 with mask (H, W) uint8 (non-zero = the person), read in place. reference=True runs the plain reference implementation.
+        """
+    def save(self, path: str) -> None:
+        ...
+    def to_bytes(self) -> bytes:
+        """
+        The model file's bytes.
+        """
+    @property
+    def background_m(self) -> float:
+        ...
+    @property
+    def feature_kind(self) -> str:
+        ...
+    @property
+    def max_depth(self) -> int:
+        ...
+    @property
+    def max_offset_px_m(self) -> float:
+        ...
+    @property
+    def num_classes(self) -> int:
+        ...
+    @property
+    def num_leaves(self) -> int:
+        ...
+    @property
+    def num_nodes(self) -> int:
+        ...
+    @property
+    def num_trees(self) -> int:
+        ...
+    @property
+    def part_table_json(self) -> str:
+        ...
+    @property
+    def provenance_json(self) -> str:
+        """
+        What the data was, and the baseline's joint offsets (JSON object); checked when saved.
+        """
+    @provenance_json.setter
+    def provenance_json(self, arg1: str) -> None:
+        ...
+    @property
+    def training_config_json(self) -> str:
+        ...
+class MeanShiftConfig:
+    """
+    The shrinking-window mean shift of the joints.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        ...
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_density_ratio(self) -> float:
+        ...
+    @min_density_ratio.setter
+    def min_density_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_support(self) -> float:
+        ...
+    @min_support.setter
+    def min_support(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_weight(self) -> float:
+        ...
+    @min_weight.setter
+    def min_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def shrink(self) -> float:
+        ...
+    @shrink.setter
+    def shrink(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_radius_m(self) -> float:
+        ...
+    @start_radius_m.setter
+    def start_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def target_radius_m(self) -> float:
+        ...
+    @target_radius_m.setter
+    def target_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance_m(self) -> float:
+        ...
+    @tolerance_m.setter
+    def tolerance_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class LimbRepairConfig:
+    """
+    The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of reach of the joint above (joints/limb_repair.h).
+    """
+    enabled: bool
+    feet_follow_knees: bool
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def elbow_reach_m(self) -> float:
+        """
+        an elbow is sought among its cells within this of its shoulder (0: off)
+        """
+    @elbow_reach_m.setter
+    def elbow_reach_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_second_share(self) -> float:
+        ...
+    @min_second_share.setter
+    def min_second_share(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_separation_m(self) -> float:
+        ...
+    @min_separation_m.setter
+    def min_separation_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def suppression_radius_m(self) -> float:
+        ...
+    @suppression_radius_m.setter
+    def suppression_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def wrist_reach_m(self) -> float:
+        """
+        a wrist is sought among its cells within this of its elbow (0: off)
+        """
+    @wrist_reach_m.setter
+    def wrist_reach_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PipelineConfig:
+    """
+    Everything the one-call pipeline runs with, but the model.
+    """
+    carve: CarveConfig
+    limb_repair: LimbRepairConfig
+    mean_shift: MeanShiftConfig
+    refine_heading: bool
+    segment: SegmentConfig
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def canonical_heading(self) -> bool:
+        """
+        Turn each person to its canonical heading before the forest (as the model was trained).
+        """
+    @canonical_heading.setter
+    def canonical_heading(self, arg0: bool) -> None:
+        ...
+    @property
+    def heading_sign(self) -> str:
+        """
+        How the half turn of the shoulder axis is decided: 'feet' or 'forest' (see heading.py).
+        """
+    @heading_sign.setter
+    def heading_sign(self, arg1: str) -> None:
+        ...
+    @property
+    def joint_pull_m(self) -> numpy.ndarray:
+        """
+        (13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).
+        """
+    @joint_pull_m.setter
+    def joint_pull_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def keep_voxels(self) -> bool:
+        """
+        Keep each person's grid and full posteriors (diagnostics).
+        """
+    @keep_voxels.setter
+    def keep_voxels(self, arg0: bool) -> None:
+        ...
+    @property
+    def num_threads(self) -> int:
+        """
+        The forest's threads; 0 = every core.
+        """
+    @num_threads.setter
+    def num_threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def padding_m(self) -> float:
+        ...
+    @padding_m.setter
+    def padding_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sign_sample_every(self) -> int:
+        ...
+    @sign_sample_every.setter
+    def sign_sample_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turned_joint_constant_m(self) -> numpy.ndarray:
+        """
+        (13, 3) float64: each mode's constant correction in the turned frame (joint_corrections.py).
+        """
+    @turned_joint_constant_m.setter
+    def turned_joint_constant_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def voxel_size_m(self) -> float:
+        ...
+    @voxel_size_m.setter
+    def voxel_size_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PersonSkeleton:
+    """
+    One person's skeleton from the pipeline.
+    """
+    @property
+    def carved(self) -> typing.Any:
+        """
+        The grid the forest saw (keep_voxels only, else None); a view into this skeleton.
+        """
+    @property
+    def confidence(self) -> numpy.ndarray:
+        ...
+    @property
+    def found(self) -> typing.Any:
+        ...
+    @property
+    def joints_m(self) -> numpy.ndarray:
+        """
+        (13, 3) world metres, NaN where missing (new array).
+        """
+    @property
+    def num_voxels(self) -> int:
+        ...
+    @property
+    def person_id(self) -> int:
+        ...
+    @property
+    def pivot_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def posteriors(self) -> typing.Any:
+        """
+        Read-only view (N, NUM_PARTS) float32 of the carved voxels' posteriors (keep_voxels only, else None).
+        """
+    @property
+    def support(self) -> numpy.ndarray:
+        ...
+    @property
+    def yaw_rad(self) -> float:
+        ...
+class PipelineResult:
+    """
+    One frame set's skeletons and stage timings.
+    """
+    @property
+    def skeletons(self) -> list:
+        """
+        The people's skeletons, in the segmentation's order (views into this result, not copies).
+        """
+    @property
+    def timings_ms(self) -> dict:
+        """
+        Milliseconds of segment, carve, turn, classify, joints (summed over people) and total.
+        """
+class SkeletonPipeline:
+    """
+    Frame set to skeletons in one call: segment, carve, turn, classify, joints.
+    """
+    def __init__(self, rig: Rig, backgrounds: list, model: bytes, config: PipelineConfig = ...) -> None:
+        """
+        backgrounds: a (H, W) uint16 array a sensor (copied); model: the model file's bytes (ForestModel.to_bytes()). ValueError for any mismatch (sizes, voxel size, part count).
+        """
+    def process(self, depths: list) -> PipelineResult:
+        """
+        Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). The GIL is released while it runs.
+        """
+    @property
+    def config(self) -> PipelineConfig:
+        ...
+def apply_sensor_model(intrinsics: Intrinsics, depth_mm: typing.Any, config: SensorModelConfig, seed: typing.SupportsInt | typing.SupportsIndex, overlap_mask: typing.Any = None) -> numpy.ndarray:
+    """
+    What a structured-light sensor delivers for a clean depth image: (H, W) uint16 mm (0 = nothing) -> a new (H, W) uint16 array. Deterministic for a seed (use one per sensor and frame). overlap_mask (H, W) uint8, nonzero = also lit by another sensor, is needed when config.interference_enabled.
+    """
+def apply_sensor_model_rig(rig: Rig, depths: list, config: SensorModelConfig, seeds: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> list:
+    """
+    apply_sensor_model for every sensor, one sensor a core; seeds[s] for sensor s. New arrays.
+    """
+def back_project(sensor: Sensor, depth_mm: typing.Any, labels: typing.Any = None, label: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
+    """
+    World points (N, 3) float32 of the valid pixels (only those whose label equals `label` when labels are given), row-major order. New array.
+    """
+def body_tables_json() -> str:
+    """
+    The joint and body-part tables as JSON.
+    """
+def carve(rig: Rig, depths: list, labels: list, person: typing.SupportsInt | typing.SupportsIndex, grid: GridSpec, config: CarveConfig = ..., reference: bool = False) -> CarveResult:
+    """
+    Carves `grid` for label `person` from per-sensor (H, W) uint16 depths and uint8 labels (views, not copied). reference=True runs the slow reference carver.
+    """
+def carve_persons(rig: Rig, depths: list, labels: list, num_persons: typing.SupportsInt | typing.SupportsIndex, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05, config: CarveConfig = ...) -> list[CarveResult]:
+    """
+    One grid per person 1..num_persons, around its fused points, carved.
+    """
+def estimate_heading(carved: CarveResult) -> tuple[float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]]:
+    """
+    (yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).
+    """
+def estimate_joints(points_m: typing.Any, posteriors: typing.Any, config: MeanShiftConfig = ..., limb_repair: LimbRepairConfig | None = None) -> dict:
+    """
+    The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the one-call pipeline does.
+    """
+def forest_body_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    A solid body-like stand-in: (occupancy, indices, labels) with 11 limb-segment labels.
+    """
+def forest_box_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The known-answer scene: (occupancy, indices, labels); labels 1 top, 2 bottom, 3 low-x face, 4 inside.
+    """
+def grid_around_points(points: typing.Any, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> GridSpec:
+    """
+    The lattice-aligned grid covering world points (N, 3) float32 plus padding.
+    """
+def mean_shift_mode(points_m: typing.Any, weights: typing.Any, config: MeanShiftConfig = ..., reference: bool = False) -> dict:
+    """
+    The mode of weighted points (N, 3) float32 with weights (N,) float32, as a dict.
+    """
+def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, depths: list, tolerance_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> numpy.ndarray:
+    """
+    (H, W) uint8 mask of sensor `index`: 1 where its surface is also seen (and so lit) by another sensor of the rig, from one clean depth image per sensor. For apply_sensor_model's overlap_mask.
+    """
+def pixel_features(depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, offsets: typing.Any, background_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> numpy.ndarray:
+    """
+    The depth-pixel feature: values (N, K) float32 (metres, a new array) at the foreground pixels (N, 2) int32 (col, row) for K offset pairs (K, 4) float32 (ux, uy, vx, vy in pixel metres).
+    """
+def position_reference(carved: CarveResult) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[3, 1]"]:
+    """
+    (ix, iy, iz) int: the voxel that the forest's position tests measure from: the occupied voxels' centroid across, the floor (world z = 0) up.
+    """
+def propagate_labels(carved: CarveResult, joints_m: typing.Any, max_seed_distance_m: typing.SupportsFloat | typing.SupportsIndex = 0.06) -> tuple[numpy.ndarray, numpy.ndarray, list[int]]:
+    """
+    Propagative part labels of a carved person from its 13 joints ((13, 3) float64 world metres, NaN = missing): (parts (N,) uint8 in indices order, 0 = unreached; geodesic distance (N,) float32; seed voxels per part). New arrays.
+    """
+def read_png16(path: str) -> numpy.ndarray:
+    """
+    Reads a 16-bit single-channel PNG into a new (H, W) uint16 array.
+    """
+def read_png8(path: str) -> numpy.ndarray:
+    """
+    Reads an 8-bit single-channel PNG into a new (H, W) uint8 array.
+    """
+def render_meshes(sensor: Sensor, meshes: list, background_depth_mm: typing.Any = None, background_ids: typing.Any = None, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> tuple:
+    """
+    Z-buffer render of meshes [(vertices_m (V, 3) float32, faces (F, 3) int32, face_parts (F,) uint8 or None, object_id)] over an optional static background. Returns new arrays (depth_mm uint16, parts uint8, object_ids uint8), each (H, W).
+    """
+def render_meshes_rig(rig: Rig, meshes: list, backgrounds: list) -> list:
+    """
+    render_meshes for every sensor, the sensors shared between the cores: a list of (depth_mm, parts, object_ids) per sensor.
+    """
+def segment_frame_set(rig: Rig, depths: list, backgrounds: list, config: SegmentConfig = ...) -> Segmentation:
+    """
+    Segments one frame set: per sensor a (H, W) uint16 depth and background (views, not copied).
+    """
+def train_forest(frames: list, config: ForestTrainConfig, progress: typing.Any = None) -> Forest:
+    """
+    Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8[, position_reference (ix, iy, iz)[, mirror_x]])], read in place (views); position tests need the references. mirror_x=True: the frame is the grid and indices reflected along x (labels and reference given as the reflection's), without a copy. progress(ForestTrainProgress) is called with the GIL held, once per tree level.
+    """
+def train_pixel_forest(images: list, config: ForestTrainConfig, pixel_config: PixelFeatureConfig = ..., progress: typing.Any = None) -> PixelForest:
+    """
+    Trains a depth-pixel forest on images [(depth_mm (H,W) uint16, mask (H,W) uint8, pixels (N,2) int32 (col, row), labels (N,) uint8)], read in place, with the same trainer as the voxel forest (config.test_family is forced to THRESHOLD). progress(ForestTrainProgress) once per tree level.
+    """
+def turn_to_heading(carved: CarveResult, yaw_rad: typing.SupportsFloat | typing.SupportsIndex, pivot_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> CarveResult:
+    """
+    The carved person turned by -yaw about the vertical through pivot, resampled into a new grid.
+    """
+def vector_kernel_available() -> bool:
+    """
+    Whether this CPU runs the AVX-512 forest inference kernel.
+    """
+def voxel_feature_codes(occupancy: typing.Any, indices: typing.Any, offsets: typing.Any) -> numpy.ndarray:
+    """
+    The voxel feature (paper eq. 1): codes (N, K) uint8 of voxels (N, 3) int32 for K offset sets (K, 15) int32 (dx, dy, dz x 5). A new array.
+    """
+def write_png16(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+    """
+    Writes an (H, W) uint16 image as a 16-bit PNG.
+    """
+def write_png8(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+    """
+    Writes an (H, W) uint8 image as an 8-bit PNG.
+    """
+FOREST_FORMAT_VERSION: int = 1
+JOINT_NAMES: list = ['head', 'r_shoulder', 'r_elbow', 'r_wrist', 'l_shoulder', 'l_elbow', 'l_wrist', 'r_hip', 'r_knee', 'r_foot', 'l_hip', 'l_knee', 'l_foot']
+JOINT_PARENTS: list = [-1, -1, 1, 2, -1, 4, 5, -1, 7, 8, -1, 10, 11]
+NUM_PARTS: int = 27

@@ -1,0 +1,46 @@
+"""`voxmocap evaluate MODEL DATASET`: skeletons of a dataset scored against its true joints."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("evaluate", help="evaluate a model on a dataset folder and write a report")
+    p.add_argument("model")
+    p.add_argument("dataset")
+    p.add_argument("--report", default="report", help="report folder")
+    p.add_argument("--frame-step", type=int, default=1)
+    p.add_argument("--baseline", help="a single-sensor pixel model to compare against")
+    p.add_argument("--no-limb-pairs", action="store_true",
+                   help="leave the limb joints as mean shift found them (to measure the repairs: collapsed "
+                        "knee and foot pairs, arm joints out of reach)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from voxmocap.evaluation.evaluate import evaluate_fused
+    from voxmocap.evaluation.report import print_summary, write_report
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import load_forest
+    from voxmocap.tracking.joint_corrections import limb_repair_of_model
+
+    model = load_forest(args.model)
+    ds = Dataset(args.dataset)
+    limb_repair = limb_repair_of_model(model)  # the repairs its offsets were fitted after
+    limb_repair.enabled = not args.no_limb_pairs
+    evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet,
+                                limb_repair=limb_repair)
+    results = {"fused": evaluation.summary(),
+               "context": {"model": str(args.model), "dataset": str(args.dataset), "frame step": args.frame_step,
+                           "limb pairs repaired": limb_repair.enabled}}
+    if args.baseline:
+        from voxmocap.evaluation.baseline import add_baseline_to_results, load_pixel_model
+
+        pixel = load_pixel_model(args.baseline)
+        pixel.limb_repair = limb_repair
+        add_baseline_to_results(results, pixel, ds, evaluation, frame_step=args.frame_step, progress=not args.quiet)
+    index = write_report(args.report, results, command=args.command_line)
+    print_summary(results)
+    print(f"report: {index}")
+    return 0

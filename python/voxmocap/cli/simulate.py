@@ -1,0 +1,41 @@
+"""`voxmocap simulate DATASET`: the synthetic studio writes a dataset folder."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("simulate", help="write a synthetic dataset (studio)")
+    p.add_argument("out", help="dataset folder to write")
+    p.add_argument("--config", help="JSON file of SimulateConfig fields")
+    p.add_argument("--sequences", type=int)
+    p.add_argument("--frames", type=int, help="frames per sequence")
+    p.add_argument("--frame-stride", type=int, dest="frame_stride")
+    p.add_argument("--sensors", type=int)
+    p.add_argument("--rig", help="rig.json to use instead of a ring")
+    p.add_argument("--motions", nargs="+", help="BVH/DeepMimic files or folders, 'builtin' or 'random'")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--workers", type=int)
+    p.add_argument("--no-noise", action="store_true", help="switch the sensor model off")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from voxmocap.studio.simulate import SimulateConfig, simulate
+
+    config = SimulateConfig.load(args.config) if args.config else SimulateConfig()
+    for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride"):
+        value = getattr(args, key)
+        if value is not None:
+            setattr(config, key, value)
+    if args.motions:
+        config.motions = args.motions
+    if args.rig:
+        config.rig = args.rig
+    if args.no_noise:
+        config.noise = False
+    path = simulate(config, args.out, progress=not args.quiet, overwrite=args.overwrite)
+    print(f"dataset written: {path.parent}")
+    return 0

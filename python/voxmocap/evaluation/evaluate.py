@@ -1,0 +1,117 @@
+"""`voxmocap evaluate MODEL DATASET`: skeletons of a dataset against its true joints."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from voxmocap import _core
+from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+from voxmocap.io.dataset import Dataset
+from voxmocap.evaluation.metrics import ORIENTATIONS, Summary, confusion_matrix, joint_errors, orientation_to_sensor
+from voxmocap.io.model_file import ForestModel
+from voxmocap.terminal import Progress
+from voxmocap.tracking.reconstruction import pelvis, to_turned
+from voxmocap.skeleton import NUM_JOINTS, NUM_PARTS
+
+
+@dataclass
+class FrameRecord:
+    sequence: str
+    frame: int
+    truth_m: np.ndarray
+    estimate_m: np.ndarray
+    timings_ms: dict
+    confusion: np.ndarray | None = None
+
+
+@dataclass
+class Evaluation:
+    method: str
+    records: list[FrameRecord]
+    reference_sensor: str
+    sensor_centres: dict = field(default_factory=dict)
+
+    def errors(self, mask=None) -> np.ndarray:
+        recs = self.records if mask is None else [r for r, m in zip(self.records, mask) if m]
+        if not recs:
+            return np.zeros((0, NUM_JOINTS))
+        return joint_errors(np.stack([r.estimate_m for r in recs]), np.stack([r.truth_m for r in recs]))
+
+    def orientations(self, sensor: str | None = None) -> np.ndarray:
+        centre = self.sensor_centres[sensor or self.reference_sensor]
+        truths = np.stack([r.truth_m for r in self.records])
+        return orientation_to_sensor(truths, centre)
+
+    def summary(self) -> dict:
+        out = {"method": self.method, "overall": Summary.of(self.errors()).to_dict()}
+        orient = self.orientations()
+        out["by_orientation"] = {
+            o: Summary.of(self.errors(orient == o)).to_dict() for o in ORIENTATIONS if np.any(orient == o)}
+        out["reference_sensor"] = self.reference_sensor
+        seqs = sorted({r.sequence for r in self.records})
+        out["by_sequence"] = {s: Summary.of(self.errors([r.sequence == s for r in self.records])).to_dict()
+                              for s in seqs}
+        stages = sorted({k for r in self.records for k in r.timings_ms})
+        out["timings_ms_median"] = {k: round(float(np.median([r.timings_ms.get(k, 0.0) for r in self.records])), 3)
+                                    for k in stages}
+        conf = [r.confusion for r in self.records if r.confusion is not None]
+        if conf:
+            total = np.sum(conf, axis=0)
+            labelled = total[1:, :]
+            out["voxel_accuracy"] = round(float(np.trace(total[1:, 1:]) / max(1, labelled.sum())), 4)
+            out["confusion"] = total.tolist()
+        return out
+
+
+def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, sequences: list[str] | None = None,
+                   progress: bool = True, threads: int = 1, with_confusion: bool = True,
+                   limb_repair: _core.LimbRepairConfig | None = None) -> Evaluation:
+    """The fused voxel method on every frame_step-th frame of the dataset. One frame at a time
+    by default: each stage uses both cores itself, and its timings then mean something."""
+    tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion,
+                              limb_repair=limb_repair)
+    seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
+    jobs = [(s, f) for s in seqs if s.joints_m is not None for f in range(0, s.num_frames, frame_step)]
+    bar = Progress(len(jobs), "evaluate", enabled=progress)
+
+    def one(job) -> FrameRecord:
+        seq, f = job
+        truth = seq.joints_m[f]
+        result = tracker.process(seq.depth(f))
+        estimate = np.full((NUM_JOINTS, 3), np.nan)
+        confusion = None
+        if result.skeletons and not np.isnan(truth).any():
+            target = pelvis(truth)
+            best = min(result.skeletons, key=lambda s: _distance_to(s, target))
+            estimate = best.joints_m
+            if with_confusion and best.carved is not None:
+                truth_grid = to_turned(truth, best.yaw_rad, best.pivot_m) if tracker.canonical_heading else truth
+                parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
+                confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
+        return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion)
+
+    records = []
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for r in pool.map(one, jobs):
+            records.append(r)
+            bar.update()
+    bar.close()
+    centres = {s.name: np.asarray(s.centre_m) for s in dataset.rig.sensors}
+    return Evaluation("fused voxels", records, dataset.sensors[0], centres)
+
+
+def _distance_to(skeleton, point_m: np.ndarray) -> float:
+    j = skeleton.joints_m
+    found = ~np.isnan(j).any(axis=1)
+    if not found.any():
+        return float("inf")
+    return float(np.linalg.norm(np.nanmean(j[found], axis=0)[:2] - point_m[:2]))
+
+
+def write_results(path: str | Path, summaries: dict) -> None:
+    Path(path).write_text(json.dumps(summaries, indent=2, sort_keys=True) + "\n")

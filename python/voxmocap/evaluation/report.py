@@ -1,0 +1,154 @@
+"""The evaluation report: a markdown page with PNG plots and the figures as JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from voxmocap.evaluation.metrics import CURVE_D_M, ORIENTATIONS
+from voxmocap.skeleton import JOINT_NAMES, PART_NAMES
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_map_curves(curves: dict[str, list], path: Path, title: str) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=100)
+    for label, curve in curves.items():
+        ax.plot(100 * CURVE_D_M, [np.nan if v is None else v for v in curve], label=label, lw=2)
+    ax.axvline(10, color="grey", ls=":", lw=1)
+    ax.set_xlabel("distance threshold D (cm)")
+    ax.set_ylabel("mAP")
+    ax.set_ylim(0, 1)
+    ax.set_xlim(0, 20)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_per_joint(values: dict[str, dict], path: Path, ylabel: str) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3.5), dpi=100)
+    width = 0.8 / max(1, len(values))
+    x = np.arange(len(JOINT_NAMES))
+    for i, (label, per_joint) in enumerate(values.items()):
+        ys = [np.nan if per_joint.get(j) is None else per_joint[j] for j in JOINT_NAMES]
+        ax.bar(x + i * width, ys, width, label=label)
+    ax.set_xticks(x + 0.4 - width / 2, JOINT_NAMES, rotation=45, ha="right", fontsize=8)
+    ax.set_ylabel(ylabel)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_confusion(confusion: np.ndarray, path: Path) -> None:
+    plt = _plt()
+    c = np.asarray(confusion, dtype=np.float64)[1:, 1:]
+    rows = c.sum(axis=1, keepdims=True)
+    norm = np.divide(c, rows, out=np.zeros_like(c), where=rows > 0)
+    fig, ax = plt.subplots(figsize=(8, 7), dpi=100)
+    ax.imshow(norm, vmin=0, vmax=1, cmap="viridis")
+    names = PART_NAMES[1:]
+    ax.set_xticks(range(len(names)), names, rotation=90, fontsize=7)
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    ax.set_xlabel("predicted part")
+    ax.set_ylabel("true part (propagated from the joints)")
+    ax.set_title("per-voxel confusion, row-normalised")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _fmt(v, scale=1.0, digits=3):
+    return "–" if v is None else f"{v * scale:.{digits}f}"
+
+
+def write_report(folder: str | Path, results: dict, title: str = "voxmocap evaluation",
+                 command: str | None = None) -> Path:
+    """results: {"fused": summary dict, optional "baseline": {...}, "context": {...}}."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "results.json").write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    fused = results["fused"]
+    lines = [f"# {title}", ""]
+    if command:
+        lines += ["Produced by:", "", f"    {command}", ""]
+    ctx = results.get("context", {})
+    for k, v in ctx.items():
+        lines.append(f"- {k}: {v}")
+    if ctx:
+        lines.append("")
+    ov = fused["overall"]
+    lines += ["## Fused voxel method", "",
+              f"mAP at 10 cm: **{_fmt(ov['map_10cm'])}** over {ov['frames']} frames.", ""]
+    if "voxel_accuracy" in fused:
+        lines += [f"Per-voxel accuracy against the propagated labels: {_fmt(fused['voxel_accuracy'])}.", ""]
+    lines += ["| joint | AP at 10 cm | MPJPE (mm) | found |", "|---|---|---|---|"]
+    for j in JOINT_NAMES:
+        lines.append(f"| {j} | {_fmt(ov['ap_10cm'][j])} | {_fmt(ov['mpjpe_mm'][j], digits=0)} | "
+                     f"{_fmt(ov['found_rate'][j])} |")
+    lines += ["", f"By the subject's orientation to sensor {fused.get('reference_sensor')} "
+              "(facing: under 45 degrees, back: beyond 135):", "",
+              "| orientation | frames | mAP at 10 cm |", "|---|---|---|"]
+    for o in ORIENTATIONS:
+        s = fused["by_orientation"].get(o)
+        if s:
+            lines.append(f"| {o} | {s['frames']} | {_fmt(s['map_10cm'])} |")
+    lines += ["", "| sequence | frames | mAP at 10 cm |", "|---|---|---|"]
+    for name, s in fused["by_sequence"].items():
+        lines.append(f"| {name} | {s['frames']} | {_fmt(s['map_10cm'])} |")
+    lines += ["", "Median time per frame set and stage (ms): " +
+              ", ".join(f"{k} {v:.2f}" for k, v in fused["timings_ms_median"].items()), ""]
+
+    curves = {"fused voxels": ov["map_curve"]["map"]}
+    per_joint = {"fused voxels": ov["ap_10cm"]}
+    baseline = results.get("baseline")
+    if baseline:
+        lines += ["## Single-sensor baseline (depth-pixel forest, Shotton et al.)", "",
+                  "| sensor | frames | mAP at 10 cm | facing | side | back |", "|---|---|---|---|---|---|"]
+        for sensor, s in baseline["per_sensor"].items():
+            by = s["by_orientation"]
+            lines.append(f"| {sensor} | {s['overall']['frames']} | {_fmt(s['overall']['map_10cm'])} | "
+                         + " | ".join(_fmt(by.get(o, {}).get("map_10cm")) for o in ORIENTATIONS) + " |")
+            curves[f"single {sensor}"] = s["overall"]["map_curve"]["map"]
+            per_joint[f"single {sensor}"] = s["overall"]["ap_10cm"]
+        if "fused_by_orientation" in baseline:
+            lines += ["", "The fused method on the same frames, split by each sensor's view:", "",
+                      "| view | fused mAP | best single | single sensors |", "|---|---|---|---|"]
+            for o, row in baseline["fused_by_orientation"].items():
+                lines.append(f"| {o} | {_fmt(row['fused'])} | {_fmt(row['best_single'])} | {_fmt(row['single'])} |")
+        lines.append("")
+    plot_map_curves(curves, folder / "map_curve.png", "mAP over the distance threshold")
+    plot_per_joint(per_joint, folder / "ap_per_joint.png", "AP at 10 cm")
+    lines += ["![mAP over D](map_curve.png)", "", "![AP per joint](ap_per_joint.png)", ""]
+    if "confusion" in fused:
+        plot_confusion(np.array(fused["confusion"]), folder / "confusion.png")
+        lines += ["![confusion](confusion.png)", ""]
+    (folder / "index.md").write_text("\n".join(lines) + "\n")
+    return folder / "index.md"
+
+
+def print_summary(results: dict, out=print) -> None:
+    fused = results["fused"]["overall"]
+    out(f"mAP at 10 cm (fused voxels): {fused['map_10cm']:.3f} over {fused['frames']} frames")
+    out(f"{'joint':<12} {'AP@10cm':>8} {'MPJPE mm':>9}")
+    for j in JOINT_NAMES:
+        ap, err = fused["ap_10cm"][j], fused["mpjpe_mm"][j]
+        out(f"{j:<12} {ap if ap is not None else float('nan'):8.3f} {err if err is not None else float('nan'):9.0f}")
+    for o, s in results["fused"]["by_orientation"].items():
+        out(f"  {o:<7} mAP {s['map_10cm']:.3f} ({s['frames']} frames)")
+    out("median ms per frame set: " + ", ".join(f"{k} {v:.1f}" for k, v in results["fused"]["timings_ms_median"].items()))

@@ -1,0 +1,102 @@
+"""Which way round a carved person is turned before the forest sees it.
+
+The voxel feature is not rotation invariant, so every person is turned about the vertical
+until its shoulder axis runs along x (_core.estimate_heading, heading.h). The axis
+has no sign: the person may face -y (as training wants) or +y. The geometric cue for the
+sign (toes ahead of the shins) is wrong on ~40% of held-out frames, and a forest trained on
+both ways round loses most of what the turn buys (mAP@10cm 0.61 against 0.77).
+
+So the sign is decided differently in training and at capture:
+- training knows the true joints: it turns by the estimated axis and takes the half turn
+  that makes the true left shoulder and hip lie on +x (turn_with_truth);
+- capture asks the forest (turn_by_forest): trained only on people facing -y, it is
+  confident on the right half turn and confused on the wrong one, so the mean of each
+  voxel's largest posterior picks the truth's half turn on nearly every held-out frame.
+
+Models record which rule they were trained with (provenance "heading_sign").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from voxmocap import _core
+from voxmocap.tracking.reconstruction import to_turned
+from voxmocap.skeleton import JOINT_NAMES
+
+HEADING_SIGN_KEY = "heading_sign"
+FOREST_SIGN = "forest"   # trained with truth-resolved signs; capture lets the forest pick
+FEET_SIGN = "feet"       # trained and captured with the feet cue (models before this rule)
+
+_L_SHOULDER, _R_SHOULDER = JOINT_NAMES.index("l_shoulder"), JOINT_NAMES.index("r_shoulder")
+_L_HIP, _R_HIP = JOINT_NAMES.index("l_hip"), JOINT_NAMES.index("r_hip")
+
+
+def faces_minus_y(joints_m: np.ndarray) -> bool:
+    """Whether a skeleton faces -y: its left side (shoulder + hip) on +x of its right."""
+    side = (joints_m[_L_SHOULDER] - joints_m[_R_SHOULDER]) + (joints_m[_L_HIP] - joints_m[_R_HIP])
+    return bool(side[0] > 0)
+
+
+def side_axis_yaw(joints_m: np.ndarray) -> float | None:
+    """The yaw of a skeleton's right-to-left axis (shoulders and hips together), None when
+    those joints are missing: turning by it makes the skeleton face -y."""
+    side = (joints_m[_L_SHOULDER] - joints_m[_R_SHOULDER]) + (joints_m[_L_HIP] - joints_m[_R_HIP])
+    if not np.isfinite(side[:2]).all() or np.hypot(side[0], side[1]) < 1e-6:
+        return None
+    return math.atan2(side[1], side[0])
+
+
+def turn_with_truth(carved: _core.CarveResult, truth_m: np.ndarray):
+    """Training: (turned grid, yaw, pivot), turned by the true skeleton's right-to-left axis
+    (what capture's refinement measures, see turn_by_forest) about the carving's pivot."""
+    yaw, pivot = _core.estimate_heading(carved)
+    pivot = np.asarray(pivot, dtype=np.float64)
+    true_yaw = side_axis_yaw(truth_m)
+    if true_yaw is not None:
+        yaw = true_yaw
+    elif not faces_minus_y(to_turned(truth_m, yaw, pivot)):
+        yaw = math.remainder(yaw + math.pi, 2 * math.pi)
+    return _core.turn_to_heading(carved, yaw, pivot), float(yaw), pivot
+
+
+def sign_score(posteriors: np.ndarray) -> float:
+    """How sure the forest is of a turned grid: the mean of each voxel's largest posterior."""
+    return float(posteriors.max(axis=1).mean()) if len(posteriors) else 0.0
+
+
+def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refine: bool = True,
+                   mean_shift: _core.MeanShiftConfig | None = None):
+    """Capture: (turned grid, yaw, pivot, scores).
+
+    1. The half turn of the estimated shoulder axis the forest is surer of, each scored on
+       every sample_every-th voxel (the score is a mean over ~100k voxels; an eighth of them
+       decides as well as all of them, at an eighth of the cost).
+    2. With refine, the axis itself is corrected: the carving's axis is off by a median 18
+       degrees (arms in the shoulder band), enough to swing a foot of a long stride across
+       to the other side of the body; the forest's shoulders and hips on those sampled
+       voxels give the right-to-left axis that training turned by (turn_with_truth)."""
+    if sample_every < 1:
+        raise ValueError(f"turn_by_forest: sample_every must be >= 1, got {sample_every}")
+    yaw, pivot = _core.estimate_heading(carved)
+    pivot = np.asarray(pivot, dtype=np.float64)
+    best = None
+    scores = []
+    for candidate in (float(yaw), math.remainder(yaw + math.pi, 2 * math.pi)):
+        turned = _core.turn_to_heading(carved, candidate, pivot)
+        sample = np.ascontiguousarray(turned.indices[::sample_every])
+        posteriors = model.predict_carved(turned, sample)[0] if len(sample) else np.zeros((0, _core.NUM_PARTS), np.float32)
+        score = sign_score(posteriors)
+        scores.append(score)
+        if best is None or score > best["score"]:
+            best = {"turned": turned, "yaw": candidate, "score": score, "sample": sample, "posteriors": posteriors}
+    if refine and len(best["sample"]):
+        centres = np.ascontiguousarray(best["turned"].centres_m[::sample_every])
+        joints = _core.estimate_joints(centres, best["posteriors"], mean_shift or _core.MeanShiftConfig())
+        correction = side_axis_yaw(joints["positions_m"])
+        if correction is not None and abs(correction) < math.pi / 2:
+            refined = math.remainder(best["yaw"] + correction, 2 * math.pi)
+            return _core.turn_to_heading(carved, refined, pivot), refined, pivot, scores
+    return best["turned"], best["yaw"], pivot, scores

@@ -1,0 +1,126 @@
+"""Skeletons from frame sets: reconstruction, the forest over every voxel, mean shift.
+
+The offline path of the pipeline, run as one C++ call (_core.SkeletonPipeline, GIL
+released); the per-stage times it returns are what a live capture would spend."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from voxmocap import _core
+from voxmocap.io.model_file import ForestModel
+from voxmocap.tracking.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
+from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, limb_repair_of_model,
+                                    mean_shift_of_model, offset_arrays)
+from voxmocap.tracking.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
+
+
+@dataclass
+class Skeleton:
+    person_id: int
+    joints_m: np.ndarray      # (13, 3), NaN where missing
+    found: np.ndarray         # (13,) bool
+    confidence: np.ndarray    # (13,) share of the joint's weight in the final window
+    num_voxels: int
+    carved: _core.CarveResult | None = None   # the grid the forest saw (turned, when canonical)
+    posteriors: np.ndarray | None = None
+    yaw_rad: float = 0.0                     # the turn from the world to that grid
+    pivot_m: np.ndarray | None = None
+
+
+@dataclass
+class FrameSetSkeletons:
+    skeletons: list[Skeleton]
+    timings_ms: dict
+
+
+class SkeletonTracker:
+    """The fused method: everything needed to turn a frame set into skeletons. The settings
+    are read once, here: the engine keeps its own copy of the rig, backgrounds and model."""
+
+    def __init__(self, rig: _core.Rig, backgrounds: list[np.ndarray], model: ForestModel,
+                 reconstruction: ReconstructionConfig | None = None,
+                 mean_shift: _core.MeanShiftConfig | None = None, keep_voxels: bool = False,
+                 limb_repair: _core.LimbRepairConfig | None = None):
+        if abs(model.config.voxel_size_m - (reconstruction or ReconstructionConfig()).voxel_size_m) > 1e-9:
+            raise ValueError("the model was trained on another voxel size than the reconstruction's")
+        self.rig = rig
+        self.backgrounds = backgrounds
+        self.model = model
+        self.reconstruction = reconstruction or ReconstructionConfig(voxel_size_m=model.config.voxel_size_m)
+        # The model's own settings unless the caller overrides them: its joint corrections
+        # were fitted with them.
+        self.mean_shift = mean_shift or mean_shift_of_model(model)
+        # Knees and feet that mean shift put on one limb are repaired, and elbows and wrists
+        # sought within reach of the joint above (joints/limb_repair.h);
+        # LimbRepairConfig(enabled=False) leaves the modes as mean shift found them. By default
+        # the repairs the model's offsets were fitted after.
+        self.limb_repair = limb_repair or limb_repair_of_model(model)
+        self.limb_repair.validate()
+        self.keep_voxels = keep_voxels
+        self.canonical_heading = bool(model.provenance.get("canonical_heading", False))
+        # Models from before the forest rule were trained, and so must be captured, with the feet cue.
+        self.heading_sign = model.provenance.get(HEADING_SIGN_KEY, FEET_SIGN)
+        if self.heading_sign not in (FEET_SIGN, FOREST_SIGN):
+            raise ValueError(f"the model's heading rule {self.heading_sign!r} is unknown to this version "
+                             f"(known: {FEET_SIGN!r}, {FOREST_SIGN!r})")
+        # Learnt mode-to-joint corrections (joint_corrections.py), in the turned frame only.
+        self.joint_offsets = model.provenance.get(OFFSETS_KEY) if self.canonical_heading else None
+        offset_arrays(self.joint_offsets)  # refuses a malformed entry here, not mid-capture
+        self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model.to_bytes(), self._pipeline_config())
+
+    def _pipeline_config(self) -> _core.PipelineConfig:
+        c = _core.PipelineConfig()
+        c.segment = self.reconstruction.segment
+        c.carve = self.reconstruction.carve
+        c.voxel_size_m = self.reconstruction.voxel_size_m
+        c.padding_m = self.reconstruction.padding_m
+        c.mean_shift = self.mean_shift
+        c.limb_repair = self.limb_repair
+        c.canonical_heading = self.canonical_heading
+        c.heading_sign = self.heading_sign
+        c.turned_joint_constant_m, c.joint_pull_m = offset_arrays(self.joint_offsets)
+        c.keep_voxels = self.keep_voxels
+        return c
+
+    def process(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
+        """Skeletons of one frame set (a (H, W) uint16 depth image a sensor). ValueError for a
+        wrong number of images or a wrong size; nobody in view gives no skeletons."""
+        result = self._pipeline.process(list(depths))
+        skeletons = [Skeleton(s.person_id, s.joints_m, s.found, s.confidence, s.num_voxels, s.carved, s.posteriors,
+                              s.yaw_rad, np.asarray(s.pivot_m)) for s in result.skeletons]
+        return FrameSetSkeletons(skeletons, result.timings_ms)
+
+    def process_by_stages(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
+        """The same skeletons composed from the Python-visible stages, one crossing a stage
+        (what process did before the one-call pipeline): the reference that tests and
+        tools/bench_pipeline.py compare it with. Slower; total is the sum of the stages."""
+        rec = reconstruct(self.rig, self.backgrounds, depths, self.reconstruction)
+        timings = dict(rec.timings_ms, turn=0.0, classify=0.0, joints=0.0)
+        skeletons = []
+        for p in rec.persons:
+            t0 = time.perf_counter()
+            carved, yaw, pivot = p.carved, 0.0, np.zeros(2)
+            if self.canonical_heading and self.heading_sign == FOREST_SIGN:
+                carved, yaw, pivot, _ = turn_by_forest(carved, self.model, mean_shift=self.mean_shift)
+            elif self.canonical_heading:
+                turned = canonical(carved)
+                carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m
+            t1 = time.perf_counter()
+            posteriors, _ = self.model.predict_carved(carved)
+            t2 = time.perf_counter()
+            joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift, self.limb_repair)
+            positions = joints["positions_m"]
+            if self.canonical_heading:
+                positions = from_turned(apply_joint_offsets(positions, self.joint_offsets), yaw, pivot)
+            t3 = time.perf_counter()
+            for stage, dt in (("turn", t1 - t0), ("classify", t2 - t1), ("joints", t3 - t2)):
+                timings[stage] += 1e3 * dt
+            skeletons.append(Skeleton(p.person.id, positions, joints["found"], joints["confidence"],
+                                      p.carved.num_occupied, carved if self.keep_voxels else None,
+                                      posteriors if self.keep_voxels else None, yaw, pivot))
+        timings["total"] = sum(timings[k] for k in ("segment", "carve", "turn", "classify", "joints"))
+        return FrameSetSkeletons(skeletons, timings)

@@ -1,0 +1,91 @@
+#include "voxmocap/carve/heading.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "voxmocap/render/analytic_scene.h"
+
+namespace voxmocap {
+namespace {
+
+// A crude standing body: legs, a wide shoulder bar at 65-80% height, a head; turned by yaw.
+CarveResult Body(double yaw) {
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d c(0.3, -0.2, 0);
+  const std::vector<Solid> solids = {
+      Solid::Box(c + r * Eigen::Vector3d(0, 0, 0.45), {0.15, 0.08, 0.45}, r, 1),
+      Solid::Box(c + r * Eigen::Vector3d(0, 0, 1.25), {0.25, 0.10, 0.15}, r, 1),
+      Solid::Sphere(c + Eigen::Vector3d(0, 0, 1.6), 0.1, 1),
+      // Feet reaching forward (towards -y before the turn, as a body facing -y).
+      Solid::Box(c + r * Eigen::Vector3d(0, -0.12, 0.04), {0.14, 0.10, 0.04}, r, 1)};
+  CarveResult out;
+  out.grid = GridSpec{{-0.3, -0.8, 0.0}, {120, 120, 175}, 0.01};
+  out.occupancy.assign(out.grid.NumVoxels(), 0);
+  for (int x = 0; x < 120; ++x)
+    for (int y = 0; y < 120; ++y)
+      for (int z = 0; z < 175; ++z)
+        for (const Solid& s : solids)
+          if (s.Contains(out.grid.Centre(x, y, z))) {
+            out.occupancy[out.grid.Linear(x, y, z)] = 1;
+            out.indices.insert(out.indices.end(), {x, y, z});
+            break;
+          }
+  return out;
+}
+
+TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
+  for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
+    const CarveResult body = Body(yaw);
+    const Heading h = EstimateHeading(body);
+    // The full heading, front told from back by the feet.
+    EXPECT_NEAR(std::remainder(h.yaw_rad - yaw, 2 * M_PI), 0.0, 0.03) << yaw;
+    const CarveResult turned = TurnToHeading(body, h);
+    EXPECT_NEAR(double(turned.NumOccupied()) / body.NumOccupied(), 1.0, 0.03);
+    // Its indices are its occupied voxels, in linear order.
+    std::vector<int32_t> occupied;
+    const Eigen::Vector3i n = turned.grid.size_vox;
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z)
+          if (turned.occupancy[turned.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
+    EXPECT_EQ(turned.indices, occupied) << yaw;
+    EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, 2 * M_PI), 0.0, 0.03) << yaw;
+    // A point and its round trip through the turned frame.
+    const Eigen::Vector3d p(0.7, -0.1, 1.0);
+    EXPECT_LT((FromTurned(ToTurned(p, h), h) - p).norm(), 1e-12);
+  }
+}
+
+TEST(CanonicalPose, EmptyPersonStaysEmpty) {
+  CarveResult empty;
+  empty.grid = GridSpec{{0, 0, 0}, {4, 4, 4}, 0.01};
+  empty.occupancy.assign(64, 0);
+  EXPECT_EQ(TurnToHeading(empty, EstimateHeading(empty)).NumOccupied(), 0);
+}
+
+// The forest's position reference: the pivot a body was turned about (its centroid
+// across) and the floor, whichever way the body faces and wherever its grid starts.
+TEST(CanonicalPose, PositionReferenceIsThePivotAcrossAndTheFloorUp) {
+  for (double yaw : {0.0, 1.2, 2.5}) {
+    CarveResult body = Body(yaw);
+    const Heading h = EstimateHeading(body);
+    const CarveResult turned = TurnToHeading(body, h);
+    const Eigen::Vector3i ref = PositionReference(turned);
+    // The pivot's voxel in the turned grid (a turn about the pivot leaves it in place).
+    const Eigen::Vector2d pivot_vox = (h.pivot_m - turned.grid.origin_m.head<2>()) / turned.grid.voxel_size_m;
+    EXPECT_NEAR(ref.x(), pivot_vox.x() - 0.5, 1.0) << yaw;
+    EXPECT_NEAR(ref.y(), pivot_vox.y() - 0.5, 1.0) << yaw;
+    EXPECT_EQ(ref.z(), 0) << yaw;  // the grid starts on the floor
+    // A grid that starts 12 voxels above the floor puts the floor at -12.
+    body.grid.origin_m.z() = 0.12;
+    EXPECT_EQ(PositionReference(body).z(), -12);
+  }
+  CarveResult empty;
+  empty.grid = GridSpec{{0, 0, -0.05}, {4, 4, 4}, 0.01};
+  empty.occupancy.assign(64, 0);
+  EXPECT_EQ(PositionReference(empty), Eigen::Vector3i(0, 0, 5));
+}
+
+}  // namespace
+}  // namespace voxmocap

@@ -1,0 +1,57 @@
+"""Learnt mode-to-joint corrections (joint_corrections.py): the fit recovers a known offset and
+pull, ignores modes on the wrong limb, and leaves alone a joint it cannot improve."""
+
+import numpy as np
+import pytest
+
+from voxmocap.tracking.joint_corrections import apply_joint_offsets, fit_joint_offsets, offset_arrays
+from voxmocap.skeleton import JOINT_NAMES
+
+W, E = JOINT_NAMES.index("r_wrist"), JOINT_NAMES.index("r_elbow")
+
+
+def _frames(n=300, seed=0):
+    rng = np.random.default_rng(seed)
+    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
+    modes = truths + rng.normal(0, 0.005, truths.shape)
+    # The wrist's mode lies 6 cm out along the hand (away from the elbow) and 1 cm low.
+    away = modes[:, W] - modes[:, E]
+    away /= np.linalg.norm(away, axis=1, keepdims=True)
+    modes[:, W] += 0.06 * away + np.array([0, 0, -0.01])
+    return modes, truths
+
+
+def test_the_fit_recovers_a_known_pull_and_constant():
+    modes, truths = _frames()
+    modes[:30, W] += 0.5  # a tenth of the frames on the wrong limb: left out of the fit
+    offsets = fit_joint_offsets(modes, truths)
+    w = offsets["r_wrist"]
+    assert w["pull_m"] == pytest.approx(0.06, abs=0.004)
+    np.testing.assert_allclose(w["constant_m"], [0, 0, 0.01], atol=0.003)
+    corrected = apply_joint_offsets(modes[30], offsets)
+    assert np.linalg.norm(corrected[W] - truths[30, W]) < 0.02 < np.linalg.norm(modes[30, W] - truths[30, W])
+    # Joints whose modes are already unbiased: a fit that does not lower their median error
+    # is not kept, or is negligible.
+    for name in ("head", "l_knee"):
+        if name in offsets:
+            assert np.linalg.norm(offsets[name]["constant_m"]) < 0.002 and abs(offsets[name]["pull_m"]) < 0.002
+
+
+def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
+    modes, _ = _frames(1)
+    m = modes[0].copy()
+    m[W] = np.nan
+    out = apply_joint_offsets(m, {"r_wrist": {"constant_m": [0.1, 0, 0], "pull_m": 0.1}})
+    assert np.isnan(out[W]).all()
+    np.testing.assert_array_equal(apply_joint_offsets(modes[0], None), modes[0])
+
+
+def test_offset_arrays_check_their_input():
+    c, p = offset_arrays({"r_wrist": {"constant_m": [1, 2, 3], "pull_m": 0.5}})
+    assert c.shape == (13, 3) and p.shape == (13,) and c[W].tolist() == [1, 2, 3] and p[W] == 0.5
+    with pytest.raises(ValueError, match="unknown joint"):
+        offset_arrays({"nose": {"constant_m": [0, 0, 0], "pull_m": 0}})
+    with pytest.raises(ValueError, match="constant_m"):
+        offset_arrays({"head": {"pull_m": 0}})
+    with pytest.raises(ValueError, match="finite"):
+        offset_arrays({"head": {"constant_m": [0, float("nan"), 0], "pull_m": 0}})

@@ -1,0 +1,149 @@
+"""SkeletonTracker: the one-call pipeline gives what composing the stages from Python gives."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from voxmocap import _core
+from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+from voxmocap.training.forest import ForestConfig, train_forest
+
+
+def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: str | None = None,
+           position_share: float = 0.0, extra: dict | None = None):
+    # Any model of the body-part table will do: the answer is compared, not judged.
+    frames = [_core.forest_body_scene(40 + i) for i in range(2)]
+    if position_share > 0:
+        frames = [f + ((35, 45, 0),) for f in frames]  # any reference: the scenes stand in for people
+    config = ForestConfig(num_trees=2, max_depth=12, num_candidates=30, window_vox=30, subsample_fraction=0.3,
+                          num_classes=int(_core.NUM_PARTS), voxel_size_m=voxel_size_m, seed=5,
+                          position_share=position_share)
+    provenance = {"canonical_heading": canonical_heading, **(extra or {})}
+    if heading_sign is not None:
+        provenance["heading_sign"] = heading_sign
+        provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
+                                       "head": {"constant_m": [0.0, 0.02, -0.04], "pull_m": 0.0}}
+    return train_forest(frames, config, provenance=provenance)
+
+
+@pytest.fixture(scope="module")
+def models():
+    return {True: _model(True), False: _model(False), "forest": _model(True, heading_sign="forest")}
+
+
+def _assert_same(one_call, by_stages, keep_voxels):
+    assert len(one_call.skeletons) == len(by_stages.skeletons) == 2
+    for a, b in zip(one_call.skeletons, by_stages.skeletons):
+        assert (a.person_id, a.num_voxels) == (b.person_id, b.num_voxels)
+        np.testing.assert_array_equal(a.found, b.found)
+        assert a.found.sum() >= 5
+        # Bit for bit on this machine; the turn back to the world is C++'s cos/sin against
+        # numpy's, which may differ in the last bit where numpy uses its own SIMD routines.
+        np.testing.assert_allclose(a.joints_m, b.joints_m, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.confidence, b.confidence)
+        assert a.yaw_rad == b.yaw_rad
+        np.testing.assert_array_equal(a.pivot_m, b.pivot_m)
+        if keep_voxels:
+            np.testing.assert_array_equal(a.carved.indices, b.carved.indices)
+            np.testing.assert_array_equal(a.posteriors, b.posteriors)
+        else:
+            assert a.carved is None and a.posteriors is None
+
+
+@pytest.mark.parametrize("canonical", [False, True, "forest"])
+@pytest.mark.parametrize("keep_voxels", [False, True])
+def test_one_call_equals_the_stages_composed_in_python(rig3, two_people_frame_set, models, canonical, keep_voxels):
+    """Also for the forest heading rule: two half turns scored by the forest on sampled
+    voxels, then the axis refined from its shoulders and hips (heading.py, in C++ and Python)."""
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models[canonical], keep_voxels=keep_voxels)
+    assert tracker.canonical_heading == bool(canonical)
+    assert tracker.heading_sign == ("forest" if canonical == "forest" else "feet")
+    one_call = tracker.process(fs["depths"])
+    _assert_same(one_call, tracker.process_by_stages(fs["depths"]), keep_voxels)
+    t = one_call.timings_ms
+    assert set(t) == {"segment", "carve", "turn", "classify", "joints", "total"}
+    assert t["total"] >= t["segment"] + t["carve"] + t["classify"] + t["joints"] > 0
+    assert (t["turn"] > 0) == bool(canonical)
+
+
+def test_position_tests_and_the_models_mean_shift_in_both_paths(rig3, two_people_frame_set):
+    """A model with position tests gets each turned person's reference in the one call (C++)
+    as in the composed stages (Python), and the tracker runs the mean shift the model's
+    corrections were fitted with."""
+    fs = two_people_frame_set
+    ms = {"target_radius_m": 0.15}
+    # ... and the limb repairs they were fitted after.
+    repairs = {"wrist_reach_m": 0.3, "elbow_reach_m": 0.0}
+    model = _model(True, heading_sign="forest", position_share=0.3, extra={"mean_shift": ms, "limb_pairs": repairs})
+    assert model.uses_position
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], model)
+    assert tracker.mean_shift.target_radius_m == 0.15
+    assert (tracker.limb_repair.wrist_reach_m, tracker.limb_repair.elbow_reach_m) == (0.3, 0.0)
+    assert tracker.limb_repair.min_separation_m == _core.LimbRepairConfig().min_separation_m  # not recorded: default
+    _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
+    bad = _model(True, heading_sign="forest", extra={"mean_shift": {"target_radius_m": -1.0}})
+    with pytest.raises(ValueError, match="target_radius_m"):
+        SkeletonTracker(rig3, fs["backgrounds"], bad)
+    bad = _model(True, heading_sign="forest", extra={"limb_pairs": {"wrist_reach_m": -1.0}})
+    with pytest.raises(ValueError, match="wrist_reach_m"):
+        SkeletonTracker(rig3, fs["backgrounds"], bad)
+
+
+def test_an_unknown_heading_rule_is_refused(rig3, two_people_frame_set):
+    model = _model(True, heading_sign="nose")
+    with pytest.raises(ValueError, match="heading rule 'nose'"):
+        SkeletonTracker(rig3, two_people_frame_set["backgrounds"], model)
+
+
+def test_frames_run_concurrently_with_the_same_answer(rig3, two_people_frame_set, models):
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models[True])
+    alone = tracker.process(fs["depths"])
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(tracker.process, [fs["depths"]] * 2))
+    for r in results:
+        for a, b in zip(r.skeletons, alone.skeletons):
+            np.testing.assert_array_equal(a.joints_m, b.joints_m)
+
+
+def test_nobody_in_view_gives_no_skeleton(rig3, two_people_frame_set, models):
+    fs = two_people_frame_set
+    result = SkeletonTracker(rig3, fs["backgrounds"], models[True]).process(fs["backgrounds"])
+    assert result.skeletons == [] and result.timings_ms["classify"] == 0.0
+
+
+def test_bad_input_is_refused(rig3, two_people_frame_set, models):
+    fs = two_people_frame_set
+    depths, backgrounds = fs["depths"], fs["backgrounds"]
+    tracker = SkeletonTracker(rig3, backgrounds, models[True])
+    with pytest.raises(ValueError, match="one depth image per sensor"):
+        tracker.process(depths[:2])
+    with pytest.raises(ValueError, match="depths\\[1\\]"):
+        tracker.process([depths[0], depths[1][:240], depths[2]])
+    with pytest.raises(TypeError, match="depths\\[0\\]"):
+        tracker.process([depths[0].astype(np.float32), depths[1], depths[2]])
+    with pytest.raises(ValueError, match="C-contiguous"):
+        tracker.process([np.asfortranarray(depths[0]), depths[1], depths[2]])
+    with pytest.raises(ValueError, match="background"):
+        SkeletonTracker(rig3, backgrounds[:2], models[True])
+    coarse = _model(True, voxel_size_m=0.02)
+    with pytest.raises(ValueError, match="voxel size"):
+        SkeletonTracker(rig3, backgrounds, coarse)
+    with pytest.raises(ValueError, match="voxels"):  # the engine checks it too
+        _core.SkeletonPipeline(rig3, backgrounds, coarse.to_bytes(), _core.PipelineConfig())
+    with pytest.raises(ValueError):
+        _core.SkeletonPipeline(rig3, backgrounds, b"not a model", _core.PipelineConfig())
+    other_parts = train_forest([_core.forest_box_scene(1)], ForestConfig(num_trees=1, max_depth=4, num_candidates=10,
+                                                                       num_classes=5, window_vox=10, seed=1))
+    with pytest.raises(ValueError, match="classes"):
+        _core.SkeletonPipeline(rig3, backgrounds, other_parts.to_bytes(), _core.PipelineConfig())
+
+
+def test_a_default_pipeline_config_corrects_no_joint():
+    c = _core.PipelineConfig()
+    assert not c.turned_joint_constant_m.any() and not c.joint_pull_m.any()
+    assert c.heading_sign == "feet" and c.sign_sample_every == 8
+    with pytest.raises(ValueError, match="heading_sign"):
+        c.heading_sign = "nose"
