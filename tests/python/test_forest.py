@@ -56,7 +56,8 @@ def test_fast_inference_equals_the_reference(box_scenes, model):
 
 def _cpu_has_avx512f() -> bool:
     try:
-        flags = next(line for line in open("/proc/cpuinfo") if line.startswith("flags"))
+        with open("/proc/cpuinfo") as f:
+            flags = next(line for line in f if line.startswith("flags"))
     except (OSError, StopIteration):
         pytest.skip("no /proc/cpuinfo to read the CPU's features from")
     return "avx512f" in flags.split()
