@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything voxmocap needs on a Debian machine, idempotently:
 # the system libraries and compilers from Debian, then the Python package (compiling the
-# C++ engine) with its studio and test extras.
+# C++ engine) with its studio, test, export and viewer extras.
 #
 #   bash tools/setup.sh
 set -euo pipefail
@@ -34,5 +34,5 @@ PYTHON=${PYTHON:-python3}
 "$PYTHON" -m pip install --quiet "scikit-build-core>=0.10" "pybind11>=2.12" ninja
 # torch is pinned: 2.13.0 is the CPU wheel on this machine's disk; any other version
 # downloads several GB of CUDA.
-"$PYTHON" -m pip install --quiet --no-build-isolation "torch==2.13.0" ".[studio,test,bench]"
+"$PYTHON" -m pip install --quiet --no-build-isolation "torch==2.13.0" ".[studio,test,bench,export,viewer]"
 echo "setup: done ($("$PYTHON" -c 'import voxmocap, voxmocap._core; print("voxmocap", voxmocap.__version__)'))"

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from voxmocap.export.timeline import Resampled
+from voxmocap.export.timeline import ExportError, Resampled
 from voxmocap.skeleton import JOINT_NAMES
 
 CM_PER_M = 100.0
@@ -237,8 +237,8 @@ def solve(resampled: Resampled) -> tuple[list[_Joint], np.ndarray, np.ndarray, d
     filled = resampled.joints_m(fill=True)
     never = np.isnan(filled).any(axis=(0, 2))
     if never.any():
-        raise ValueError("person never shows joint(s) " + ", ".join(np.array(JOINT_NAMES)[never])
-                         + ": BVH needs every joint at least once")
+        raise ExportError(f"person {resampled.track.person_id} never shows joint(s) "
+                          + ", ".join(np.array(JOINT_NAMES)[never]) + ": BVH needs every joint at least once")
     p = world_to_bvh(filled)
     g = _global_frames(p)
     index = {jt.name: i for i, jt in enumerate(joints)}

@@ -60,7 +60,7 @@ def write_c3d(tracks: list[Resampled], path: str | os.PathLike) -> C3dExport:
     count = int(round((end - start) / dt)) + 1
     labels = point_labels([t.track.person_id for t in tracks])
     xyz = np.full((3, len(labels), count), np.nan)
-    residual = np.full((1, len(labels), count), -1.0)
+    residual = np.full((len(labels), count), -1.0)
     for i, t in enumerate(tracks):
         offset = int(round((t.timestamps_us[0] - start) / dt))
         if abs(t.frame_time_us - dt) > 1e-6 * dt:
@@ -73,7 +73,7 @@ def write_c3d(tracks: list[Resampled], path: str | os.PathLike) -> C3dExport:
         xyz[:, cols, k] = np.transpose(joints, (2, 1, 0))
         # Readers floor the stored residual to a step: store the nearest step plus a quarter.
         steps = np.round(np.clip(1.0 - conf, 0.0, 1.0) * RESIDUAL_STEPS)
-        residual[0, cols, k] = np.where(valid, (steps + 0.25) / RESIDUAL_STEPS, -1.0).T
+        residual[cols, k] = np.where(valid, (steps + 0.25) / RESIDUAL_STEPS, -1.0).T
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = [1e6 / dt]
     c["parameters"]["POINT"]["LABELS"]["value"] = tuple(labels)
@@ -81,10 +81,10 @@ def write_c3d(tracks: list[Resampled], path: str | os.PathLike) -> C3dExport:
     c["parameters"]["POINT"]["SCALE"]["value"] = [-1.0 / RESIDUAL_STEPS]
     points = np.concatenate([xyz, np.ones((1,) + xyz.shape[1:])], axis=0)
     c["data"]["points"] = points
-    c["data"]["meta_points"]["residuals"] = residual
+    c["data"]["meta_points"]["residuals"] = residual[None]
     c.write(str(path))
     invalid = int((residual < 0).sum())
-    empty = int((residual < 0).all(axis=(0, 1)).sum())
+    empty = int((residual < 0).all(axis=0).sum())
     return C3dExport(Path(path), count, 1e6 / dt, labels, invalid, empty)
 
 

@@ -118,10 +118,11 @@ class RigLogger:
 
 def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None, frames: str | None = None,
                  sequence: str | None = None, save: str | Path | None = None, point_stride: int = 4,
-                 progress: bool = False) -> ViewStats:
+                 picture: str | Path | None = None, progress: bool = False) -> ViewStats:
     """Logs a dataset sequence (its first unless named) to rerun: saved to `save` (.rrd),
     else sent to a viewer spawned for it. With a model, the carved voxels by predicted part
-    and the estimated skeletons; without, the carved voxels in grey."""
+    and the estimated skeletons; without, the carved voxels in grey. `picture`: the first
+    of the frames also drawn with matplotlib as a PNG (for pages that cannot embed rerun)."""
     from voxmocap.capture import SkeletonTracker
     from voxmocap.dataset import Dataset
     from voxmocap.forest import load_forest
@@ -145,29 +146,59 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
         rec.spawn()
     log = RigLogger(rec, ds.rig, point_stride)
     bar = Progress(len(picked), "view", enabled=progress)
+    truth = seq.joints_m
     for f in picked:
         depths = seq.depth(f)
         log.set_frame(f, int(seq.frame_times_us[f]))
         log.depths(depths)
+        shown = []   # (voxel centres, parts, joints) a person
         if tracker is not None:
             for s in tracker.process(depths).skeletons:
+                centres = parts = None
                 if s.carved is not None:
                     centres = s.carved.centres_m.astype(np.float64)
                     if tracker.canonical_heading:
                         centres = from_turned(centres, s.yaw_rad, s.pivot_m)
-                    log.voxels(s.person_id, centres, s.carved.grid.voxel_size_m, s.posteriors.argmax(axis=1))
+                    parts = s.posteriors.argmax(axis=1)
+                    log.voxels(s.person_id, centres, s.carved.grid.voxel_size_m, parts)
                 log.skeleton(f"world/skeleton/p{s.person_id}", s.joints_m, ESTIMATE_RGB)
+                shown.append((centres, parts, s.joints_m))
         else:
             for p in reconstruct(ds.rig, ds.backgrounds(), depths, recon).persons:
                 log.voxels(p.person.id, p.carved.centres_m, p.carved.grid.voxel_size_m, None)
-        if seq.joints_m is not None and np.isfinite(seq.joints_m[f]).any():
-            log.skeleton("world/truth", seq.joints_m[f], TRUTH_RGB)
+                shown.append((p.carved.centres_m.astype(np.float64), None, None))
+        if truth is not None and np.isfinite(truth[f]).any():
+            log.skeleton("world/truth", truth[f], TRUTH_RGB)
+        if picture is not None and f == picked[0]:
+            _picture(picture, ds, seq, f, depths, shown)
         bar.update()
     bar.close()
     rec.flush()
     if save is not None:
         rec.disconnect()
     return log.stats
+
+
+def _picture(path, ds, seq, frame: int, depths, shown) -> None:
+    """The frame as a PNG: the person nearest the true pelvis (or the first), its voxels and
+    skeleton, the true skeleton, and the depth points around it."""
+    from voxmocap.viewer.drawing import save_frame_picture
+
+    truth = seq.joints_m[frame] if seq.joints_m is not None else None
+    if not shown:
+        voxels = parts = estimate = None
+    else:
+        if truth is not None and np.isfinite(truth).any():
+            target = np.nanmean(truth, axis=0)
+            shown = sorted(shown, key=lambda p: np.linalg.norm(np.nanmean(p[0], axis=0)[:2] - target[:2])
+                           if p[0] is not None else np.inf)
+        voxels, parts, estimate = shown[0]
+    points = np.concatenate([_core.back_project(s, np.ascontiguousarray(d)) for s, d in zip(ds.rig.sensors, depths)])
+    if voxels is not None and len(voxels):
+        lo, hi = voxels.min(axis=0) - 0.3, voxels.max(axis=0) + 0.3
+        points = points[np.all((points >= lo) & (points <= hi), axis=1)]
+    save_frame_picture(path, title=f"{seq.name}, frame {frame}" + (": voxels by predicted part" if parts is not None else ""),
+                       voxels_m=voxels, parts=parts, estimate_m=estimate, truth_m=truth, points_m=points)
 
 
 def read_recording(path: str | Path) -> dict[str, dict]:

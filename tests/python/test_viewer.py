@@ -1,0 +1,106 @@
+"""The rerun viewer: a dataset logged to an .rrd, read back through rerun's own reader."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rerun")
+
+from voxmocap import _core  # noqa: E402
+from voxmocap.dataset import DatasetWriter, SequenceWriter  # noqa: E402
+from voxmocap.forest import ForestConfig, train_forest  # noqa: E402
+from voxmocap.scenes import render_rig, room, stand_in_person  # noqa: E402
+from voxmocap.skeleton import JOINT_NAMES  # noqa: E402
+from voxmocap.viewer import read_recording, view_dataset  # noqa: E402
+from voxmocap.viewer.drawing import BONES  # noqa: E402
+from voxmocap.viewer.recording import parse_frames  # noqa: E402
+
+FRAMES = 3
+
+
+def stand_in_joints(x, y, height=1.75):
+    """Joints roughly where a stand-in's solids are (the viewer only draws them)."""
+    j = np.zeros((13, 3))
+    z = {"head": 0.93, "shoulder": 0.8, "elbow": 0.65, "wrist": 0.5, "hip": 0.47, "knee": 0.27, "foot": 0.04}
+    j[0] = [x, y, z["head"] * height]
+    for side, s in (("r", -1), ("l", 1)):
+        for part in ("shoulder", "elbow", "wrist", "hip", "knee", "foot"):
+            dx = (0.2 if part in ("shoulder", "elbow", "wrist") else 0.09) * s
+            j[JOINT_NAMES.index(f"{side}_{part}")] = [x + dx, y, z[part] * height]
+    return j
+
+
+@pytest.fixture(scope="module")
+def stand_in_dataset(tmp_path_factory, rig3):
+    """Two stand-ins walking in the room, seen by three sensors; the true joints of one."""
+    path = tmp_path_factory.mktemp("viewer") / "ds"
+    writer = DatasetWriter(path, rig3, frame_rate_hz=30.0)
+    writer.write_background(0, [d for d, _ in render_rig(rig3, room())])
+    seq = SequenceWriter(path, "seq0000", [s.name for s in rig3.sensors], with_labels=False)
+    for f in range(FRAMES):
+        a, b = (-0.6 + 0.05 * f, 0.1), (0.65, -0.2 + 0.04 * f)
+        people = [stand_in_person(*a, 20), stand_in_person(*b, 21)]
+        depths = [d for d, _ in render_rig(rig3, room() + [s for p in people for s in p.solids])]
+        seq.write_frame(f, depths, None, stand_in_joints(*a), timestamp_us=f * 33333)
+    writer.add_sequence(seq.close())
+    writer.close()
+    return path
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    # Any model of the body-part table will do: the viewer shows what it predicts.
+    frames = [_core.forest_body_scene(40 + i) for i in range(2)]
+    config = ForestConfig(num_trees=2, max_depth=10, num_candidates=20, window_vox=30, subsample_fraction=0.3,
+                          num_classes=int(_core.NUM_PARTS), voxel_size_m=0.01, seed=5)
+    path = tmp_path_factory.mktemp("model") / "m.vxf"
+    train_forest(frames, config, provenance={"canonical_heading": True}).save(path)
+    return path
+
+
+def test_a_saved_recording_holds_every_entity_with_its_counts(stand_in_dataset, model_file, tmp_path, rig3):
+    rrd = tmp_path / "view.rrd"
+    stats = view_dataset(stand_in_dataset, model_file, frames="0:3", save=rrd, point_stride=8)
+    assert stats.frames == FRAMES and rrd.stat().st_size > 0
+    got = read_recording(rrd)
+    sensors = [s.name for s in rig3.sensors]
+    for name in sensors:
+        pose, camera, depth = got[f"/world/sensors/{name}"], got[f"/world/sensors/{name}/camera"], got[f"/world/depth/{name}"]
+        assert pose["static"] and camera["static"] and "Pinhole:image_from_camera" in camera["instances"]
+        assert "Transform3D:translation" in pose["instances"]
+        assert depth["rows"] == FRAMES and {"frame", "time"} <= depth["timelines"]
+        # Every 8th pixel a row and a column at most.
+        k = rig3.sensors[0].intrinsics
+        assert 1000 < depth["instances"]["Points3D:positions"] <= FRAMES * (k.width // 8 + 1) * (k.height // 8 + 1)
+    voxels = [e for e in got if e.startswith("/world/voxels/p")]
+    skeletons = [e for e in got if e.startswith("/world/skeleton/p") and not e.endswith("/bones")]
+    assert len(voxels) == 2 and len(skeletons) == 2           # two people
+    for e in voxels:
+        assert got[e]["rows"] == FRAMES
+        assert got[e]["instances"]["Boxes3D:centers"] == got[e]["instances"]["Boxes3D:colors"] > 1000
+    for e in skeletons:
+        joints = got[e]["instances"]["Points3D:positions"]
+        assert FRAMES <= joints <= FRAMES * 13
+        assert got[e + "/bones"]["rows"] == FRAMES
+    truth = got["/world/truth"]
+    assert truth["rows"] == FRAMES and truth["instances"]["Points3D:positions"] == FRAMES * 13
+    assert got["/world/truth/bones"]["instances"]["LineStrips3D:strips"] == FRAMES * len(BONES)
+
+
+def test_without_a_model_the_voxels_are_carved_and_grey(stand_in_dataset, tmp_path):
+    rrd = tmp_path / "plain.rrd"
+    view_dataset(stand_in_dataset, None, frames="1:", save=rrd, point_stride=16)
+    got = read_recording(rrd)
+    assert not any(e.startswith("/world/skeleton") for e in got)
+    assert got["/world/truth"]["rows"] == FRAMES - 1
+    assert sum(1 for e in got if e.startswith("/world/voxels/p")) == 2
+
+
+def test_frames_are_parsed_with_clear_errors():
+    assert parse_frames(None, 5) == range(5)
+    assert parse_frames("2:", 5) == range(2, 5)
+    assert parse_frames(":3", 5) == range(0, 3)
+    assert parse_frames("1:99", 5) == range(1, 5)
+    for bad, message in (("3", "must be A:B"), ("a:b", "whole numbers"), ("4:2", "0 <= A < B"),
+                         ("7:9", "has 5 frames")):
+        with pytest.raises(ValueError, match=message):
+            parse_frames(bad, 5)
