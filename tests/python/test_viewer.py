@@ -11,7 +11,7 @@ from voxmocap.forest import ForestConfig, train_forest  # noqa: E402
 from voxmocap.scenes import render_rig, room, stand_in_person  # noqa: E402
 from voxmocap.skeleton import JOINT_NAMES  # noqa: E402
 from voxmocap.viewer import read_recording, view_dataset  # noqa: E402
-from voxmocap.viewer.drawing import BONES  # noqa: E402
+from voxmocap.viewer.drawing import BONES, ESTIMATE_RGB, TRUTH_RGB  # noqa: E402
 from voxmocap.viewer.recording import parse_frames  # noqa: E402
 
 FRAMES = 3
@@ -59,8 +59,15 @@ def model_file(tmp_path_factory):
 
 def test_a_saved_recording_holds_every_entity_with_its_counts(stand_in_dataset, model_file, tmp_path, rig3):
     rrd = tmp_path / "view.rrd"
-    stats = view_dataset(stand_in_dataset, model_file, frames="0:3", save=rrd, point_stride=8)
+    stats = view_dataset(stand_in_dataset, model_file, frames="0:3", save=rrd, point_stride=8,
+                         picture=tmp_path / "frame.png")
     assert stats.frames == FRAMES and rrd.stat().st_size > 0
+    # The picture of the first frame: the true skeleton's cyan and the estimate's yellow are drawn.
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(tmp_path / "frame.png").convert("RGB")).reshape(-1, 3).astype(int)
+    for rgb in (TRUTH_RGB, ESTIMATE_RGB):
+        assert (np.abs(pixels - rgb).sum(axis=1) < 30).sum() > 50
     got = read_recording(rrd)
     sensors = [s.name for s in rig3.sensors]
     for name in sensors:

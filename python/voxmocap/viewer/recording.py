@@ -69,6 +69,8 @@ class RigLogger:
         self.rig = rig
         self.point_stride = max(1, int(point_stride))
         self.stats = ViewStats()
+        self._shown: set[str] = set()
+        self._shown_before: set[str] = set()
         self._log("world", self.rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for i, s in enumerate(rig.sensors):
             m = np.asarray(s.world_from_camera)
@@ -84,14 +86,25 @@ class RigLogger:
     def _log(self, path: str, what, static: bool = False) -> None:
         self.rec.log(path, what, static=static)
         self.stats.entities.add(path)
+        if not static:
+            self._shown.add(path)
+
+    def _close_frame(self) -> None:
+        # Persons come and go: what the last frame showed and this one did not is cleared.
+        for path in sorted(self._shown_before - self._shown):
+            self.rec.log(path, self.rr.Clear(recursive=False))
+        self._shown_before, self._shown = self._shown, set()
 
     def set_frame(self, frame: int, timestamp_us: int) -> None:
+        if self.stats.frames:
+            self._close_frame()
         self.rec.set_time("frame", sequence=int(frame))
         self.rec.set_time("time", duration=float(timestamp_us) / 1e6)
         self.stats.frames += 1
-        # Persons come and go: what the last frame showed is cleared first.
-        for path in ("world/voxels", "world/skeleton", "world/truth"):
-            self.rec.log(path, self.rr.Clear(recursive=True))
+
+    def finish(self) -> None:
+        if self.stats.frames:
+            self._close_frame()
 
     def depths(self, depths: list[np.ndarray]) -> None:
         step = self.point_stride
@@ -173,6 +186,7 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
             _picture(picture, ds, seq, f, depths, shown)
         bar.update()
     bar.close()
+    log.finish()
     rec.flush()
     if save is not None:
         rec.disconnect()
