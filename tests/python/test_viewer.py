@@ -5,56 +5,21 @@ import pytest
 
 pytest.importorskip("rerun")
 
-from voxmocap import _core  # noqa: E402
-from voxmocap.dataset import DatasetWriter, SequenceWriter  # noqa: E402
-from voxmocap.forest import ForestConfig, train_forest  # noqa: E402
-from voxmocap.scenes import render_rig, room, stand_in_person  # noqa: E402
-from voxmocap.skeleton import JOINT_NAMES  # noqa: E402
+from stand_in_dataset import FRAMES, write_any_model, write_stand_in_dataset  # noqa: E402
+
 from voxmocap.viewer import read_recording, view_dataset  # noqa: E402
 from voxmocap.viewer.drawing import BONES, ESTIMATE_RGB, TRUTH_RGB  # noqa: E402
 from voxmocap.viewer.recording import parse_frames  # noqa: E402
 
-FRAMES = 3
-
-
-def stand_in_joints(x, y, height=1.75):
-    """Joints roughly where a stand-in's solids are (the viewer only draws them)."""
-    j = np.zeros((13, 3))
-    z = {"head": 0.93, "shoulder": 0.8, "elbow": 0.65, "wrist": 0.5, "hip": 0.47, "knee": 0.27, "foot": 0.04}
-    j[0] = [x, y, z["head"] * height]
-    for side, s in (("r", -1), ("l", 1)):
-        for part in ("shoulder", "elbow", "wrist", "hip", "knee", "foot"):
-            dx = (0.2 if part in ("shoulder", "elbow", "wrist") else 0.09) * s
-            j[JOINT_NAMES.index(f"{side}_{part}")] = [x + dx, y, z[part] * height]
-    return j
-
 
 @pytest.fixture(scope="module")
 def stand_in_dataset(tmp_path_factory, rig3):
-    """Two stand-ins walking in the room, seen by three sensors; the true joints of one."""
-    path = tmp_path_factory.mktemp("viewer") / "ds"
-    writer = DatasetWriter(path, rig3, frame_rate_hz=30.0)
-    writer.write_background(0, [d for d, _ in render_rig(rig3, room())])
-    seq = SequenceWriter(path, "seq0000", [s.name for s in rig3.sensors], with_labels=False)
-    for f in range(FRAMES):
-        a, b = (-0.6 + 0.05 * f, 0.1), (0.65, -0.2 + 0.04 * f)
-        people = [stand_in_person(*a, 20), stand_in_person(*b, 21)]
-        depths = [d for d, _ in render_rig(rig3, room() + [s for p in people for s in p.solids])]
-        seq.write_frame(f, depths, None, stand_in_joints(*a), timestamp_us=f * 33333)
-    writer.add_sequence(seq.close())
-    writer.close()
-    return path
+    return write_stand_in_dataset(tmp_path_factory.mktemp("viewer") / "ds", rig3)
 
 
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory):
-    # Any model of the body-part table will do: the viewer shows what it predicts.
-    frames = [_core.forest_body_scene(40 + i) for i in range(2)]
-    config = ForestConfig(num_trees=2, max_depth=10, num_candidates=20, window_vox=30, subsample_fraction=0.3,
-                          num_classes=int(_core.NUM_PARTS), voxel_size_m=0.01, seed=5)
-    path = tmp_path_factory.mktemp("model") / "m.vxf"
-    train_forest(frames, config, provenance={"canonical_heading": True}).save(path)
-    return path
+    return write_any_model(tmp_path_factory.mktemp("model") / "m.vxf")
 
 
 def test_a_saved_recording_holds_every_entity_with_its_counts(stand_in_dataset, model_file, tmp_path, rig3):
