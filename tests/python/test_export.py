@@ -204,9 +204,16 @@ def test_bvh_picks_the_person_seen_most_and_names_the_others(tmp_path):
     result = export_stream(tmp_path / "s.jsonl", "bvh", tmp_path / "out.bvh")
     assert result.details.person_id == 4
     assert any("also in the stream: 9" in m for m in result.messages)
+    # A limb joint never found hangs from the one above it; a torso joint cannot be made up.
+    no_wrist = j.copy()
+    no_wrist[:, 3] = np.nan
+    write_skeleton_stream(tmp_path / "nowrist.jsonl", stream_of(no_wrist))
+    result = export_stream(tmp_path / "nowrist.jsonl", "bvh", tmp_path / "nowrist.bvh")
+    assert result.details.hung_joints == ["r_wrist"] and any("never shows r_wrist" in m for m in result.messages)
+    _, ours = bvh_joints_ours(tmp_path / "nowrist.bvh")
+    assert np.abs(np.delete(ours, 3, axis=1) - np.delete(j, 3, axis=1)).max() < 1e-3
     with pytest.raises(ExportError, match="never shows joint"):
-        solo = stream_of(np.where(np.arange(13)[None, :, None] == 0, np.nan, j), person_id=1)
-        write_skeleton_stream(tmp_path / "nohead.jsonl", solo)
+        write_skeleton_stream(tmp_path / "nohead.jsonl", stream_of(np.where(np.arange(13)[None, :, None] == 0, np.nan, j)))
         export_stream(tmp_path / "nohead.jsonl", "bvh", tmp_path / "nohead.bvh")
 
 

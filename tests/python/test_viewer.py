@@ -30,7 +30,8 @@ def test_a_saved_recording_holds_every_entity_with_its_counts(stand_in_dataset, 
     # The picture of the first frame: the true skeleton's cyan and the estimate's yellow are drawn.
     from PIL import Image
 
-    pixels = np.asarray(Image.open(tmp_path / "frame.png").convert("RGB")).reshape(-1, 3).astype(int)
+    with Image.open(tmp_path / "frame.png") as image:
+        pixels = np.asarray(image.convert("RGB")).reshape(-1, 3).astype(int)
     for rgb in (TRUTH_RGB, ESTIMATE_RGB):
         assert (np.abs(pixels - rgb).sum(axis=1) < 30).sum() > 50
     got = read_recording(rrd)

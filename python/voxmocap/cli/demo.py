@@ -72,7 +72,7 @@ def demo_configs(seed: int, quick: bool, sensors: int):
 def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 3, print_fn=print) -> dict:
     from voxmocap.evaluation.report import print_summary
     from voxmocap.io.dataset import Dataset
-    from voxmocap.evaluation.evaluate import evaluate_fused
+    from voxmocap.evaluation.evaluate import evaluate_fused, worst_frames
     from voxmocap.evaluation.report import write_report
     from voxmocap.studio.simulate import simulate
     from voxmocap.training.train import label_frames, train_on_frames
@@ -103,7 +103,8 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
                                    "and bodies, random yaw",
                            "sensors": sensors, "seed": seed}}
     index = write_report(out / "report", results, title="voxmocap demo",
-                         command=f"voxmocap demo --out {out} --seed {seed}" + (" --quick" if quick else ""))
+                         command=f"voxmocap demo --out {out} --seed {seed}" + (" --quick" if quick else ""),
+                         evaluation=evaluation, worst=worst_frames(evaluation, model, test_ds))
     print_fn("")
     print_summary(results, print_fn)
     print_fn(f"\nreport: {index}  ({time.perf_counter() - start:.0f} s in all)")

@@ -15,11 +15,14 @@ def add_parser(sub) -> None:
     p.add_argument("--no-limb-pairs", action="store_true",
                    help="leave the limb joints as mean shift found them (to measure the repairs: collapsed "
                         "knee and foot pairs, arm joints out of reach)")
+    p.add_argument("--save-skeletons", metavar="FILE",
+                   help="also write every frame set's skeletons as JSON Lines (what `voxmocap export` reads)")
+    p.add_argument("--worst-frames", type=int, default=4, help="frames of largest error drawn in the report (0 = none)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from voxmocap.evaluation.evaluate import evaluate_fused
+    from voxmocap.evaluation.evaluate import evaluate_fused, skeleton_frames, worst_frames
     from voxmocap.evaluation.report import print_summary, write_report
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
@@ -40,7 +43,13 @@ def run(args: argparse.Namespace) -> int:
         pixel = load_pixel_model(args.baseline)
         pixel.limb_repair = limb_repair
         add_baseline_to_results(results, pixel, ds, evaluation, frame_step=args.frame_step, progress=not args.quiet)
-    index = write_report(args.report, results, command=args.command_line)
+    if args.save_skeletons:
+        from voxmocap.export import write_skeleton_stream
+
+        count = write_skeleton_stream(args.save_skeletons, skeleton_frames(evaluation))
+        print(f"skeletons: {args.save_skeletons} ({count} frame sets)")
+    worst = worst_frames(evaluation, model, ds, args.worst_frames, limb_repair) if args.worst_frames > 0 else None
+    index = write_report(args.report, results, command=args.command_line, evaluation=evaluation, worst=worst)
     print_summary(results)
     print(f"report: {index}")
     return 0

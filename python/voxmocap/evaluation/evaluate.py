@@ -12,10 +12,11 @@ import numpy as np
 from voxmocap import _core
 from voxmocap.tracking.skeleton_tracker import SkeletonTracker
 from voxmocap.io.dataset import Dataset
+from voxmocap.export.stream import person_from_arrays
 from voxmocap.evaluation.metrics import ORIENTATIONS, Summary, confusion_matrix, joint_errors, orientation_to_sensor
 from voxmocap.io.model_file import ForestModel
 from voxmocap.terminal import Progress
-from voxmocap.tracking.reconstruction import pelvis, to_turned
+from voxmocap.tracking.reconstruction import from_turned, pelvis, to_turned
 from voxmocap.skeleton import NUM_JOINTS, NUM_PARTS
 
 
@@ -27,6 +28,9 @@ class FrameRecord:
     estimate_m: np.ndarray
     timings_ms: dict
     confusion: np.ndarray | None = None
+    confidence: np.ndarray | None = None     # (13,) of the estimate, 0 where not found
+    timestamp_us: int = 0
+    persons: list = field(default_factory=list)   # every skeleton of the frame set (export.PersonSkeleton)
 
 
 @dataclass
@@ -41,6 +45,12 @@ class Evaluation:
         if not recs:
             return np.zeros((0, NUM_JOINTS))
         return joint_errors(np.stack([r.estimate_m for r in recs]), np.stack([r.truth_m for r in recs]))
+
+    def confidences(self) -> np.ndarray:
+        """(F, 13) the estimates' joint confidences (0 where a frame had no estimate)."""
+        if not self.records:
+            return np.zeros((0, NUM_JOINTS))
+        return np.stack([r.confidence if r.confidence is not None else np.zeros(NUM_JOINTS) for r in self.records])
 
     def orientations(self, sensor: str | None = None) -> np.ndarray:
         centre = self.sensor_centres[sensor or self.reference_sensor]
@@ -84,16 +94,20 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
         truth = seq.joints_m[f]
         result = tracker.process(seq.depth(f))
         estimate = np.full((NUM_JOINTS, 3), np.nan)
+        confidence = np.zeros(NUM_JOINTS)
         confusion = None
+        persons = [person_from_arrays(s.person_id, s.joints_m, s.confidence, s.found) for s in result.skeletons]
         if result.skeletons and not np.isnan(truth).any():
             target = pelvis(truth)
             best = min(result.skeletons, key=lambda s: _distance_to(s, target))
             estimate = best.joints_m
+            confidence = np.where(np.asarray(best.found, dtype=bool), best.confidence, 0.0)
             if with_confusion and best.carved is not None:
                 truth_grid = to_turned(truth, best.yaw_rad, best.pivot_m) if tracker.canonical_heading else truth
                 parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
                 confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
-        return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion)
+        return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion, confidence,
+                           int(seq.frame_times_us[f]), persons)
 
     records = []
     with ThreadPoolExecutor(max_workers=threads) as pool:
@@ -111,6 +125,46 @@ def _distance_to(skeleton, point_m: np.ndarray) -> float:
     if not found.any():
         return float("inf")
     return float(np.linalg.norm(np.nanmean(j[found], axis=0)[:2] - point_m[:2]))
+
+
+def skeleton_frames(evaluation: Evaluation) -> list:
+    """Every evaluated frame set's skeletons as skeleton-stream frames (voxmocap.export)."""
+    from voxmocap.export import SkeletonFrame
+
+    sensors = list(evaluation.sensor_centres)
+    return [SkeletonFrame(r.timestamp_us, r.frame, r.persons, sensors, r.sequence) for r in evaluation.records]
+
+
+WORST_MISSING_M = 0.5   # a joint not found counts as this far off when ranking frames
+
+
+def worst_frames(evaluation: Evaluation, model: ForestModel, dataset: Dataset, count: int = 4,
+                 limb_repair: _core.LimbRepairConfig | None = None) -> list[dict]:
+    """The `count` frames of largest mean joint error (a joint not found counting 0.5 m),
+    tracked again with their voxels: per frame the voxel centres in the world, the predicted
+    parts, the estimate, the truth and a title (the report draws them)."""
+    errors = evaluation.errors()
+    if not len(errors):
+        return []
+    score = np.nanmean(np.where(np.isinf(errors), WORST_MISSING_M, errors), axis=1)
+    score = np.where(np.isnan(score), -1.0, score)
+    picked = [int(i) for i in np.argsort(-score, kind="stable")[:count] if score[i] >= 0]
+    tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=True, limb_repair=limb_repair)
+    out = []
+    for i in picked:
+        r = evaluation.records[i]
+        result = tracker.process(dataset.sequence(r.sequence).depth(r.frame))
+        frame = {"estimate_m": r.estimate_m, "truth_m": r.truth_m,
+                 "title": f"{r.sequence} frame {r.frame}: {1000 * score[i]:.0f} mm"}
+        if result.skeletons:
+            best = min(result.skeletons, key=lambda s: _distance_to(s, pelvis(r.truth_m)))
+            if best.carved is not None:
+                centres = best.carved.centres_m.astype(np.float64)
+                if tracker.canonical_heading:
+                    centres = from_turned(centres, best.yaw_rad, best.pivot_m)
+                frame.update(voxels_m=centres, parts=best.posteriors.argmax(axis=1))
+        out.append(frame)
+    return out
 
 
 def write_results(path: str | Path, summaries: dict) -> None:

@@ -73,15 +73,146 @@ def plot_confusion(confusion: np.ndarray, path: Path) -> None:
     plt.close(fig)
 
 
+# ----------------------------------------------------------------------------------------
+# Per-frame figures: how far confidence can be trusted, the worst frames, error over time
+
+RELIABILITY_BINS = 10
+WITHIN_M = 0.10
+
+
+def reliability_table(confidence: np.ndarray, errors_m: np.ndarray, bins: int = RELIABILITY_BINS) -> dict:
+    """Joint confidence against correctness: per confidence bin (equal widths over [0, 1]),
+    how many found joints fall in it, their mean confidence and the share within 10 cm.
+    errors_m as joint_errors gives them: joints not found (+inf) are counted apart, joints
+    without a truth (NaN) left out."""
+    c = np.asarray(confidence, dtype=np.float64).reshape(-1)
+    e = np.asarray(errors_m, dtype=np.float64).reshape(-1)
+    found = np.isfinite(e) & np.isfinite(c)
+    not_found = int(np.isinf(e).sum())
+    c, e = c[found], e[found]
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    which = np.clip(np.digitize(c, edges[1:-1]), 0, bins - 1)
+    rows = []
+    for b in range(bins):
+        sel = which == b
+        n = int(sel.sum())
+        rows.append({"from": round(float(edges[b]), 3), "to": round(float(edges[b + 1]), 3), "joints": n,
+                     "mean_confidence": round(float(c[sel].mean()), 4) if n else None,
+                     "share_within_10cm": round(float((e[sel] <= WITHIN_M).mean()), 4) if n else None})
+    return {"bins": rows, "found": int(found.sum()), "not_found": not_found}
+
+
+def plot_reliability(table: dict, path: Path) -> None:
+    plt = _plt()
+    rows = [r for r in table["bins"] if r["joints"]]
+    fig, (ax, hist) = plt.subplots(2, 1, figsize=(5, 5), dpi=100, sharex=True,
+                                   gridspec_kw={"height_ratios": [3, 1]})
+    ax.plot([0, 1], [0, 1], color="grey", ls=":", lw=1, label="confidence = share")
+    ax.plot([r["mean_confidence"] for r in rows], [r["share_within_10cm"] for r in rows], "o-", lw=2,
+            label="fused voxels")
+    ax.set_ylabel("share of joints within 10 cm")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("reliability of the joint confidence")
+    centres = [0.5 * (r["from"] + r["to"]) for r in table["bins"]]
+    hist.bar(centres, [r["joints"] for r in table["bins"]], width=0.9 / len(table["bins"]), color="0.5")
+    hist.set_xlabel("predicted confidence")
+    hist.set_ylabel("joints")
+    hist.set_xlim(0, 1)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_joint_error_over_time(frames: np.ndarray, errors_m: np.ndarray, path: Path, title: str) -> None:
+    """Per joint the error (cm) over the frames of one sequence; a joint not found is a gap
+    in its line and a cross on the top edge."""
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 7), dpi=100, sharex=True)
+    groups = (("head", ("head",)), ("arms", ("r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist")),
+              ("hips and knees", ("r_hip", "r_knee", "l_hip", "l_knee")), ("feet", ("r_foot", "l_foot")))
+    finite = errors_m[np.isfinite(errors_m)]
+    top = min(max(20.0, 100 * float(finite.max()) if len(finite) else 20.0), 60.0)
+    for ax, (label, names) in zip(axes, groups):
+        for n in names:
+            j = JOINT_NAMES.index(n)
+            e = 100 * errors_m[:, j]
+            line, = ax.plot(frames, np.minimum(e, top), lw=1.3, label=n)
+            lost = ~np.isfinite(e)
+            if lost.any():
+                ax.plot(frames[lost], np.full(lost.sum(), top), "x", color=line.get_color(), ms=4)
+        ax.axhline(100 * WITHIN_M, color="grey", ls=":", lw=1)
+        ax.set_ylim(0, top * 1.05)
+        ax.set_ylabel(f"{label}\nerror (cm)", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=3, loc="upper right")
+    axes[-1].set_xlabel("frame")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_worst_frames(frames: list[dict], path: Path) -> None:
+    """A strip of frames, each the carved voxels coloured by predicted part with the
+    estimated (yellow) and true (cyan) skeleton. frames: dicts of draw_frame's arguments
+    and a title."""
+    from voxmocap.viewer.drawing import draw_frame
+
+    plt = _plt()
+    fig = plt.figure(figsize=(3.2 * len(frames), 3.6), dpi=100)
+    for i, f in enumerate(frames):
+        ax = fig.add_subplot(1, len(frames), i + 1, projection="3d")
+        draw_frame(ax, voxels_m=f.get("voxels_m"), parts=f.get("parts"), estimate_m=f.get("estimate_m"),
+                   truth_m=f.get("truth_m"), seed=i)
+        ax.view_init(elev=10, azim=-60)
+        ax.set_title(f.get("title", ""), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _fmt(v, scale=1.0, digits=3):
     return "–" if v is None else f"{v * scale:.{digits}f}"
 
 
+MAX_TIME_PLOTS = 6
+
+
 def write_report(folder: str | Path, results: dict, title: str = "voxmocap evaluation",
-                 command: str | None = None) -> Path:
-    """results: {"fused": summary dict, optional "baseline": {...}, "context": {...}}."""
+                 command: str | None = None, evaluation=None, worst: list[dict] | None = None) -> Path:
+    """results: {"fused": summary dict, optional "baseline": {...}, "context": {...}}.
+    evaluation (evaluate.Evaluation): adds the reliability of joint confidence (also to
+    results) and per-joint error over time for the first sequences; worst (from
+    evaluate.worst_frames): a strip of those frames."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    frame_lines = []
+    if evaluation is not None and evaluation.records:
+        errors = evaluation.errors()
+        table = reliability_table(evaluation.confidences(), errors)
+        results["fused"]["reliability"] = table
+        plot_reliability(table, folder / "reliability.png")
+        frame_lines += ["## Per frame", "",
+                        "How far the joint confidence can be trusted: joints binned by their confidence, against "
+                        f"the share within 10 cm ({table['found']} joints found, {table['not_found']} not).", "",
+                        "![reliability of the joint confidence](reliability.png)", ""]
+        names = sorted({r.sequence for r in evaluation.records})
+        for name in names[:MAX_TIME_PLOTS]:
+            sel = np.array([r.sequence == name for r in evaluation.records])
+            frames = np.array([r.frame for r in evaluation.records])[sel]
+            order = np.argsort(frames)
+            png = f"joint_error_{name}.png"
+            plot_joint_error_over_time(frames[order], errors[sel][order], folder / png, f"joint error over time: {name}")
+            frame_lines += [f"![joint error over time, {name}]({png})", ""]
+        if len(names) > MAX_TIME_PLOTS:
+            frame_lines += [f"(error over time drawn for the first {MAX_TIME_PLOTS} of {len(names)} sequences)", ""]
+    if worst:
+        plot_worst_frames(worst, folder / "worst_frames.png")
+        frame_lines += ["The frames of largest mean joint error (a joint not found counts 0.5 m): voxels by "
+                        "predicted part, the estimate in yellow, the truth in cyan.", "",
+                        "![worst frames](worst_frames.png)", ""]
     (folder / "results.json").write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     fused = results["fused"]
     lines = [f"# {title}", ""]
@@ -138,6 +269,7 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
     if "confusion" in fused:
         plot_confusion(np.array(fused["confusion"]), folder / "confusion.png")
         lines += ["![confusion](confusion.png)", ""]
+    lines += frame_lines
     (folder / "index.md").write_text("\n".join(lines) + "\n")
     return folder / "index.md"
 

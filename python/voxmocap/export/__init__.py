@@ -62,6 +62,9 @@ def export_stream(source: str | os.PathLike, fmt: str, out: str | os.PathLike, s
             messages.append(f"BVH holds one person: wrote person {track.person_id}; "
                             f"also in the stream: {', '.join(map(str, others))} (--person)")
         details = write_bvh(resample(track, rate_hz), out)
+        if details.hung_joints:
+            messages.append(f"person {details.person_id} never shows {', '.join(details.hung_joints)}: "
+                            "written hanging from the joint above, at a default length")
         if details.filled_frames or details.filled_joints:
             messages.append(f"{details.filled_frames} frames filled in gaps and {details.filled_joints} missing "
                             f"joints interpolated (marked in {details.marks_path})")

@@ -53,6 +53,10 @@ BVH_JOINT_OF = {"head": "Head", "r_shoulder": "RightArm", "r_elbow": "RightForeA
 assert set(BVH_JOINT_OF) == set(JOINT_NAMES)
 
 _J = {n: i for i, n in enumerate(JOINT_NAMES)}
+# Limb joints by the joint above them and their bone, top down.
+_LIMB_PARENT = {f"{s}_{j}": (f"{s}_{p}", f"{s}_{b}") for s in ("r", "l")
+                for j, p, b in (("elbow", "shoulder", "upper_arm"), ("wrist", "elbow", "forearm"),
+                                ("knee", "hip", "thigh"), ("foot", "knee", "shin"))}
 ROTATION_ORDER = "ZYX"      # channels Zrotation Yrotation Xrotation: R = Rz @ Ry @ Rx
 
 
@@ -86,6 +90,7 @@ class BvhExport:
     lengths_m: dict = field(default_factory=dict)
     fit_residual_mm: dict = field(default_factory=dict)   # exported vs stream joints, found ones
     marks_path: Path | None = None
+    hung_joints: list = field(default_factory=list)   # never found: hanging from the joint above
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -236,6 +241,14 @@ def solve(resampled: Resampled) -> tuple[list[_Joint], np.ndarray, np.ndarray, d
     joints = _hierarchy(lengths)
     filled = resampled.joints_m(fill=True)
     never = np.isnan(filled).any(axis=(0, 2))
+    # A limb joint never found hangs straight down from the joint above it, at the default
+    # length (its bone has no rotation to solve); the torso's joints cannot be made up.
+    hung = []
+    for name, (parent, bone) in _LIMB_PARENT.items():
+        if never[_J[name]] and not np.isnan(filled[:, _J[parent]]).any():
+            filled[:, _J[name]] = filled[:, _J[parent]] + [0.0, 0.0, -lengths[bone]]
+            never[_J[name]] = False
+            hung.append(name)
     if never.any():
         raise ExportError(f"person {resampled.track.person_id} never shows joint(s) "
                           + ", ".join(np.array(JOINT_NAMES)[never]) + ": BVH needs every joint at least once")
@@ -247,7 +260,7 @@ def solve(resampled: Resampled) -> tuple[list[_Joint], np.ndarray, np.ndarray, d
         i = index[jt.name]
         local[:, i] = g[jt.name] if jt.parent < 0 else np.swapaxes(g[joints[jt.parent].name], -1, -2) @ g[jt.name]
     root = 0.5 * (p[:, _J["r_hip"]] + p[:, _J["l_hip"]])
-    return joints, root, local, lengths
+    return joints, root, local, lengths, hung
 
 
 def _format_hierarchy(joints: list[_Joint]) -> list[str]:
@@ -283,7 +296,7 @@ def joint_positions_m(joints: list[_Joint], root_cm: np.ndarray, local: np.ndarr
 def write_bvh(resampled: Resampled, path: str | os.PathLike, marks: bool = True) -> BvhExport:
     """Writes one person's track as BVH (and, with marks, the side file of filled frames)."""
     path = Path(path)
-    joints, root, local, lengths = solve(resampled)
+    joints, root, local, lengths, hung = solve(resampled)
     angles = matrix_to_euler_zyx(local)
     # Continuous angles over time (a turn through 180 degrees keeps counting).
     angles = np.rad2deg(np.unwrap(np.deg2rad(angles), axis=0))
@@ -307,7 +320,7 @@ def write_bvh(resampled: Resampled, path: str | os.PathLike, marks: bool = True)
         marks_path = path.with_name(path.name + ".frames.csv")
         write_marks(resampled, marks_path)
     return BvhExport(path, resampled.track.person_id, len(root), resampled.frame_time_us / 1e6,
-                     int(resampled.filled.sum()), filled_joints, lengths, residual, marks_path)
+                     int(resampled.filled.sum()), filled_joints, lengths, residual, marks_path, hung)
 
 
 def write_marks(resampled: Resampled, path: Path) -> None:
