@@ -269,3 +269,25 @@ def test_csv_has_the_joints_csv_columns_plus_person_and_confidence(tmp_path):
     assert int(row[1]) == 2 * FRAME_US and row[6] == "1" and float(row[7]) == 0.6
     np.testing.assert_allclose([float(v) for v in row[3:6]], j[2, 11], atol=1e-6)
     assert not any(r[0] == "1" and r[2] == "head" for r in rows[1:])
+
+
+@pytest.mark.slow
+def test_bvh_of_a_studio_walk_reproduces_its_true_joints(tmp_path):
+    pytest.importorskip("anny")
+    from voxmocap.dataset import Dataset
+    from voxmocap.studio.simulate import SimulateConfig, builtin_motion_files, simulate
+
+    walk = [str(p) for p in builtin_motion_files() if p.stem.endswith("walk")]
+    if not walk:
+        pytest.skip("no DeepMimic walk clip (pybullet_data)")
+    simulate(SimulateConfig(sequences=1, frames=6, frame_stride=3, random_pose_share=0.0, background_frames=1,
+                            seed=7, workers=1, motions=walk), tmp_path / "ds", progress=False)
+    ds = Dataset(tmp_path / "ds")
+    seq = ds.sequence(ds.sequence_names[0])
+    frames = [SkeletonFrame(int(seq.frame_times_us[f]), f, [person_from_arrays(1, seq.joints_m[f], np.ones(13))],
+                            ds.sensors, seq.name) for f in range(seq.num_frames)]
+    write_skeleton_stream(tmp_path / "truth.jsonl", frames)
+    export_stream(tmp_path / "truth.jsonl", "bvh", tmp_path / "truth.bvh")
+    _, ours = bvh_joints_ours(tmp_path / "truth.bvh")
+    assert np.abs(ours - seq.joints_m).max() < 1e-3
+    assert np.abs(bvh_joints_bvhio(tmp_path / "truth.bvh") - seq.joints_m).max() < 1e-3
