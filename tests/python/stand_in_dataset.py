@@ -5,9 +5,9 @@ Seconds to make, for the tests of what reads datasets (viewer, evaluate, export)
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.dataset import DatasetWriter, SequenceWriter
-from voxmocap.forest import ForestConfig, train_forest
-from voxmocap.scenes import render_rig, room, stand_in_person
+from voxmocap.io.dataset import DatasetWriter, SequenceWriter
+from voxmocap.training.forest import ForestConfig, train_forest
+from voxmocap.studio.scenes import render_rig, room, stand_in_person
 from voxmocap.skeleton import JOINT_NAMES
 
 FRAMES = 3

@@ -13,7 +13,7 @@ from voxmocap.export import (ExportError, SkeletonFrame, StreamError, export_str
 from voxmocap.export.bvh import BVH_JOINT_OF, bvh_to_world
 from voxmocap.export.stream import parse_skeleton_stream
 from voxmocap.skeleton import JOINT_NAMES
-from voxmocap.studio.bvh import read_bvh
+from voxmocap.io.bvh import read_bvh
 
 FRAME_US = 33333
 
@@ -274,7 +274,7 @@ def test_csv_has_the_joints_csv_columns_plus_person_and_confidence(tmp_path):
 @pytest.mark.slow
 def test_bvh_of_a_studio_walk_reproduces_its_true_joints(tmp_path):
     pytest.importorskip("anny")
-    from voxmocap.dataset import Dataset
+    from voxmocap.io.dataset import Dataset
     from voxmocap.studio.simulate import SimulateConfig, builtin_motion_files, simulate
 
     walk = [str(p) for p in builtin_motion_files() if p.stem.endswith("walk")]

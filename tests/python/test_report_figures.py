@@ -9,7 +9,7 @@ from PIL import Image
 
 from stand_in_dataset import FRAMES, FRAME_US, write_any_model, write_stand_in_dataset
 from voxmocap.cli import main
-from voxmocap.report import (plot_joint_error_over_time, plot_reliability, plot_worst_frames,
+from voxmocap.evaluation.report import (plot_joint_error_over_time, plot_reliability, plot_worst_frames,
                                         reliability_table)
 from voxmocap.export import read_skeleton_stream
 from voxmocap.skeleton import JOINT_NAMES

@@ -136,11 +136,11 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
     else sent to a viewer spawned for it. With a model, the carved voxels by predicted part
     and the estimated skeletons; without, the carved voxels in grey. `picture`: the first
     of the frames also drawn with matplotlib as a PNG (for pages that cannot embed rerun)."""
-    from voxmocap.capture import SkeletonTracker
-    from voxmocap.dataset import Dataset
-    from voxmocap.forest import load_forest
-    from voxmocap.progress import Progress
-    from voxmocap.reconstruction import ReconstructionConfig, from_turned, reconstruct
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import load_forest
+    from voxmocap.terminal import Progress
+    from voxmocap.tracking.reconstruction import ReconstructionConfig, from_turned, reconstruct
 
     rr = _rerun()
     ds = Dataset(dataset_path)
