@@ -16,6 +16,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3 REQUIRED)
+# Calibration's sample-consensus fits (sphere, floor plane); only its own target links PCL.
+find_package(PCL 1.10 REQUIRED COMPONENTS common sample_consensus)
 
 # OpenNI2 ships no CMake config on Debian: find its header and library directly.
 # The capture stage (a later module) links it; the core does not need it.

@@ -22,4 +22,5 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindLabels(m);
   voxmocap::bindings::BindJoints(m);
   voxmocap::bindings::BindPipeline(m);
+  voxmocap::bindings::BindCalibrate(m);
 }

@@ -1,6 +1,8 @@
 # The engine: one static, position-independent library; one folder a stage under voxmocap/.
 # Sources are collected per folder so that a new stage is a new folder, not a CMake edit.
 file(GLOB VOXMOCAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/*/*.cc)
+# Stages that link a library of their own get their own target below.
+list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/calibrate/")
 add_library(voxmocap_core STATIC ${VOXMOCAP_CORE_SOURCES})
 target_include_directories(voxmocap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmocap_core
@@ -8,3 +10,12 @@ target_link_libraries(voxmocap_core
   PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(voxmocap_core PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O3)
+
+# Calibration (ball tracks, floor plane): PCL stays private to this target, so that nothing
+# else compiles against its headers.
+file(GLOB VOXMOCAP_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/calibrate/*.cc)
+add_library(voxmocap_calibrate STATIC ${VOXMOCAP_CALIBRATE_SOURCES})
+target_link_libraries(voxmocap_calibrate PUBLIC voxmocap_core PRIVATE ${PCL_LIBRARIES})
+target_include_directories(voxmocap_calibrate SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(voxmocap_calibrate PRIVATE ${PCL_DEFINITIONS})
+target_compile_options(voxmocap_calibrate PRIVATE -Wall -Wextra -O3)
