@@ -5,6 +5,7 @@
 #include <random>
 
 #include <Eigen/Dense>
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>
@@ -141,6 +142,12 @@ void FitFreeSphere(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* 
 BallDetection DetectBall(const Intrinsics& k, const DepthView& depth, const DepthView& background,
                          const BallDetectorConfig& config) {
   config.Validate();
+  // A frame without the ball is normal here: PCL would print "found no model" for each.
+  static const bool quiet = [] {
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+    return true;
+  }();
+  (void)quiet;
   k.Validate("ball intrinsics");
   // The camera's own frame: no pose is known yet, and the working volume is everywhere.
   Sensor camera;

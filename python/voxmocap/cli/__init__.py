@@ -9,7 +9,7 @@ import shlex
 import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
-COMMANDS = ("demo", "simulate", "train", "evaluate", "train_baseline")
+COMMANDS = ("demo", "simulate", "train", "evaluate", "train_baseline", "calibrate")
 
 
 def _version() -> str:

@@ -18,6 +18,9 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--workers", type=int)
     p.add_argument("--no-noise", action="store_true", help="switch the sensor model off")
+    p.add_argument("--calibration-target", dest="calibration_target",
+                   help="a calibration session instead: a ball 'sphere:RADIUS_M' on a random path, sensors "
+                        "off their nominal poses (rig_true.json holds the true ones)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=run)
 
@@ -26,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     from voxmocap.studio.simulate import SimulateConfig, simulate
 
     config = SimulateConfig.load(args.config) if args.config else SimulateConfig()
-    for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride"):
+    for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride", "calibration_target"):
         value = getattr(args, key)
         if value is not None:
             setattr(config, key, value)

@@ -45,6 +45,13 @@ class SimulateConfig:
     background_frames: int = 5
     seed: int = 0
     workers: int = 2
+    # A calibration session instead of people: "sphere:R" moves a ball of radius R (m) through
+    # the volume, the sensors a little off their nominal poses and with offset clocks
+    # (studio/calibration_session.py).
+    calibration_target: str | None = None
+    calibration_pose_error_deg: float = 1.5
+    calibration_pose_error_m: float = 0.04
+    calibration_time_offset_us: int = 15000
 
     def validate(self) -> None:
         if self.sequences < 1 or self.frames < 1 or self.frame_stride < 1:
@@ -57,6 +64,14 @@ class SimulateConfig:
             raise ValueError("simulate: background_frames must be >= 1 (segmentation needs them)")
         if self.workers < 1:
             raise ValueError("simulate: workers must be >= 1")
+        if self.calibration_target is not None:
+            from voxmocap.studio.calibration_session import parse_target
+
+            parse_target(self.calibration_target)
+            if self.calibration_pose_error_deg < 0 or self.calibration_pose_error_m < 0:
+                raise ValueError("simulate: calibration pose errors must be >= 0")
+            if self.calibration_time_offset_us < 0:
+                raise ValueError("simulate: calibration_time_offset_us must be >= 0")
 
     @classmethod
     def from_dict(cls, data: dict) -> "SimulateConfig":
@@ -256,6 +271,10 @@ def simulate(config: SimulateConfig, out: str | Path, progress: bool = True, ove
     from voxmocap.terminal import Progress
 
     config.validate()
+    if config.calibration_target is not None:
+        from voxmocap.studio.calibration_session import simulate_calibration
+
+        return simulate_calibration(config, out, progress=progress, overwrite=overwrite)
     rig = build_rig(config)
     motion_files = resolve_motions(config.motions)
     plans = plan_sequences(config, motion_files)
