@@ -152,3 +152,22 @@ def test_four_sensors_of_uneven_heights(tmp_path):
     assert errors["max_floor_angle_deg"] < 0.2
     assert errors["max_height_error_mm"] < 5
     assert errors["max_time_offset_error_us"] < 2000
+
+
+def test_engine_border_checks():
+    k = _core.Intrinsics.xtion_default()
+    background = np.zeros((480, 640), np.uint16)
+    with pytest.raises(TypeError, match="depths"):
+        _core.detect_balls(k, np.zeros((2, 480, 640), np.float32), background)
+    with pytest.raises(ValueError, match="depths"):
+        _core.detect_balls(k, np.zeros((2, 480, 641), np.uint16), background)
+    bad = _core.BallDetectorConfig()
+    bad.radius_m = -1.0
+    with pytest.raises(ValueError, match="radius_m"):
+        _core.detect_balls(k, np.zeros((1, 480, 640), np.uint16), background, bad)
+    found = _core.detect_balls(k, np.zeros((3, 480, 640), np.uint16), background)
+    assert found["found"].tolist() == [False, False, False] and found["centre_m"].shape == (3, 3)
+    t = np.arange(20, dtype=np.int64) * 33333
+    c = np.column_stack([np.sin(np.arange(20.0)), np.cos(np.arange(20.0)), 2 + 0.1 * np.arange(20.0)])
+    with pytest.raises(ValueError, match="sensor 'b': the ball was found in 0 frames"):
+        _core.register_tracks([("a", t, c), ("b", np.zeros(0, np.int64), np.zeros((0, 3)))])
