@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SkeletonPipeline', 'Solid', 'TestFamily', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'estimate_heading', 'estimate_joints', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'mean_shift_mode', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'render_meshes', 'render_meshes_rig', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'mean_shift_mode', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1353,3 +1353,315 @@ FOREST_FORMAT_VERSION: int = 1
 JOINT_NAMES: list = ['head', 'r_shoulder', 'r_elbow', 'r_wrist', 'l_shoulder', 'l_elbow', 'l_wrist', 'r_hip', 'r_knee', 'r_foot', 'l_hip', 'l_knee', 'l_foot']
 JOINT_PARENTS: list = [-1, -1, 1, 2, -1, 4, 5, -1, 7, 8, -1, 10, 11]
 NUM_PARTS: int = 27
+
+class BallDetectorConfig:
+    """
+    Finding the calibration ball in a depth image.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def margin_m(self) -> float:
+        ...
+    @margin_m.setter
+    def margin_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def margin_per_m2(self) -> float:
+        ...
+    @margin_per_m2.setter
+    def margin_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_sample_points(self) -> int:
+        ...
+    @max_sample_points.setter
+    def max_sample_points(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_inlier_fraction(self) -> float:
+        ...
+    @min_inlier_fraction.setter
+    def min_inlier_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_inliers(self) -> int:
+        ...
+    @min_inliers.setter
+    def min_inliers(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_pixels(self) -> int:
+        ...
+    @min_pixels.setter
+    def min_pixels(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def radius_m(self) -> float:
+        ...
+    @radius_m.setter
+    def radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def radius_tolerance(self) -> float:
+        ...
+    @radius_tolerance.setter
+    def radius_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ransac_iterations(self) -> int:
+        ...
+    @ransac_iterations.setter
+    def ransac_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def refine_iterations(self) -> int:
+        ...
+    @refine_iterations.setter
+    def refine_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold_m(self) -> float:
+        ...
+    @threshold_m.setter
+    def threshold_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold_per_m2(self) -> float:
+        ...
+    @threshold_per_m2.setter
+    def threshold_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tukey_sigmas(self) -> float:
+        ...
+    @tukey_sigmas.setter
+    def tukey_sigmas(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+
+class TrackRegistrationConfig:
+    """
+    Registering the sensors from ball tracks.
+    """
+    estimate_time_offsets: bool
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def acceleration_sigma_mps2(self) -> float:
+        ...
+    @acceleration_sigma_mps2.setter
+    def acceleration_sigma_mps2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def frame_period_us(self) -> float:
+        ...
+    @frame_period_us.setter
+    def frame_period_us(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @iterations.setter
+    def iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_time_offset_us(self) -> float:
+        ...
+    @max_time_offset_us.setter
+    def max_time_offset_us(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_common(self) -> int:
+        ...
+    @min_common.setter
+    def min_common(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_outlier_m(self) -> float:
+        ...
+    @min_outlier_m.setter
+    def min_outlier_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_rounds(self) -> int:
+        ...
+    @outlier_rounds.setter
+    def outlier_rounds(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_sigmas(self) -> float:
+        ...
+    @outlier_sigmas.setter
+    def outlier_sigmas(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reference(self) -> int:
+        ...
+    @reference.setter
+    def reference(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_m(self) -> float:
+        ...
+    @sigma_m.setter
+    def sigma_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_per_m2(self) -> float:
+        ...
+    @sigma_per_m2.setter
+    def sigma_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+
+class SensorRegistration:
+    """
+    One sensor's pose and clock against the reference.
+    """
+    @property
+    def median_m(self) -> float:
+        ...
+    @property
+    def num_observations(self) -> int:
+        ...
+    @property
+    def num_used(self) -> int:
+        ...
+    @property
+    def reference_from_camera(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+        ...
+    @property
+    def residual_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def rms_m(self) -> float:
+        ...
+    @property
+    def time_offset_us(self) -> float:
+        ...
+    @property
+    def used(self) -> typing.Any:
+        ...
+
+class TrackRegistration:
+    """
+    Every sensor's registration and the fused track.
+    """
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def outlier_rounds(self) -> int:
+        ...
+    @property
+    def sensors(self) -> list[SensorRegistration]:
+        ...
+    @property
+    def track_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def track_times_us(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+
+class FloorConfig:
+    """
+    Fitting the floor plane of the empty scene.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def max_tilt_deg(self) -> float:
+        ...
+    @max_tilt_deg.setter
+    def max_tilt_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_inliers(self) -> int:
+        ...
+    @min_inliers.setter
+    def min_inliers(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pixel_stride(self) -> int:
+        ...
+    @pixel_stride.setter
+    def pixel_stride(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ransac_iterations(self) -> int:
+        ...
+    @ransac_iterations.setter
+    def ransac_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold_m(self) -> float:
+        ...
+    @threshold_m.setter
+    def threshold_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold_per_m2(self) -> float:
+        ...
+    @threshold_per_m2.setter
+    def threshold_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+
+class FloorPlane:
+    """
+    A plane normal . p + offset_m = 0, normal towards up.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def normal(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @normal.setter
+    def normal(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def num_inliers(self) -> int:
+        ...
+    @property
+    def offset_m(self) -> float:
+        ...
+    @offset_m.setter
+    def offset_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rms_m(self) -> float:
+        ...
+
+def detect_balls(intrinsics: Intrinsics, depths: typing.Any, background: typing.Any, config: BallDetectorConfig = ...) -> dict:
+    """
+    The ball in each of depths (N, H, W) uint16 against background (H, W) uint16, frames on the cores. Returns a dict of new arrays: found (N,) bool, centre_m (N, 3) camera frame, num_points, num_inliers (N,) int32, rms_m, fitted_radius_m (N,) float64.
+    """
+
+def fit_floor_plane(depths: list, intrinsics: collections.abc.Sequence[Intrinsics], frame_from_camera: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 4]"]], up_hint: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], config: FloorConfig = ...) -> FloorPlane:
+    """
+    The floor plane (in the common frame) from every sensor's empty-scene depth (H, W) uint16, mapped by frame_from_camera (4x4 each); only planes facing up_hint are candidates.
+    """
+
+def fit_sphere_fixed_radius(points: typing.Any, start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius_m: typing.SupportsFloat | typing.SupportsIndex, threshold_m: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"], float, int]:
+    """
+    Least-squares sphere of a known radius through points (N, 3): (centre, rms_m, num_inliers).
+    """
+
+def register_tracks(tracks: list, config: TrackRegistrationConfig = ...) -> TrackRegistration:
+    """
+    Registers [(name, timestamps_us (N,) int64, centres_m (N, 3) float64 camera frame)] to the reference sensor (config.reference): poses, time offsets, residuals, the fused track.
+    """
+
+def rigid_align(a: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], b: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], weights: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+    """
+    b_from_a (4x4) minimising sum w |R a + t - b|^2 (Kabsch / Umeyama without scale).
+    """
+
+def world_from_floor(floor: FloorPlane, forward: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+    """
+    world_from_frame (4x4): Z the floor's normal, floor at 0, x = forward on the floor, origin under centre.
+    """

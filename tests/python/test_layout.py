@@ -10,7 +10,7 @@ PACKAGE = Path(voxmocap.__file__).parent
 
 # Lower layers first; a module may import its own layer and those before it. The same order
 # as docs/architecture.md.
-LAYERS = (("skeleton", "terminal"), ("io",), ("studio", "tracking"), ("evaluation",), ("training",), ("cli",))
+LAYERS = (("skeleton", "terminal"), ("io",), ("studio", "tracking", "calibration"), ("evaluation",), ("training",), ("cli",))
 
 
 def _modules() -> dict[str, Path]:

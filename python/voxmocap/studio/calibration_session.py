@@ -124,25 +124,28 @@ def ball_scene(path: BallPath, t_s: float, radius_m: float, furnished: bool = Tr
     return _core.AnalyticScene(solids)
 
 
-def simulate_calibration(config, out: str | Path, progress: bool = True, overwrite: bool = False) -> Path:
+def _noise_seed(*keys: int) -> int:
+    return int(np.random.SeedSequence(list(keys)).generate_state(1, np.uint64)[0])
+
+
+def simulate_calibration(config, nominal, noise, out: str | Path, progress: bool = True,
+                         overwrite: bool = False) -> Path:
     """Writes a calibration session for `config` (a SimulateConfig with calibration_target
-    set): background frames of the empty room, one sequence of config.frames frames of the
-    ball, rig.json (nominal) and rig_true.json. Returns the dataset.json path."""
+    set) around the `nominal` rig, through the sensor model `noise` (None: clean depth):
+    background frames of the empty room, one sequence of config.frames frames of the ball,
+    rig.json (nominal) and rig_true.json. Returns the dataset.json path."""
     from voxmocap import __version__, _core
     from voxmocap.io.dataset import DatasetWriter, SequenceWriter
-    from voxmocap.terminal import Progress
     from voxmocap.studio.scenes import render_rig, room
-    from voxmocap.studio.simulate import build_rig, noise_seed, sensor_model_config
+    from voxmocap.terminal import Progress
 
     radius = parse_target(config.calibration_target)
-    nominal = build_rig(config)
     rng = np.random.default_rng([config.seed, 17])
     true_rig = perturb_rig(nominal, rng, config.calibration_pose_error_deg, config.calibration_pose_error_m,
                            config.calibration_time_offset_us)
     period_us = int(round(1e6 / 30.0))
     duration_s = config.frames * period_us * 1e-6
     path = BallPath.random(rng, duration_s)
-    noise = sensor_model_config(config)
     provenance = {
         "generator": "voxmocap simulate (calibration session)",
         "voxmocap_version": __version__,
@@ -157,7 +160,7 @@ def simulate_calibration(config, out: str | Path, progress: bool = True, overwri
     def measured(sensor, depth, key):
         if noise is None:
             return depth
-        return _core.apply_sensor_model(sensor.intrinsics, depth, noise, noise_seed(config.seed, *key))
+        return _core.apply_sensor_model(sensor.intrinsics, depth, noise, _noise_seed(config.seed, *key))
 
     backgrounds = render_rig(true_rig, room(chair=True))
     for f in range(config.background_frames):

@@ -274,7 +274,8 @@ def simulate(config: SimulateConfig, out: str | Path, progress: bool = True, ove
     if config.calibration_target is not None:
         from voxmocap.studio.calibration_session import simulate_calibration
 
-        return simulate_calibration(config, out, progress=progress, overwrite=overwrite)
+        return simulate_calibration(config, build_rig(config), sensor_model_config(config), out,
+                                    progress=progress, overwrite=overwrite)
     rig = build_rig(config)
     motion_files = resolve_motions(config.motions)
     plans = plan_sequences(config, motion_files)
