@@ -171,3 +171,14 @@ def test_engine_border_checks():
     c = np.column_stack([np.sin(np.arange(20.0)), np.cos(np.arange(20.0)), 2 + 0.1 * np.arange(20.0)])
     with pytest.raises(ValueError, match="sensor 'b': the ball was found in 0 frames"):
         _core.register_tracks([("a", t, c), ("b", np.zeros(0, np.int64), np.zeros((0, 3)))])
+
+
+def test_cli_simulate_calibration_session(tmp_path):
+    from voxmocap.cli import main
+
+    assert main(["simulate", str(tmp_path / "s"), "--calibration-target", "sphere:0.15", "--frames", "2",
+                 "--sensors", "2", "--seed", "1", "--quiet"]) == 0
+    ds = Dataset(tmp_path / "s")
+    assert ds.sequence_names == ["calib0000"] and len(ds.sequences()[0]) == 2
+    assert ds.provenance["calibration"]["radius_m"] == pytest.approx(0.15)
+    assert load_rig(tmp_path / "s" / TRUE_RIG_FILE).sensors[1].time_offset_us != 0
