@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/threads.h"
 
 namespace voxmocap {
 
@@ -17,7 +18,7 @@ void CarveConfig::Validate() const {
                  "carve.free_space_tolerance_m: must be >= 0, got " << free_space_tolerance_m);
   VOXMOCAP_CHECK(std::isfinite(free_space_tolerance_per_m2) && free_space_tolerance_per_m2 >= 0,
                  "carve.free_space_tolerance_per_m2: must be >= 0, got " << free_space_tolerance_per_m2);
-  VOXMOCAP_CHECK(num_threads >= 0, "carve.num_threads: must be >= 0 (0 = every core), got " << num_threads);
+  CheckThreadCount(num_threads, "carve.num_threads");
   VOXMOCAP_CHECK(behind_scene_min_views >= 0 && behind_scene_min_views <= 1000,
                  "carve.behind_scene_min_views: must be in [0, 1000], got " << behind_scene_min_views);
   VOXMOCAP_CHECK(!std::isnan(floor_z_m) && floor_z_m < std::numeric_limits<double>::infinity(),
@@ -169,7 +170,7 @@ struct SensorContext {
 CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int person,
                   const GridSpec& grid, const CarveConfig& config) {
   carve_detail::CheckInputs(rig, images, person, grid, config);
-  const int threads = config.num_threads > 0 ? config.num_threads : omp_get_max_threads();
+  const int threads = ResolveThreads(config.num_threads, "carve.num_threads");
   const int num_sensors = static_cast<int>(rig.sensors.size());
   std::vector<SensorContext> sensors(num_sensors);
   for (int s = 0; s < num_sensors; ++s) {
@@ -276,7 +277,7 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
 std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, const Eigen::Vector3i& n, int threads) {
   VOXMOCAP_CHECK(n.minCoeff() >= 0 && static_cast<int64_t>(occupancy.size()) == int64_t{n.x()} * n.y() * n.z(),
                  "occupied_indices: " << occupancy.size() << " bytes for a grid of " << n.transpose());
-  if (threads <= 0) threads = std::max(1, omp_get_max_threads());
+  threads = ResolveThreads(std::max(threads, 0), "occupied_indices: threads");
   // Count per x slab, then fill each slab's stretch, skipping empty stretches eight bytes
   // at a time.
   std::vector<int64_t> slab_start(n.x() + 1, 0);

@@ -12,9 +12,12 @@ void GridSpec::Validate() const {
   VOXMOCAP_CHECK(origin_m.allFinite(), "grid.origin_m: must be finite");
   VOXMOCAP_CHECK((size_vox.array() > 0).all(), "grid.size_vox: every dimension must be positive, got "
                                                    << size_vox.transpose());
-  VOXMOCAP_CHECK(NumVoxels() <= kMaxVoxels, "grid.size_vox: " << size_vox.transpose() << " is "
-                                                              << NumVoxels() << " voxels, more than the limit of "
-                                                              << kMaxVoxels);
+  // Bounded axis by axis before the product, which would overflow int64 (2^21 x 2^21 x 2^22
+  // wraps to 0 voxels) and pass.
+  const int64_t nx = size_vox.x(), ny = size_vox.y(), nz = size_vox.z();
+  VOXMOCAP_CHECK(nx <= kMaxVoxels / ny && nx * ny <= kMaxVoxels / nz,
+                 "grid.size_vox: " << size_vox.transpose() << " is " << static_cast<double>(nx) * ny * nz
+                                   << " voxels, more than the limit of " << kMaxVoxels);
 }
 
 GridSpec GridAroundPoints(const std::vector<Eigen::Vector3f>& points, double voxel_size_m,

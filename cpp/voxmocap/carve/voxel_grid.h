@@ -14,6 +14,7 @@ struct GridSpec {
   Eigen::Vector3i size_vox = Eigen::Vector3i::Zero();  // nx, ny, nz
   double voxel_size_m = 0.01;
 
+  // Valid only for a validated grid (Validate bounds the product).
   int64_t NumVoxels() const {
     return static_cast<int64_t>(size_vox.x()) * size_vox.y() * size_vox.z();
   }

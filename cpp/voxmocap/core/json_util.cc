@@ -1,6 +1,8 @@
 #include "voxmocap/core/json_util.h"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "voxmocap/core/check.h"
 
@@ -43,7 +45,20 @@ int Integer(const Json& object, const std::string& key, const std::string& where
   const Json& value = Require(object, key, where);
   VOXMOCAP_CHECK(value.is_number_integer(),
                  where << "." << key << ": expected an integer, got " << value.dump());
+  // get<int>() wraps: 2^32 + 640 would read as 640.
+  VOXMOCAP_CHECK(InRange(value, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()),
+                 where << "." << key << ": " << value.dump() << " is out of range");
   return value.get<int>();
+}
+
+bool InRange(const Json& value, int64_t lo, int64_t hi) {
+  if (value.is_number_unsigned()) {
+    const uint64_t u = value.get<uint64_t>();
+    return hi >= 0 && u <= static_cast<uint64_t>(hi) && static_cast<int64_t>(u) >= lo;
+  }
+  if (!value.is_number_integer()) return false;
+  const int64_t v = value.get<int64_t>();
+  return v >= lo && v <= hi;
 }
 
 std::string String(const Json& object, const std::string& key, const std::string& where) {

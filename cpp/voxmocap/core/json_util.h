@@ -2,6 +2,7 @@
 // Internal to the loaders; nlohmann types do not leave cpp/.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -18,6 +19,8 @@ void RequireObject(const Json& value, const std::string& where);
 double Number(const Json& object, const std::string& key, const std::string& where);
 double FiniteNumber(const Json& object, const std::string& key, const std::string& where);
 int Integer(const Json& object, const std::string& key, const std::string& where);
+// Whether value is an integer in [lo, hi] (unsigned JSON integers above INT64_MAX are not).
+bool InRange(const Json& value, int64_t lo, int64_t hi);
 std::string String(const Json& object, const std::string& key, const std::string& where);
 
 }  // namespace voxmocap::json_util

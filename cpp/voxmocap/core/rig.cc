@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/file_util.h"
 #include "voxmocap/core/json_util.h"
 
 namespace voxmocap {
@@ -40,12 +41,28 @@ void CheckRigidTransform(const Eigen::Matrix4d& m, const std::string& where) {
                        << r.determinant() << ")");
 }
 
+void CheckPathComponent(const std::string& name, const std::string& where) {
+  VOXMOCAP_CHECK(!name.empty(), where << ": must not be empty");
+  VOXMOCAP_CHECK(name.size() <= 255, where << ": longer than 255 bytes");
+  VOXMOCAP_CHECK(name != "." && name != "..", where << ": '" << name << "' is not a plain name");
+  for (const char c : name) {
+    VOXMOCAP_CHECK(c != '/' && c != '\\' && static_cast<unsigned char>(c) >= 0x20 && c != 0x7f,
+                   where << ": '" << name << "' must be a plain name (no path separators or control characters)");
+  }
+}
+
 void Rig::Validate() const {
   VOXMOCAP_CHECK(!sensors.empty(), "rig.sensors: a rig needs at least one sensor");
+  VOXMOCAP_CHECK(sensors.size() <= static_cast<size_t>(kMaxSensors),
+                 "rig.sensors: " << sensors.size() << " sensors, at most " << kMaxSensors);
   std::set<std::string> names;
   for (size_t i = 0; i < sensors.size(); ++i) {
     const std::string where = "rig.sensors[" + std::to_string(i) + "]";
     VOXMOCAP_CHECK(!sensors[i].name.empty(), where << ".name: must not be empty");
+    CheckPathComponent(sensors[i].name, where + ".name");
+    VOXMOCAP_CHECK(sensors[i].time_offset_us >= -kMaxTimeOffsetUs && sensors[i].time_offset_us <= kMaxTimeOffsetUs,
+                   where << ".time_offset_us: must be within +-" << kMaxTimeOffsetUs << " us, got "
+                         << sensors[i].time_offset_us);
     VOXMOCAP_CHECK(names.insert(sensors[i].name).second,
                    where << ".name: duplicate sensor name '" << sensors[i].name << "'");
     sensors[i].intrinsics.Validate(where);
@@ -123,6 +140,9 @@ Rig Rig::FromJson(const std::string& text) {
     if (js.contains("time_offset_us")) {
       const Json& t = js["time_offset_us"];
       VOXMOCAP_CHECK(t.is_number_integer(), where << ".time_offset_us: expected an integer");
+      // (get<int64_t> would turn 2^64 - 1 into -1.)
+      VOXMOCAP_CHECK(json_util::InRange(t, -kMaxTimeOffsetUs, kMaxTimeOffsetUs),
+                     where << ".time_offset_us: must be within +-" << kMaxTimeOffsetUs << " us, got " << t.dump());
       s.time_offset_us = t.get<int64_t>();
     }
     rig.sensors.push_back(std::move(s));
@@ -132,12 +152,9 @@ Rig Rig::FromJson(const std::string& text) {
 }
 
 Rig Rig::Load(const std::string& path) {
-  std::ifstream in(path);
-  VOXMOCAP_CHECK_IO(in.good(), "rig: cannot open '" << path << "'");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
+  const std::string text = ReadFileLimited(path, kMaxRigFileBytes, "rig");
   try {
-    return FromJson(buffer.str());
+    return FromJson(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }
@@ -145,10 +162,8 @@ Rig Rig::Load(const std::string& path) {
 
 void Rig::Save(const std::string& path) const {
   Validate();
-  std::ofstream out(path);
-  VOXMOCAP_CHECK_IO(out.good(), "rig: cannot write '" << path << "'");
-  out << ToJson() << "\n";
-  VOXMOCAP_CHECK_IO(out.good(), "rig: write failed for '" << path << "'");
+  const std::string text = ToJson() + "\n";
+  WriteFileAtomically(path, text.data(), text.size(), "rig");
 }
 
 }  // namespace voxmocap

@@ -1,6 +1,7 @@
 // The sensor rig: every depth sensor's intrinsics and pose in the world frame (rig.json).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -10,6 +11,20 @@
 #include "voxmocap/core/intrinsics.h"
 
 namespace voxmocap {
+
+// Each sensor's images are held at once (up to 16384 x 16384): a rig is a handful of them.
+constexpr int kMaxSensors = 64;
+
+// rig.json beyond this is not a rig (64 sensors take about 50 kB).
+constexpr size_t kMaxRigFileBytes = size_t{16} << 20;
+
+// A sensor's clock offset beyond an hour is a broken file, not a clock.
+constexpr int64_t kMaxTimeOffsetUs = int64_t{3600} * 1000 * 1000;
+
+// Names that become file or folder names (a sensor's, a sequence's) must be one plain path
+// component: not empty, not "." or "..", no '/' or backslash, no control characters, at most 255
+// bytes. Throws std::invalid_argument naming `where` otherwise.
+void CheckPathComponent(const std::string& name, const std::string& where);
 
 struct Sensor {
   std::string name;
@@ -26,8 +41,9 @@ struct Sensor {
 struct Rig {
   std::vector<Sensor> sensors;
 
-  // Throws std::invalid_argument naming the field: no sensors, duplicate or empty names,
-  // invalid intrinsics, a world_from_camera that is not a rigid transform.
+  // Throws std::invalid_argument naming the field: no sensors, duplicate names or names that
+  // are not plain path components, a time offset beyond kMaxTimeOffsetUs, invalid intrinsics,
+  // a world_from_camera that is not a rigid transform.
   void Validate() const;
 
   // Index of the sensor called `name`; throws std::invalid_argument when there is none.

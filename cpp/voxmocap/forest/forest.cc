@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/threads.h"
 
 namespace voxmocap::forest {
 
@@ -210,7 +211,7 @@ void TrainConfig::Validate() const {
   VOXMOCAP_CHECK(num_classes >= 2 && num_classes <= 256, "num_classes must be in [2, 256], got " << num_classes);
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "voxel_size_m must be positive, got "
                                                                       << voxel_size_m);
-  VOXMOCAP_CHECK(num_threads >= 0, "num_threads must be >= 0, got " << num_threads);
+  CheckThreadCount(num_threads, "num_threads");
 }
 
 std::string TrainConfig::ToJson() const {

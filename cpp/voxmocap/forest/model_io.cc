@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/file_util.h"
 
 namespace voxmocap::forest {
 
@@ -243,20 +244,13 @@ Forest DeserializeForest(const uint8_t* data, size_t size) {
 
 void SaveForest(const Forest& forest, const std::string& path) {
   const std::vector<uint8_t> bytes = SerializeForest(forest);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  VOXMOCAP_CHECK_IO(out.good(), "save forest: cannot open " << path << " for writing");
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  VOXMOCAP_CHECK_IO(out.good(), "save forest: writing " << path << " failed");
+  WriteFileAtomically(path, bytes.data(), bytes.size(), "save forest");
 }
 
 Forest LoadForest(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  VOXMOCAP_CHECK_IO(in.good(), "load forest: cannot open " << path);
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  VOXMOCAP_CHECK_IO(!in.bad(), "load forest: reading " << path << " failed");
+  const std::string bytes = ReadFileLimited(path, kMaxForestFileBytes, "load forest");
   try {
-    return DeserializeForest(bytes.data(), bytes.size());
+    return DeserializeForest(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }

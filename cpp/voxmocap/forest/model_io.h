@@ -34,6 +34,9 @@ namespace voxmocap::forest {
 constexpr uint32_t kForestFormatVersion = 1;
 constexpr char kForestMagic[8] = {'V', 'X', 'M', 'F', 'O', 'R', 'S', 'T'};
 
+// A model file beyond this is not one (the largest models are a few hundred MB).
+constexpr size_t kMaxForestFileBytes = size_t{4} << 30;
+
 uint32_t Crc32(const uint8_t* data, size_t size);
 
 // Validates the forest first (std::invalid_argument).

@@ -6,6 +6,7 @@
 #include <exception>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/threads.h"
 
 namespace voxmocap::forest {
 
@@ -93,7 +94,7 @@ void PixelForestPredictor::Predict(const PixelImageView& image, const int32_t* p
   CheckPixelInputs(image, pixels, n);
   if (n == 0) return;
   const int W = image.width, H = image.height;
-  const int threads = num_threads > 0 ? num_threads : std::max(1, omp_get_max_threads());
+  const int threads = ResolveThreads(num_threads, "predict: num_threads");
   // d(p) of the definition, once per call.
   std::vector<float> plane(static_cast<size_t>(W) * H);
   const int64_t total = static_cast<int64_t>(W) * H;

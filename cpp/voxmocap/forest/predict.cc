@@ -22,6 +22,7 @@
 #endif
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/threads.h"
 
 namespace voxmocap::forest {
 
@@ -594,10 +595,9 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
                                float* posteriors, uint8_t* labels, const PredictOptions& options) const {
   CheckPredictInputs(grid, indices, n);
   CheckPositionReference(uses_position_, grid);
-  VOXMOCAP_CHECK(options.num_threads >= 0, "predict: num_threads must be >= 0");
+  const int threads = ResolveThreads(options.num_threads, "predict: num_threads");
   if (n == 0) return;
   VOXMOCAP_CHECK(posteriors != nullptr || labels != nullptr, "predict: no output buffers");
-  const int threads = options.num_threads > 0 ? options.num_threads : std::max(1, omp_get_max_threads());
   GridLayout layout = options.layout;
   VOXMOCAP_CHECK(layout == GridLayout::kBitPacked || layout == GridLayout::kPaddedBytes ||
                      layout == GridLayout::kDirect || layout == GridLayout::kAuto,

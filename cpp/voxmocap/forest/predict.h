@@ -129,7 +129,11 @@ void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, con
 
 // Throws std::invalid_argument for a bad grid or an index outside it.
 void CheckPredictInputs(const OccupancyView& grid, const int32_t* indices, int64_t n);
-// Throws std::invalid_argument when a model with position tests gets a grid without a reference.
+// A position reference is a voxel index of the grid or near it; beyond this it is garbage.
+constexpr int kMaxPositionReference = 1 << 28;
+
+// Throws std::invalid_argument when a model with position tests gets a grid without a
+// reference, or a reference beyond +-kMaxPositionReference.
 void CheckPositionReference(bool uses_position, const OccupancyView& grid);
 
 }  // namespace voxmocap::forest

@@ -21,6 +21,11 @@ void CheckPredictInputs(const OccupancyView& grid, const int32_t* indices, int64
 void CheckPositionReference(bool uses_position, const OccupancyView& grid) {
   VOXMOCAP_CHECK(!uses_position || grid.has_reference,
                  "predict: this model tests positions in the person's frame; give the grid's position reference");
+  // Inference adds the reference to a bin origin and subtracts it from a voxel index, both int:
+  // bounded so that neither overflows (indices are below 2^27, origins within kMaxPositionOrigin).
+  VOXMOCAP_CHECK(!grid.has_reference || ((grid.reference_vox.array() >= -kMaxPositionReference) && (grid.reference_vox.array() <= kMaxPositionReference)).all(),
+                 "predict: position reference " << grid.reference_vox.transpose() << " is beyond +-"
+                                                << kMaxPositionReference << " voxels");
 }
 
 void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, const int32_t* indices, int64_t n,

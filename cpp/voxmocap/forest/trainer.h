@@ -42,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "voxmocap/core/threads.h"
 #include "voxmocap/forest/forest.h"
 #include "voxmocap/forest/pixel_feature.h"
 #include "voxmocap/forest/random.h"
@@ -77,7 +78,7 @@ Forest TrainPixelForest(const std::vector<PixelTrainingImage>& images, const Tra
 
 namespace detail {
 
-inline int ThreadCount(int requested) { return requested > 0 ? requested : std::max(1, omp_get_max_threads()); }
+inline int ThreadCount(int requested) { return ResolveThreads(requested, "num_threads"); }
 
 // Runs body(i) for i in [0, n) on `threads` threads (dynamic schedule) and rethrows the
 // first exception after the loop: an exception must not leave an OpenMP region.

@@ -25,7 +25,8 @@ void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int n
     fr.occupancy.Validate(what.c_str());
     VOXMOCAP_CHECK(!needs_reference || fr.occupancy.has_reference,
                    what << ": position tests need the grid's position reference (PositionReference)");
-    VOXMOCAP_CHECK((fr.occupancy.reference_vox.array().abs() <= kMaxPositionOrigin).all(),
+    VOXMOCAP_CHECK(((fr.occupancy.reference_vox.array() >= -kMaxPositionOrigin) &&
+                    (fr.occupancy.reference_vox.array() <= kMaxPositionOrigin)).all(),
                    what << ": position reference " << fr.occupancy.reference_vox.transpose() << " is beyond +-"
                         << kMaxPositionOrigin << " voxels");
     VOXMOCAP_CHECK(fr.num_voxels >= 1 && fr.indices != nullptr && fr.labels != nullptr,

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "voxmocap/core/check.h"
+#include "voxmocap/core/threads.h"
 
 namespace voxmocap {
 
@@ -85,7 +86,7 @@ void PipelineConfig::Validate() const {
   limb_repair.Validate();
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
-  VOXMOCAP_CHECK(num_threads >= 0, "pipeline.num_threads: must be >= 0 (0 = every core)");
+  CheckThreadCount(num_threads, "pipeline.num_threads");
   for (int j = 0; j < kNumJoints; ++j) {
     VOXMOCAP_CHECK(std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
                        std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),

@@ -84,6 +84,53 @@ TEST(Rig, IndexOfNamesTheKnownSensors) {
   }
 }
 
+std::string RigOf(const std::string& sensor) { return R"({"sensors":[)" + sensor + "]}"; }
+
+// nlohmann's get<int>() wrapped 2^32 + 640 to 640 and get<int64_t>() read 2^64 - 1 as -1.
+TEST(Rig, IntegersOutOfRangeAreRefusedNotWrapped) {
+  std::string s = SensorJson("a", kIdentity);
+  const auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = s;
+    t.replace(t.find(from), from.size(), to);
+    return RigOf(t);
+  };
+  EXPECT_NE(ErrorOf(with(R"("width":640)", R"("width":4294967936)")).find("width: 4294967936 is out of range"),
+            std::string::npos)
+      << ErrorOf(with(R"("width":640)", R"("width":4294967936)"));
+  EXPECT_NE(ErrorOf(with(R"("height":480)", R"("height":-4294966816)")).find("out of range"), std::string::npos);
+  EXPECT_NE(ErrorOf(with(R"("width":640)", R"("width":18446744073709551615)")).find("out of range"),
+            std::string::npos);
+  const std::string offset = R"("time_offset_us":18446744073709551615,"name")";
+  const std::string e = ErrorOf(with(R"("name")", offset));
+  EXPECT_NE(e.find("time_offset_us: must be within"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf(with(R"("name")", R"("time_offset_us":-9223372036854775808,"name")")).find("time_offset_us"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(with(R"("name")", R"("time_offset_us":-3600000000,"name")")), "");
+  Rig rig = testing::RingRig(2);
+  rig.sensors[1].time_offset_us = kMaxTimeOffsetUs + 1;
+  EXPECT_THROW(rig.Validate(), std::invalid_argument);
+}
+
+// Sensor names become folder names (depth/<sensor>/): "../x" made simulate write outside
+// its output folder.
+TEST(Rig, SensorNamesArePlainPathComponents) {
+  for (const std::string bad : {"..", ".", "../up", "a/b", "/abs", "a\\\\b", "tab\\tthere"}) {
+    const std::string e = ErrorOf(RigOf(SensorJson(bad, kIdentity)));
+    EXPECT_NE(e.find("rig.sensors[0].name"), std::string::npos) << bad << ": " << e;
+  }
+  EXPECT_EQ(ErrorOf(RigOf(SensorJson("kinect left.2", kIdentity))), "");
+  EXPECT_NE(ErrorOf(RigOf(SensorJson(std::string(256, 'a'), kIdentity))).find("longer than 255"), std::string::npos);
+  Rig rig = testing::RingRig(2);
+  rig.sensors[0].name = "../../etc";
+  EXPECT_THROW(rig.Validate(), std::invalid_argument);
+}
+
+TEST(Rig, SensorCountIsBounded) {
+  std::string list;
+  for (int i = 0; i <= kMaxSensors; ++i) list += (i ? "," : "") + SensorJson("s" + std::to_string(i), kIdentity);
+  EXPECT_NE(ErrorOf(RigOf(list)).find("at most " + std::to_string(kMaxSensors)), std::string::npos);
+}
+
 TEST(Rig, LoadOfMissingFileIsAnIoError) {
   EXPECT_THROW(Rig::Load("/nonexistent/rig.json"), std::runtime_error);
 }

@@ -3,6 +3,7 @@
 // file round-trips, and a grid without a reference or a bad position node is refused.
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cstring>
 
 #include "voxmocap/forest/model_io.h"
@@ -195,6 +196,37 @@ TEST(ForestPositionTest, PositionBinsClampAndFloor) {
   EXPECT_EQ(PositionBin(-17, -32, 2), 3);  // (-17 + 32) / 4 = 3.75
   EXPECT_EQ(PositionBin(-33, -32, 0), 0);
   EXPECT_EQ(PositionBin(1000, -32, 3), 31);
+}
+
+// Inference adds the reference to a bin origin and subtracts it from voxel indices: a
+// reference near INT_MAX or INT_MIN overflowed int (undefined behaviour, wrong bins) before
+// it was refused; training had the same hole at INT_MIN (|INT_MIN| is negative).
+TEST(ForestPositionTest, ReferencesBeyondTheBoundAreRefused) {
+  const SidedScene s = MakeSidedScene(6);
+  TrainConfig c = SidedConfig(0.5);
+  c.num_trees = 1;
+  c.max_depth = 6;
+  const Forest f = TrainVoxelForest({s.Frame()}, c);
+  ASSERT_TRUE(f.UsesPosition());
+  const VoxelForestPredictor predictor(f);
+  const int64_t n = s.scene.NumOccupied();
+  std::vector<uint8_t> labels(n);
+  for (const Eigen::Vector3i r : {Eigen::Vector3i(INT_MAX - 5, 0, 0), Eigen::Vector3i(0, INT_MIN, 0),
+                                  Eigen::Vector3i(0, 0, kMaxPositionReference + 1)}) {
+    OccupancyView v = s.View();
+    v.reference_vox = r;
+    EXPECT_THROW(predictor.Predict(v, s.scene.indices.data(), n, nullptr, labels.data()), std::invalid_argument)
+        << r.transpose();
+    std::vector<float> post(n * c.num_classes);
+    EXPECT_THROW(PredictVoxelsReference(f, v, s.scene.indices.data(), n, post.data(), labels.data()),
+                 std::invalid_argument);
+    VoxelTrainingFrame frame = s.Frame();
+    frame.occupancy.reference_vox = r;
+    EXPECT_THROW(TrainVoxelForest({frame}, c), std::invalid_argument) << r.transpose();
+  }
+  OccupancyView v = s.View();
+  v.reference_vox = Eigen::Vector3i(kMaxPositionReference, -kMaxPositionReference, 0);
+  EXPECT_NO_THROW(predictor.Predict(v, s.scene.indices.data(), n, nullptr, labels.data()));
 }
 
 }  // namespace
