@@ -3,6 +3,11 @@ project(voxmocap LANGUAGES CXX)  # the version lives in pyproject.toml alone
 
 option(VOXMOCAP_BUILD_PYTHON "Build the pybind11 module voxmocap._core" OFF)
 option(BUILD_TESTING "Build the GoogleTest suite" ON)
+# Sanitizers for every target, e.g. "address,undefined" (tools/sanitize.sh) or "thread"
+# (tools/tsan.sh); empty: none. A failed check stops the program (no recovery).
+set(VOXMOCAP_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined / thread / empty")
+# libFuzzer targets of the loaders (tests/fuzz; clang only; tools/fuzz.sh).
+option(VOXMOCAP_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -10,6 +15,22 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(VOXMOCAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VOXMOCAP_FUZZ needs clang (CXX=clang++)")
+  endif()
+  # The library is instrumented for coverage; the fuzz targets link libFuzzer's main.
+  if(NOT VOXMOCAP_SANITIZE)
+    set(VOXMOCAP_SANITIZE "address,undefined")
+  endif()
+  set(VOXMOCAP_SANITIZE "${VOXMOCAP_SANITIZE},fuzzer-no-link")
+endif()
+if(VOXMOCAP_SANITIZE)
+  message(STATUS "Sanitizers: ${VOXMOCAP_SANITIZE}")
+  add_compile_options(-fsanitize=${VOXMOCAP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=${VOXMOCAP_SANITIZE})
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -36,4 +57,8 @@ endif()
 if(BUILD_TESTING)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+
+if(VOXMOCAP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -7,4 +7,9 @@ target_link_libraries(voxmocap_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(voxmocap_core PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O3)
+# Sanitizer builds at -O1 (their usual level): faster to compile, exact stack traces.
+if(VOXMOCAP_SANITIZE)
+  target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O1)
+else()
+  target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O3)
+endif()

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "test_scenes.h"
+#include "test_sizes.h"
 
 namespace voxmocap {
 namespace {
@@ -185,7 +186,17 @@ TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
   grid.origin_m = {-1.0, -1.0, 0.2};
   grid.size_vox = {150, 130, 90};
   grid.voxel_size_m = 0.015;
+  // Reduced: coarser voxels over the same box, and every policy bit still both ways
+  // (0, 5, 10, 15 set and clear each bit; 7 and 11 add the other two floor / min-views cases).
+  const bool reduced = testing::ReducedTestSizes();
+  if (reduced) {
+    grid.size_vox = {50, 44, 30};
+    grid.voxel_size_m = 0.045;
+  }
   for (int policies = 0; policies < 16; ++policies) {
+    if (reduced && policies != 0 && policies != 5 && policies != 10 && policies != 15 && policies != 7 &&
+        policies != 11)
+      continue;
     CarveConfig c;
     c.outside_image = policies & 1 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
     c.no_reading = policies & 2 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
