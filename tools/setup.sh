@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything voxmocap needs on a Debian machine, idempotently:
-# the system libraries and compilers from Debian, then the Python package (compiling the
+# the system libraries and compilers from Debian (clang, its sanitizer and libFuzzer runtime
+# and LLVM's OpenMP for tools/fuzz.sh and tools/tsan.sh), then the Python package (compiling the
 # C++ engine) with its studio and test extras.
 #
 #   bash tools/setup.sh
@@ -11,6 +12,7 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libopenni2-dev libpcl-dev
   libgtest-dev libgmock-dev pybind11-dev nlohmann-json3-dev
+  clang libclang-rt-14-dev libomp-dev
 )
 
 SUDO=""
