@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from voxmocap import _core
-from voxmocap.rig import rig_from_dict, ring_rig
+
+try:  # the layout of the Python reorganisation (issue 13), or the one before it
+    from voxmocap.io.rig import rig_from_dict, ring_rig
+except ImportError:
+    from voxmocap.rig import rig_from_dict, ring_rig
+RIG_MODULE = ring_rig.__module__
 
 
 def _run(code: str) -> subprocess.CompletedProcess:
@@ -35,9 +40,9 @@ def test_grid_whose_voxel_count_overflows_is_refused():
 
 def test_carve_refuses_absurd_thread_counts():
     _expect_value_error(
-        """
-        from voxmocap.rig import ring_rig
-        rig = ring_rig(num_sensors=2, seed=0)
+        f"""
+        import importlib
+        rig = importlib.import_module("{RIG_MODULE}").ring_rig(num_sensors=2, seed=0)
         depths = [np.full((480, 640), 2000, np.uint16) for _ in rig.sensors]
         labels = [np.zeros((480, 640), np.uint8) for _ in rig.sensors]
         config = _core.CarveConfig()
