@@ -11,8 +11,9 @@ namespace voxmocap::json_util {
 Json Parse(const std::string& text, const std::string& what) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    // NaN and Infinity are not JSON; they land here too, with their byte position.
+  } catch (const Json::exception& e) {
+    // NaN and Infinity are not JSON; they land here too, with their byte position. So does a
+    // number too large for a double (out_of_range, not parse_error: found by fuzz_rig).
     throw std::invalid_argument(what + ": not valid JSON (" + e.what() + ")");
   }
 }

@@ -114,8 +114,13 @@ class Reader {
 };
 
 void CheckJsonObject(const std::string& text, const char* what) {
-  VOXMOCAP_CHECK(nlohmann::json::accept(text), "forest file: " << what << " is not valid JSON");
-  VOXMOCAP_CHECK(nlohmann::json::parse(text).is_object(), "forest file: " << what << " is not a JSON object");
+  bool object = false;
+  try {
+    object = nlohmann::json::parse(text).is_object();
+  } catch (const nlohmann::json::exception& e) {
+    VOXMOCAP_CHECK(false, "forest file: " << what << " is not valid JSON (" << e.what() << ")");
+  }
+  VOXMOCAP_CHECK(object, "forest file: " << what << " is not a JSON object");
 }
 
 }  // namespace

@@ -125,6 +125,16 @@ TEST(Rig, SensorNamesArePlainPathComponents) {
   EXPECT_THROW(rig.Validate(), std::invalid_argument);
 }
 
+// Found by fuzz_rig: a number beyond double's range made nlohmann throw out_of_range, which
+// escaped the loader as neither std::invalid_argument nor std::runtime_error.
+TEST(Rig, NumbersBeyondDoubleAreInvalidJsonNotAnEscapedException) {
+  const std::string huge = "-0.67546318E" + std::string(120, '8');
+  const std::string e = ErrorOf(RigOf(SensorJson("a", "[[" + huge + ",0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]")));
+  EXPECT_NE(e.find("rig: not valid JSON"), std::string::npos) << e;
+  EXPECT_THROW(Intrinsics::FromJson(R"({"width":640,"height":480,"fx":1E999999,"fy":1,"cx":0,"cy":0})"),
+               std::invalid_argument);
+}
+
 TEST(Rig, SensorCountIsBounded) {
   std::string list;
   for (int i = 0; i <= kMaxSensors; ++i) list += (i ? "," : "") + SensorJson("s" + std::to_string(i), kIdentity);
