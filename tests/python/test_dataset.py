@@ -70,7 +70,7 @@ def test_refuses_broken_datasets(small_dataset, tmp_path):
     with pytest.raises(DatasetError, match="cannot open"):
         ds.sequence("walk").depth(3)
     _core.write_png16(str(path / "walk" / "depth" / "xtion1" / "000001.png"), np.zeros((10, 10), np.uint16))
-    with pytest.raises(DatasetError, match="is 10x10"):
+    with pytest.raises(DatasetError, match="is 10 x 10, expected"):
         ds.sequence("walk").depth(1)
     with pytest.raises(IndexError):
         ds.sequence("walk").depth(9)

@@ -14,10 +14,6 @@ import tracemalloc
 import numpy as np
 import pytest
 
-# The Python loaders' hardening lands with the reorganisation's layout (voxmocap.io.files and
-# the rest; tools/reliability-after-reorg.patch until it is applied): skip before it.
-pytest.importorskip("voxmocap.io.files")
-
 from voxmocap import _core
 from voxmocap.evaluation.evaluate import evaluate_fused
 from voxmocap.io.bvh import BvhError, parse_bvh, read_bvh

@@ -19,10 +19,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-# The Python loaders' hardening lands with the reorganisation's layout (voxmocap.io.files and
-# the rest; tools/reliability-after-reorg.patch until it is applied): skip before it.
-pytest.importorskip("voxmocap.io.files")
-
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402

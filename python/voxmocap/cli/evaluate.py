@@ -15,6 +15,8 @@ def add_parser(sub) -> None:
     p.add_argument("--no-limb-pairs", action="store_true",
                    help="leave the limb joints as mean shift found them (to measure the repairs: collapsed "
                         "knee and foot pairs, arm joints out of reach)")
+    p.add_argument("--strict", action="store_true",
+                   help="stop at the first frame that cannot be read (default: skip it, count it and list it)")
     p.set_defaults(func=run)
 
 
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     limb_repair = limb_repair_of_model(model)  # the repairs its offsets were fitted after
     limb_repair.enabled = not args.no_limb_pairs
     evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet,
-                                limb_repair=limb_repair)
+                                limb_repair=limb_repair, strict=args.strict)
     results = {"fused": evaluation.summary(),
                "context": {"model": str(args.model), "dataset": str(args.dataset), "frame step": args.frame_step,
                            "limb pairs repaired": limb_repair.enabled}}
@@ -42,5 +44,7 @@ def run(args: argparse.Namespace) -> int:
         add_baseline_to_results(results, pixel, ds, evaluation, frame_step=args.frame_step, progress=not args.quiet)
     index = write_report(args.report, results, command=args.command_line)
     print_summary(results)
+    if evaluation.skipped:
+        print(f"skipped {len(evaluation.skipped)} frames that could not be read (listed in the report)")
     print(f"report: {index}")
     return 0

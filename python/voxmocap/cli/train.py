@@ -31,6 +31,8 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--frame-step", type=int, default=1, help="use every k-th frame")
     p.add_argument("--folds", type=int, default=1, help="k-fold cross-validation by sequence first")
+    p.add_argument("--strict", action="store_true",
+                   help="stop at the first frame that cannot be read (default: skip it, count it and list it)")
     p.set_defaults(func=run)
 
 
@@ -59,15 +61,20 @@ def run(args: argparse.Namespace) -> int:
     config = forest_config(args)
     frames = []
     sources = []
+    skipped: list[dict] = []
     for path in args.datasets:
         ds = Dataset(path)
-        frames += label_frames(ds, frame_step=args.frame_step, progress=not args.quiet)
+        frames += label_frames(ds, frame_step=args.frame_step, progress=not args.quiet, strict=args.strict,
+                               skipped=skipped)
         sources.append({"dataset": str(Path(path).resolve()), "sequences": ds.sequence_names})
     if args.folds > 1:
         cv = cross_validate(frames, config, folds=args.folds, progress=not args.quiet, mirror=args.mirror)
         print(json.dumps(cv, indent=2))
     provenance = {"datasets": sources, "frame_step": args.frame_step, "frames": len(frames),
                   "command": args.command_line}
+    if skipped:
+        provenance["skipped_frames"] = skipped
+        print(f"skipped {len(skipped)} frames that could not be read (listed in the model's provenance)")
     model = train_on_frames(frames, config, provenance, progress=not args.quiet, mirror=args.mirror)
     model.save(args.out)
     print(f"model written: {args.out} ({model})")

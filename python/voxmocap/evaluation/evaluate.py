@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,12 +12,15 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.tracking.skeleton_tracker import SkeletonTracker
-from voxmocap.io.dataset import Dataset
+from voxmocap.io.dataset import Dataset, DatasetError
+from voxmocap.io.files import write_json_atomic
 from voxmocap.evaluation.metrics import ORIENTATIONS, Summary, confusion_matrix, joint_errors, orientation_to_sensor
 from voxmocap.io.model_file import ForestModel
 from voxmocap.terminal import Progress
 from voxmocap.tracking.reconstruction import pelvis, to_turned
 from voxmocap.skeleton import NUM_JOINTS, NUM_PARTS
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -30,11 +34,24 @@ class FrameRecord:
 
 
 @dataclass
+class SkippedFrame:
+    """A frame left out because its files could not be read (missing, truncated, corrupt)."""
+
+    sequence: str
+    frame: int
+    error: str
+
+    def to_dict(self) -> dict:
+        return {"sequence": self.sequence, "frame": self.frame, "error": self.error}
+
+
+@dataclass
 class Evaluation:
     method: str
     records: list[FrameRecord]
     reference_sensor: str
     sensor_centres: dict = field(default_factory=dict)
+    skipped: list[SkippedFrame] = field(default_factory=list)
 
     def errors(self, mask=None) -> np.ndarray:
         recs = self.records if mask is None else [r for r, m in zip(self.records, mask) if m]
@@ -53,6 +70,7 @@ class Evaluation:
         out["by_orientation"] = {
             o: Summary.of(self.errors(orient == o)).to_dict() for o in ORIENTATIONS if np.any(orient == o)}
         out["reference_sensor"] = self.reference_sensor
+        out["skipped_frames"] = {"count": len(self.skipped), "frames": [k.to_dict() for k in self.skipped]}
         seqs = sorted({r.sequence for r in self.records})
         out["by_sequence"] = {s: Summary.of(self.errors([r.sequence == s for r in self.records])).to_dict()
                               for s in seqs}
@@ -70,39 +88,59 @@ class Evaluation:
 
 def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, sequences: list[str] | None = None,
                    progress: bool = True, threads: int = 1, with_confusion: bool = True,
-                   limb_repair: _core.LimbRepairConfig | None = None) -> Evaluation:
+                   limb_repair: _core.LimbRepairConfig | None = None, strict: bool = False) -> Evaluation:
     """The fused voxel method on every frame_step-th frame of the dataset. One frame at a time
-    by default: each stage uses both cores itself, and its timings then mean something."""
+    by default: each stage uses both cores itself, and its timings then mean something.
+
+    A frame whose depth cannot be read (a missing, truncated or corrupt PNG) is skipped and
+    listed in Evaluation.skipped (and the summary's skipped_frames); strict=True raises the
+    DatasetError instead. A frame with some true joints unknown is scored on the others."""
     tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion,
                               limb_repair=limb_repair)
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
     jobs = [(s, f) for s in seqs if s.joints_m is not None for f in range(0, s.num_frames, frame_step)]
     bar = Progress(len(jobs), "evaluate", enabled=progress)
 
-    def one(job) -> FrameRecord:
+    def one(job) -> FrameRecord | SkippedFrame:
         seq, f = job
         truth = seq.joints_m[f]
-        result = tracker.process(seq.depth(f))
+        try:
+            depths = seq.depth(f)
+        except DatasetError as e:
+            if strict:
+                raise
+            return SkippedFrame(seq.name, f, str(e))
+        result = tracker.process(depths)
         estimate = np.full((NUM_JOINTS, 3), np.nan)
         confusion = None
-        if result.skeletons and not np.isnan(truth).any():
-            target = pelvis(truth)
+        known = ~np.isnan(truth).any(axis=1)
+        if result.skeletons and known.any():
+            target = _truth_centre(truth, known)
             best = min(result.skeletons, key=lambda s: _distance_to(s, target))
             estimate = best.joints_m
-            if with_confusion and best.carved is not None:
+            # Labels propagate from every joint: only a frame whose truth is complete has them.
+            if with_confusion and best.carved is not None and known.all():
                 truth_grid = to_turned(truth, best.yaw_rad, best.pivot_m) if tracker.canonical_heading else truth
                 parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
                 confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
         return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion)
 
-    records = []
+    records, skipped = [], []
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for r in pool.map(one, jobs):
-            records.append(r)
+            (skipped if isinstance(r, SkippedFrame) else records).append(r)
             bar.update()
     bar.close()
+    for k in skipped:
+        log.warning("skipped %s frame %d: %s", k.sequence, k.frame, k.error)
     centres = {s.name: np.asarray(s.centre_m) for s in dataset.rig.sensors}
-    return Evaluation("fused voxels", records, dataset.sensors[0], centres)
+    return Evaluation("fused voxels", records, dataset.sensors[0], centres, skipped)
+
+
+def _truth_centre(truth_m: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Where the true person stands: the pelvis, or the known joints' mean without both hips."""
+    centre = pelvis(truth_m)
+    return centre if np.all(np.isfinite(centre)) else np.nanmean(truth_m[known], axis=0)
 
 
 def _distance_to(skeleton, point_m: np.ndarray) -> float:
@@ -114,4 +152,4 @@ def _distance_to(skeleton, point_m: np.ndarray) -> float:
 
 
 def write_results(path: str | Path, summaries: dict) -> None:
-    Path(path).write_text(json.dumps(summaries, indent=2, sort_keys=True) + "\n")
+    write_json_atomic(path, summaries)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from voxmocap.io.files import write_json_atomic, write_text_atomic
+
 from voxmocap.evaluation.metrics import CURVE_D_M, ORIENTATIONS
 from voxmocap.skeleton import JOINT_NAMES, PART_NAMES
 
@@ -82,7 +84,7 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
     """results: {"fused": summary dict, optional "baseline": {...}, "context": {...}}."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "results.json").write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    write_json_atomic(folder / "results.json", results)
     fused = results["fused"]
     lines = [f"# {title}", ""]
     if command:
@@ -111,6 +113,12 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
     lines += ["", "| sequence | frames | mAP at 10 cm |", "|---|---|---|"]
     for name, s in fused["by_sequence"].items():
         lines.append(f"| {name} | {s['frames']} | {_fmt(s['map_10cm'])} |")
+    skipped = fused.get("skipped_frames", {})
+    if skipped.get("count"):
+        lines += ["", f"Skipped: {skipped['count']} frames could not be read (left out of every figure):", "",
+                  "| sequence | frame | error |", "|---|---|---|"]
+        for k in skipped["frames"]:
+            lines.append(f"| {k['sequence']} | {k['frame']} | {k['error'].replace('|', '/')} |")
     lines += ["", "Median time per frame set and stage (ms): " +
               ", ".join(f"{k} {v:.2f}" for k, v in fused["timings_ms_median"].items()), ""]
 
@@ -138,7 +146,7 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
     if "confusion" in fused:
         plot_confusion(np.array(fused["confusion"]), folder / "confusion.png")
         lines += ["![confusion](confusion.png)", ""]
-    (folder / "index.md").write_text("\n".join(lines) + "\n")
+    write_text_atomic(folder / "index.md", "\n".join(lines) + "\n")
     return folder / "index.md"
 
 

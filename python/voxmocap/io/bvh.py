@@ -37,6 +37,13 @@ __all__ = ["BvhError", "Motion", "read_bvh", "parse_bvh", "euler_to_matrix",
            "matrix_to_quaternion", "quaternion_to_matrix"]
 
 
+# Beyond these a file is broken, not a capture: a skeleton of a few hundred joints takes a few
+# tens of kB, frame times are 1/24 to 1/480 s, and a 512 MB file is hours at 120 fps.
+MAX_HIERARCHY_CHARS = 4 << 20
+MAX_FRAME_TIME_S = 1.0
+MAX_BVH_BYTES = 512 << 20
+
+
 class BvhError(ValueError):
     """A malformed BVH file; ``line`` is the 1-based line number the problem was found at."""
 
@@ -294,6 +301,10 @@ def parse_bvh(text: str, source: str = "<string>") -> Motion:
     motion_line = next((n for n, l in enumerate(lines, 1)
                         if l.strip().upper().startswith("MOTION")), None)
     hier_lines = lines if motion_line is None else lines[: motion_line - 1]
+    hier_chars = sum(len(l) for l in hier_lines)
+    if hier_chars > MAX_HIERARCHY_CHARS:
+        raise BvhError(f"the HIERARCHY is {hier_chars} characters long, more than the limit of "
+                       f"{MAX_HIERARCHY_CHARS}", first, source)
     toks = _Tokens(hier_lines, first + 1, source)
 
     names: list[str] = []
@@ -375,43 +386,45 @@ def parse_bvh(text: str, source: str = "<string>") -> Motion:
     n = motion_line + 1
     n_frames, n = _header_value(lines, n, "Frames", source, int)
     frame_time, n = _header_value(lines, n, "Frame Time", source, float)
-    if not (math.isfinite(frame_time) and frame_time > 0):
-        raise BvhError(f"Frame Time must be positive, got {frame_time}", n - 1, source)
+    if not (math.isfinite(frame_time) and 0 < frame_time <= MAX_FRAME_TIME_S):
+        raise BvhError(f"Frame Time must be in (0, {MAX_FRAME_TIME_S:g}] s, got {frame_time}", n - 1, source)
     if n_frames < 0:
         raise BvhError(f"negative frame count {n_frames}", n - 2, source)
 
     n_channels = sum(len(c) for c in channels)
-    data_lines: list[int] = []
-    values: list[str] = []
-    for k in range(n - 1, len(lines)):
-        parts = lines[k].split()
-        if not parts:
-            continue
-        if len(data_lines) == n_frames:
-            raise BvhError(f"more frame lines than the {n_frames} declared", k + 1, source)
-        if len(parts) != n_channels:
-            raise BvhError(f"frame {len(data_lines)} has {len(parts)} values, "
-                           f"the hierarchy has {n_channels} channels", k + 1, source)
-        data_lines.append(k + 1)
-        values.extend(parts)
+    # The frame lines are counted first and the array sized by them, not by the declared
+    # count; each line is parsed into its row (no list of every token: a 100 MB file of
+    # tokens took 5 GB that way).
+    data_lines = [k + 1 for k in range(n - 1, len(lines)) if lines[k].strip()]
+    if len(data_lines) > n_frames:
+        raise BvhError(f"more frame lines than the {n_frames} declared", data_lines[n_frames], source)
     if len(data_lines) < n_frames:
         raise BvhError(f"truncated MOTION: {n_frames} frames declared, {len(data_lines)} found",
                        len(lines), source)
-    try:
-        data = np.array(values, dtype=np.float64).reshape(n_frames, n_channels)
-    except ValueError:
-        for f, ln in enumerate(data_lines):
-            for tok in lines[ln - 1].split():
-                try:
-                    float(tok)
-                except ValueError:
-                    raise BvhError(f"bad number {tok!r} in frame {f}", ln, source) from None
-        raise  # pragma: no cover - every failure is found above
+    data = np.empty((n_frames, n_channels), dtype=np.float64)
+    for f, ln in enumerate(data_lines):
+        parts = lines[ln - 1].split()
+        if len(parts) != n_channels:
+            raise BvhError(f"frame {f} has {len(parts)} values, "
+                           f"the hierarchy has {n_channels} channels", ln, source)
+        try:
+            data[f] = [float(tok) for tok in parts]
+        except ValueError:
+            tok = next(t for t in parts if not _is_number(t))
+            raise BvhError(f"bad number {tok!r} in frame {f}", ln, source) from None
     if not np.all(np.isfinite(data)):
         f = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
         raise BvhError(f"non-finite value in frame {f}", data_lines[f], source)
 
     return _build_motion(names, parents, offsets, channels, end_site, data, frame_time, source)
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
 
 
 def _name_after(toks: _Tokens, line: int) -> tuple[str, int]:
@@ -468,6 +481,9 @@ def _build_motion(names, parents, offsets, channels, end_site, data, frame_time,
 def read_bvh(path: str | os.PathLike) -> Motion:
     """Read a BVH file (see the module docstring). Raises BvhError, or OSError."""
     path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_BVH_BYTES:
+        raise BvhError(f"{size} bytes, more than the limit of {MAX_BVH_BYTES}", 1, str(path))
     with open(path, "r", encoding="utf-8", errors="replace") as f:
         text = f.read()
     return parse_bvh(text, source=str(path))

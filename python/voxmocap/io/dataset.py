@@ -15,7 +15,9 @@ it is an unfinished dataset and is refused.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import os
 from dataclasses import dataclass, field
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from voxmocap import _core
+from voxmocap.io.files import check_plain_name, read_text_limited, write_json_atomic, write_text_atomic
 from voxmocap.io.rig import load_rig
 from voxmocap.skeleton import JOINT_NAMES
 
@@ -33,6 +36,44 @@ FORMAT_VERSION = 1
 
 class DatasetError(ValueError):
     """A dataset folder that is incomplete or inconsistent; the message names the file."""
+
+
+# Beyond these a file is broken, not big: dataset.json lists sequences (a few kB each at most);
+# a sequence of 10^7 frames is four days at 30 Hz.
+MAX_META_BYTES = 64 << 20
+MAX_FRAMES = 10_000_000
+
+
+def _count_files(folder: Path) -> int:
+    try:
+        with os.scandir(folder) as it:
+            return sum(1 for _ in it)
+    except OSError:
+        return 0
+
+
+def _int_field(value, where: str, lo: int, hi: int) -> int:
+    """value as an int in [lo, hi]: a JSON integer, not 12.7, "13" or true."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise DatasetError(f"{where}: expected an integer, got {value!r}")
+    if not lo <= value <= hi:
+        raise DatasetError(f"{where}: {value} is outside {lo}..{hi}")
+    return value
+
+
+@contextlib.contextmanager
+def _csv_reader(path: Path):
+    """A CSV reader whose errors (bytes that are not UTF-8, NUL, oversized fields) name the file."""
+    def rows(reader):
+        try:
+            yield from reader
+        except UnicodeDecodeError as e:
+            raise DatasetError(f"{path}: not UTF-8 text (byte {e.start})") from None
+        except csv.Error as e:
+            raise DatasetError(f"{path}: not a CSV file ({e})") from None
+
+    with path.open(newline="", encoding="utf-8") as f:
+        yield rows(csv.reader(f))
 
 
 def frame_name(frame: int) -> str:
@@ -74,8 +115,8 @@ class Sequence:
             return None, times
         joints = np.full((self.num_frames, len(JOINT_NAMES), 3), np.nan)
         index = {name: i for i, name in enumerate(JOINT_NAMES)}
-        with path.open(newline="") as f:
-            reader = csv.reader(f)
+        seen = np.zeros((self.num_frames, len(JOINT_NAMES)), dtype=bool)
+        with _csv_reader(path) as reader:
             header = next(reader, None)
             if header != ["frame", "timestamp_us", "joint", "x_m", "y_m", "z_m"]:
                 raise DatasetError(f"{path}: header must be frame,timestamp_us,joint,x_m,y_m,z_m, got {header}")
@@ -93,6 +134,9 @@ class Sequence:
                     raise DatasetError(f"{path}: line {line}: unknown joint '{row[2]}'")
                 if not np.all(np.isfinite(xyz)):
                     raise DatasetError(f"{path}: line {line}: non-finite position")
+                if seen[frame, index[row[2]]]:
+                    raise DatasetError(f"{path}: line {line}: joint '{row[2]}' of frame {frame} given twice")
+                seen[frame, index[row[2]]] = True
                 joints[frame, index[row[2]]] = xyz
                 times[frame] = stamp
         return joints, times
@@ -105,8 +149,8 @@ class Sequence:
         if not path.exists():
             return stamps
         column = {name: i for i, name in enumerate(sensors)}
-        with path.open(newline="") as f:
-            reader = csv.reader(f)
+        seen = np.zeros(stamps.shape, dtype=bool)
+        with _csv_reader(path) as reader:
             header = next(reader, None)
             if header != ["frame", "sensor", "timestamp_us"]:
                 raise DatasetError(f"{path}: header must be frame,sensor,timestamp_us, got {header}")
@@ -117,6 +161,11 @@ class Sequence:
                     raise DatasetError(f"{path}: line {line}: expected frame,sensor,timestamp_us") from None
                 if sensor not in column or not 0 <= frame < self.num_frames:
                     raise DatasetError(f"{path}: line {line}: unknown sensor or frame ({sensor}, {frame})")
+                if len(row) != 3:
+                    raise DatasetError(f"{path}: line {line}: expected 3 fields, got {len(row)}")
+                if seen[frame, column[sensor]]:
+                    raise DatasetError(f"{path}: line {line}: frame {frame} of sensor '{sensor}' given twice")
+                seen[frame, column[sensor]] = True
                 stamps[frame, column[sensor]] = stamp
         return stamps
 
@@ -135,8 +184,9 @@ class Sequence:
             raise IndexError(f"{self.name}: frame {frame} outside 0..{self.num_frames - 1}")
         name = self.dataset.sensors[sensor]
         path = self.path / kind / name / frame_name(frame)
+        k = self.dataset.rig.sensors[sensor].intrinsics
         try:
-            image = reader(str(path))
+            image = reader(str(path), k.width, k.height)
         except (ValueError, RuntimeError) as e:
             raise DatasetError(str(e)) from None
         k = self.dataset.rig.sensors[sensor].intrinsics
@@ -155,9 +205,13 @@ class Dataset:
         if not meta_path.exists():
             raise DatasetError(f"{self.path}: no dataset.json (not a dataset, or an unfinished one)")
         try:
-            meta = json.loads(meta_path.read_text())
+            meta = json.loads(read_text_limited(meta_path, MAX_META_BYTES))
         except json.JSONDecodeError as e:
             raise DatasetError(f"{meta_path}: not valid JSON ({e})") from None
+        except ValueError as e:  # not UTF-8, too large, a directory, an integer of 5000 digits
+            raise DatasetError(f"{meta_path}: {e}" if str(meta_path) not in str(e) else str(e)) from None
+        if not isinstance(meta, dict):
+            raise DatasetError(f"{meta_path}: expected a JSON object, got {type(meta).__name__}")
         if meta.get("format") != FORMAT:
             raise DatasetError(f"{meta_path}: format must be '{FORMAT}', got {meta.get('format')!r}")
         if meta.get("format_version") != FORMAT_VERSION:
@@ -168,28 +222,57 @@ class Dataset:
                 raise DatasetError(f"{meta_path}: missing key '{key}'")
         self.meta = meta
         self.rig = load_rig(self.path / "rig.json")
+        if not isinstance(meta["sensors"], list):
+            raise DatasetError(f"{meta_path}: sensors must be a list of names")
         self.sensors: list[str] = list(meta["sensors"])
         rig_names = [s.name for s in self.rig.sensors]
         if self.sensors != rig_names:
             raise DatasetError(f"{meta_path}: sensors {self.sensors} do not match rig.json's {rig_names}")
-        self.frame_rate_hz = float(meta["frame_rate_hz"])
-        if not self.frame_rate_hz > 0:
-            raise DatasetError(f"{meta_path}: frame_rate_hz must be > 0")
+        rate = meta["frame_rate_hz"]
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 < rate <= 10000:
+            raise DatasetError(f"{meta_path}: frame_rate_hz must be a number in (0, 10000], got {rate!r}")
+        self.frame_rate_hz = float(rate)
         joint_names = meta.get("joint_names", list(JOINT_NAMES))
-        if list(joint_names) != list(JOINT_NAMES):
+        if not isinstance(joint_names, list) or joint_names != list(JOINT_NAMES):
             raise DatasetError(f"{meta_path}: joint_names {joint_names} differ from voxmocap's {list(JOINT_NAMES)}")
         self.provenance = meta.get("provenance", {})
-        self.num_background_frames = int(meta.get("background_frames", 0))
+        self.num_background_frames = _int_field(meta.get("background_frames", 0), f"{meta_path}: background_frames",
+                                                0, MAX_FRAMES)
+        if not isinstance(meta["sequences"], list):
+            raise DatasetError(f"{meta_path}: sequences must be a list")
         self.infos = []
+        names = set()
         for i, s in enumerate(meta["sequences"]):
+            where = f"{meta_path}: sequences[{i}]"
+            if not isinstance(s, dict) or "name" not in s or "num_frames" not in s:
+                raise DatasetError(f"{where} needs a name and num_frames")
             try:
-                info = SequenceInfo(s["name"], int(s["num_frames"]), bool(s.get("has_labels", False)),
-                                    s.get("provenance", {}))
-            except (KeyError, TypeError, ValueError):
-                raise DatasetError(f"{meta_path}: sequences[{i}] needs a name and num_frames") from None
-            if not (self.path / info.name / "depth").is_dir():
+                name = check_plain_name(s["name"], f"{where}.name")
+            except ValueError as e:
+                raise DatasetError(str(e)) from None
+            if name in names:
+                raise DatasetError(f"{where}: sequence '{name}' is listed twice")
+            names.add(name)
+            num_frames = _int_field(s["num_frames"], f"{where}.num_frames", 0, MAX_FRAMES)
+            has_labels = s.get("has_labels", False)
+            if not isinstance(has_labels, bool):
+                raise DatasetError(f"{where}.has_labels: expected true or false, got {has_labels!r}")
+            provenance = s.get("provenance", {})
+            info = SequenceInfo(name, num_frames, has_labels, provenance if isinstance(provenance, dict) else {})
+            depth = self.path / info.name / "depth"
+            if not depth.is_dir():
                 raise DatasetError(f"{self.path / info.name}: sequence folder has no depth/")
+            # The frame count against the files present, before anything is sized by it.
+            for sensor in self.sensors:
+                present = _count_files(depth / sensor)
+                if present < num_frames:
+                    raise DatasetError(f"{where}: {num_frames} frames declared, {depth / sensor} holds {present} files")
             self.infos.append(info)
+        for sensor in self.sensors:
+            present = _count_files(self.path / "background" / sensor)
+            if present < self.num_background_frames:
+                raise DatasetError(f"{meta_path}: {self.num_background_frames} background frames declared, "
+                                   f"{self.path / 'background' / sensor} holds {present} files")
         self._backgrounds: list[np.ndarray] | None = None
 
     @property
@@ -217,7 +300,7 @@ class Dataset:
                 for f in range(self.num_background_frames):
                     path = self.path / "background" / name / frame_name(f)
                     try:
-                        model.add(_core.read_png16(str(path)))
+                        model.add(_core.read_png16(str(path), k.width, k.height))
                     except (ValueError, RuntimeError) as e:
                         raise DatasetError(str(e)) from None
                 model.finalize(0.5)
@@ -251,6 +334,9 @@ class DatasetWriter:
 
     def add_sequence(self, info: SequenceInfo) -> None:
         """Registers a sequence whose files were written (possibly by another process)."""
+        check_plain_name(info.name, "sequence name")
+        if any(s.name == info.name for s in self.sequences):
+            raise ValueError(f"{self.path}: sequence '{info.name}' added twice")
         self.sequences.append(info)
 
     def close(self) -> Path:
@@ -265,18 +351,15 @@ class DatasetWriter:
             "sequences": [s.to_dict() for s in sorted(self.sequences, key=lambda s: s.name)],
             "provenance": self.provenance,
         }
-        tmp = self.path / "dataset.json.tmp"
-        tmp.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, self.path / "dataset.json")
-        return self.path / "dataset.json"
+        return write_json_atomic(self.path / "dataset.json", meta)
 
 
 class SequenceWriter:
     """Writes the frames of one sequence into <dataset>/<name>/."""
 
     def __init__(self, dataset_path: str | Path, name: str, sensor_names: list[str], with_labels: bool):
+        self.name = check_plain_name(name, "sequence name")
         self.path = Path(dataset_path) / name
-        self.name = name
         self.sensor_names = sensor_names
         self.with_labels = with_labels
         for s in sensor_names:
@@ -304,12 +387,12 @@ class SequenceWriter:
         self.num_frames = max(self.num_frames, frame + 1)
 
     def close(self, provenance: dict | None = None) -> SequenceInfo:
-        with (self.path / "joints.csv").open("w", newline="") as f:
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow(["frame", "timestamp_us", "joint", "x_m", "y_m", "z_m"])
-            w.writerows(self.joint_rows)
-        with (self.path / "timestamps.csv").open("w", newline="") as f:
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow(["frame", "sensor", "timestamp_us"])
-            w.writerows(self.stamp_rows)
+        for name, header, rows in (("joints.csv", ["frame", "timestamp_us", "joint", "x_m", "y_m", "z_m"],
+                                    self.joint_rows),
+                                   ("timestamps.csv", ["frame", "sensor", "timestamp_us"], self.stamp_rows)):
+            text = io.StringIO()
+            w = csv.writer(text, lineterminator="\n")
+            w.writerow(header)
+            w.writerows(rows)
+            write_text_atomic(self.path / name, text.getvalue())
         return SequenceInfo(self.name, self.num_frames, self.with_labels, provenance or {})

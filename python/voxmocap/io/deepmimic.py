@@ -32,6 +32,10 @@ class DeepMimicError(ValueError):
     """A malformed DeepMimic clip or character file."""
 
 
+# A clip beyond this is broken, not long (the longest shipped clips are ~100 kB).
+MAX_CLIP_BYTES = 256 << 20
+
+
 # name, parent, joint type, offset from the parent (AttachX, AttachY, AttachZ), metres.
 # From DeepMimic's character_humanoid3d.txt (Skeleton.Joints).
 HUMANOID3D_JOINTS: tuple[tuple[str, int, str, tuple[float, float, float]], ...] = (
@@ -96,9 +100,13 @@ def parse_deepmimic(data: dict, source: str = "<deepmimic>", joints=HUMANOID3D_J
     """A Motion from a parsed clip (the JSON object); raises DeepMimicError."""
     if not isinstance(data, dict) or "Frames" not in data:
         raise DeepMimicError(f"{source}: no 'Frames' in the clip")
+    if not isinstance(data["Frames"], list) or not all(
+            isinstance(f, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in f)
+            for f in data["Frames"]):
+        raise DeepMimicError(f"{source}: 'Frames' must be a list of frames of numbers")
     try:
         frames = np.asarray(data["Frames"], dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise DeepMimicError(f"{source}: frames are not all numbers of one length ({exc})") \
             from exc
     width = 1 + 3 + 4 + sum(_PARAMS[t] for _, p, t, _ in joints if p >= 0)
@@ -162,11 +170,16 @@ def read_deepmimic(path: str | os.PathLike, character: str | os.PathLike | None 
     """Read a DeepMimic clip. ``character``: a character file whose skeleton replaces the
     embedded humanoid3d one (its End Sites are added only when it has the same joints)."""
     path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_CLIP_BYTES:
+        raise DeepMimicError(f"{path}: {size} bytes, more than the limit of {MAX_CLIP_BYTES}")
     try:
         with open(path, "r", encoding="utf-8") as f:
             data = json.load(f)
     except json.JSONDecodeError as exc:
         raise DeepMimicError(f"{path}: not JSON: {exc}") from exc
+    except ValueError as exc:  # not UTF-8, or an integer of thousands of digits
+        raise DeepMimicError(f"{path}: not a JSON text ({exc})") from exc
     joints = HUMANOID3D_JOINTS if character is None else load_character(character)
     if [j[0] for j in joints] != [j[0] for j in HUMANOID3D_JOINTS]:
         raise DeepMimicError(f"{character}: only the humanoid3d joint set is supported")

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from voxmocap import _core
+from voxmocap.io.files import read_text_limited
 
 Rig = _core.Rig
 Sensor = _core.Sensor
@@ -33,8 +34,14 @@ def _find_non_finite(value: Any, path: str) -> str | None:
     return None
 
 
+# rig.json beyond this is not a rig (the engine's limit, kMaxRigFileBytes).
+MAX_RIG_BYTES = 16 << 20
+
+
 def rig_from_dict(data: dict) -> Rig:
     """A validated rig from the parsed form of rig.json; ValueError names the bad field."""
+    if not isinstance(data, dict):
+        raise ValueError(f"rig: expected a JSON object, got {type(data).__name__}")
     bad = _find_non_finite(data, "rig")
     if bad:
         raise ValueError(f"{bad}: must be finite")
@@ -45,10 +52,13 @@ def load_rig(path: str | Path) -> Rig:
     """Reads rig.json. Python's json accepts NaN, so NaN is reported with its field here;
     every other check is the engine's."""
     path = Path(path)
+    text = read_text_limited(path, MAX_RIG_BYTES)  # names the file: not UTF-8, too large, a directory
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(text)
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not valid JSON ({e})") from None
+    except ValueError as e:  # an integer of thousands of digits
+        raise ValueError(f"{path}: {e}") from None
     try:
         return rig_from_dict(data)
     except ValueError as e:

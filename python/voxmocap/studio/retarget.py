@@ -304,6 +304,11 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
+# Ten hours at 30 fps: beyond it a motion's times are broken (the rotations alone would take
+# ~ 100 bytes a joint and frame).
+MAX_RESAMPLED_FRAMES = 1_080_000
+
+
 def resample(motion: Motion, fps: float = 30.0) -> Motion:
     """The motion at ``fps`` over the same time span: slerp for rotations, linear for
     translations. Uses the frames' times (``info['times_s']``) when the source has them."""
@@ -315,7 +320,11 @@ def resample(motion: Motion, fps: float = 30.0) -> Motion:
         else np.arange(n) * motion.frame_time
     if n < 2:
         return dataclasses.replace(motion, frame_time=1.0 / fps, info=dict(motion.info))
-    count = int(math.floor((src_t[-1] - src_t[0]) * fps + 1e-6)) + 1
+    span_s = src_t[-1] - src_t[0]
+    if not (math.isfinite(span_s) and 0 <= span_s * fps < MAX_RESAMPLED_FRAMES):
+        raise ValueError(f"{motion.source or 'motion'}: {span_s:g} s at {fps:g} fps is more than "
+                         f"{MAX_RESAMPLED_FRAMES} frames")
+    count = int(math.floor(span_s * fps + 1e-6)) + 1
     new_t = src_t[0] + np.arange(count) / fps
     i1 = np.clip(np.searchsorted(src_t, new_t, side="right"), 1, n - 1)
     i0 = i1 - 1

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.io.dataset import Dataset, Sequence
+from voxmocap.io.dataset import Dataset, DatasetError, Sequence
+from voxmocap.io.files import write_json_atomic
 from voxmocap.io.model_file import ForestModel
 from voxmocap.training.forest import ForestConfig, train_forest
 from voxmocap.terminal import Progress
@@ -73,9 +74,12 @@ def label_frame(dataset: Dataset, sequence: Sequence, frame: int,
 
 def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_step: int = 1,
                  config: ReconstructionConfig | None = None, progress: bool = True,
-                 threads: int = 2, canonical_heading: bool = True) -> list[LabelledFrame]:
+                 threads: int = 2, canonical_heading: bool = True, strict: bool = False,
+                 skipped: list[dict] | None = None) -> list[LabelledFrame]:
     """Every frame_step-th frame of the sequences, carved and labelled, on both cores
-    (the engine releases the GIL)."""
+    (the engine releases the GIL). A frame whose depth cannot be read (missing, truncated,
+    corrupt) is left out and appended to `skipped` as {sequence, frame, error}; strict=True
+    raises the DatasetError instead."""
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
     dataset.backgrounds()  # once, before the threads
     jobs = [(s, f) for s in seqs for f in range(0, s.num_frames, frame_step)]
@@ -83,13 +87,24 @@ def label_frames(dataset: Dataset, sequences: list[str] | None = None, frame_ste
     out: list[LabelledFrame | None] = []
 
     def one(job):
-        return label_frame(dataset, job[0], job[1], config, canonical_heading)
+        try:
+            return label_frame(dataset, job[0], job[1], config, canonical_heading)
+        except DatasetError as e:
+            if strict:
+                raise
+            return {"sequence": job[0].name, "frame": job[1], "error": str(e)}
 
+    bad = []
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for result in pool.map(one, jobs):
-            out.append(result)
+            (bad if isinstance(result, dict) else out).append(result)
             bar.update()
     bar.close()
+    for k in bad:
+        log.warning("skipped %s frame %d: %s", k["sequence"], k["frame"], k["error"])
+    if skipped is not None:
+        skipped.extend(bad)
+    jobs = [j for j in jobs if not any(k["sequence"] == j[0].name and k["frame"] == j[1] for k in bad)]
     frames = [f for f in out if f is not None and f.labels.size > 0]
     if len(frames) < len(jobs):
         log.info("label_frames: %d of %d frames had no carved person at the truth", len(jobs) - len(frames), len(jobs))
@@ -216,4 +231,4 @@ def cross_validate(frames: list[LabelledFrame], config: ForestConfig, folds: int
 
 
 def save_json(path: str | Path, data: dict) -> None:
-    Path(path).write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    write_json_atomic(path, data)
