@@ -115,7 +115,7 @@ def test_plain_names():
 
 @pytest.mark.parametrize("value, match", [(10**12, "outside 0.."), (12.7, "expected an integer"),
                                           ("13", "expected an integer"), (True, "expected an integer"),
-                                          (-1, "outside 0.."), (4, "4 frames declared")])
+                                          (-1, "outside 0.."), (20, "20 frames declared")])
 def test_num_frames_is_an_integer_bounded_by_the_files(dataset_copy, value, match):
     def edit(meta):
         meta["sequences"][0]["num_frames"] = value

@@ -262,17 +262,17 @@ class Dataset:
             depth = self.path / info.name / "depth"
             if not depth.is_dir():
                 raise DatasetError(f"{self.path / info.name}: sequence folder has no depth/")
-            # The frame count against the files present, before anything is sized by it.
-            for sensor in self.sensors:
-                present = _count_files(depth / sensor)
-                if present < num_frames:
-                    raise DatasetError(f"{where}: {num_frames} frames declared, {depth / sensor} holds {present} files")
+            # The frame count against the files present, before anything is sized by it. A few
+            # missing frames are left to the readers (evaluation and training skip and list
+            # them); a count far beyond the files is a broken file.
+            present = max(_count_files(depth / sensor) for sensor in self.sensors)
+            if num_frames > present + max(16, present // 10):
+                raise DatasetError(f"{where}: {num_frames} frames declared, {depth} holds at most {present} a sensor")
             self.infos.append(info)
-        for sensor in self.sensors:
-            present = _count_files(self.path / "background" / sensor)
-            if present < self.num_background_frames:
-                raise DatasetError(f"{meta_path}: {self.num_background_frames} background frames declared, "
-                                   f"{self.path / 'background' / sensor} holds {present} files")
+        present = max(_count_files(self.path / "background" / sensor) for sensor in self.sensors)
+        if self.num_background_frames > present + max(16, present // 10):
+            raise DatasetError(f"{meta_path}: {self.num_background_frames} background frames declared, "
+                               f"{self.path / 'background'} holds at most {present} a sensor")
         self._backgrounds: list[np.ndarray] | None = None
 
     @property
