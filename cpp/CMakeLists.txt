@@ -9,7 +9,13 @@ target_link_libraries(voxmocap_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(voxmocap_core PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O3)
+# Sanitizer builds at -O1 (their usual level): faster to compile, exact stack traces.
+if(VOXMOCAP_SANITIZE)
+  set(VOXMOCAP_OPT -O1)
+else()
+  set(VOXMOCAP_OPT -O3)
+endif()
+target_compile_options(voxmocap_core PRIVATE -Wall -Wextra ${VOXMOCAP_OPT})
 
 # Calibration (ball tracks, floor plane): PCL stays private to this target, so that nothing
 # else compiles against its headers.
@@ -18,4 +24,4 @@ add_library(voxmocap_calibrate STATIC ${VOXMOCAP_CALIBRATE_SOURCES})
 target_link_libraries(voxmocap_calibrate PUBLIC voxmocap_core PRIVATE ${PCL_LIBRARIES})
 target_include_directories(voxmocap_calibrate SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(voxmocap_calibrate PRIVATE ${PCL_DEFINITIONS})
-target_compile_options(voxmocap_calibrate PRIVATE -Wall -Wextra -O3)
+target_compile_options(voxmocap_calibrate PRIVATE -Wall -Wextra ${VOXMOCAP_OPT})

@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
     p.add_argument("--save-skeletons", metavar="FILE",
                    help="also write every frame set's skeletons as JSON Lines (what `voxmocap export` reads)")
     p.add_argument("--worst-frames", type=int, default=4, help="frames of largest error drawn in the report (0 = none)")
+    p.add_argument("--strict", action="store_true",
+                   help="stop at the first frame that cannot be read (default: skip it, count it and list it)")
     p.set_defaults(func=run)
 
 
@@ -33,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     limb_repair = limb_repair_of_model(model)  # the repairs its offsets were fitted after
     limb_repair.enabled = not args.no_limb_pairs
     evaluation = evaluate_fused(model, ds, frame_step=args.frame_step, progress=not args.quiet,
-                                limb_repair=limb_repair)
+                                limb_repair=limb_repair, strict=args.strict)
     results = {"fused": evaluation.summary(),
                "context": {"model": str(args.model), "dataset": str(args.dataset), "frame step": args.frame_step,
                            "limb pairs repaired": limb_repair.enabled}}
@@ -51,5 +53,7 @@ def run(args: argparse.Namespace) -> int:
     worst = worst_frames(evaluation, model, ds, args.worst_frames, limb_repair) if args.worst_frames > 0 else None
     index = write_report(args.report, results, command=args.command_line, evaluation=evaluation, worst=worst)
     print_summary(results)
+    if evaluation.skipped:
+        print(f"skipped {len(evaluation.skipped)} frames that could not be read (listed in the report)")
     print(f"report: {index}")
     return 0
