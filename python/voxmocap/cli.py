@@ -36,6 +36,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         config.rig = args.rig
     if args.no_noise:
         config.noise = False
+    if args.bone_map:
+        from voxmocap.studio.skeleton_map import load_bone_map
+
+        config.bone_map = load_bone_map(args.bone_map)
+    if args.randomise_sensor:
+        config.randomise_sensor = True
     path = simulate(config, args.out, progress=not args.quiet, overwrite=args.overwrite)
     print(f"dataset written: {path.parent}")
     return 0
@@ -160,6 +166,12 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--seed", type=int)
     sim.add_argument("--workers", type=int)
     sim.add_argument("--no-noise", action="store_true", help="switch the sensor model off")
+    sim.add_argument("--randomise-sensor", action="store_true",
+                     help="draw the sensor model's parameters per sequence (domain randomisation)")
+    sim.add_argument("--bone-map", dest="bone_map",
+                     help="JSON {landmark: joint name} for BVH skeletons the mapping cannot place "
+                          "(keys: pelvis, neck, head, l_hip, l_knee, l_ankle, l_shoulder, l_elbow, l_wrist, "
+                          "r_..., or anny's bone names)")
     sim.add_argument("--overwrite", action="store_true")
     sim.add_argument("--quiet", action="store_true")
     sim.set_defaults(func=_cmd_simulate)
