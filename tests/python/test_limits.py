@@ -17,7 +17,7 @@ from voxmocap import _core
 try:  # the layout of the Python reorganisation (issue 13), or the one before it
     from voxmocap.io.rig import rig_from_dict, ring_rig
 except ImportError:
-    from voxmocap.rig import rig_from_dict, ring_rig
+    from voxmocap.io.rig import rig_from_dict, ring_rig
 RIG_MODULE = ring_rig.__module__
 
 
