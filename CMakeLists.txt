@@ -18,13 +18,17 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3 REQUIRED)
 
 # OpenNI2 ships no CMake config on Debian: find its header and library directly.
-# The capture stage (a later module) links it; the core does not need it.
+# The capture library and the simulated sensor driver link it; the core does not need it.
+find_package(Threads REQUIRED)
 find_path(OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)
 find_library(OPENNI2_LIBRARY NAMES OpenNI2)
+set(VOXMOCAP_HAVE_OPENNI2 OFF)
 if(OPENNI2_INCLUDE_DIR AND OPENNI2_LIBRARY)
+  set(VOXMOCAP_HAVE_OPENNI2 ON)
   message(STATUS "OpenNI2: ${OPENNI2_LIBRARY}")
+  include(cpp/drivers/openni2_folders.cmake)
 else()
-  message(STATUS "OpenNI2 not found: live capture will not be built")
+  message(STATUS "OpenNI2 not found: the capture library and the simulated sensor driver will not be built")
 endif()
 
 add_subdirectory(cpp)

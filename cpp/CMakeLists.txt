@@ -1,6 +1,8 @@
 # The engine: one static, position-independent library; one folder a stage under voxmocap/.
 # Sources are collected per folder so that a new stage is a new folder, not a CMake edit.
+# capture/ links OpenNI2 and is its own library, so the core needs no sensor SDK.
 file(GLOB VOXMOCAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/*/*.cc)
+list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/capture/")
 add_library(voxmocap_core STATIC ${VOXMOCAP_CORE_SOURCES})
 target_include_directories(voxmocap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmocap_core
@@ -8,3 +10,17 @@ target_link_libraries(voxmocap_core
   PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 target_include_directories(voxmocap_core PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(voxmocap_core PRIVATE -Wall -Wextra -O3)
+
+if(VOXMOCAP_HAVE_OPENNI2)
+  # The sensor layer: OpenNI2 devices, .oni recordings and dataset folders as one source
+  # of synchronised frame sets; reused by the bindings and the live capture executable.
+  file(GLOB VOXMOCAP_CAPTURE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/capture/*.cc)
+  add_library(voxmocap_capture STATIC ${VOXMOCAP_CAPTURE_SOURCES})
+  target_link_libraries(voxmocap_capture
+    PUBLIC voxmocap_core ${OPENNI2_LIBRARY} Threads::Threads
+    PRIVATE nlohmann_json::nlohmann_json)
+  target_include_directories(voxmocap_capture PUBLIC ${OPENNI2_INCLUDE_DIR})
+  target_compile_options(voxmocap_capture PRIVATE -Wall -Wextra -O2)
+
+  add_subdirectory(drivers)
+endif()

@@ -35,4 +35,13 @@ PYTHON=${PYTHON:-python3}
 # torch is pinned: 2.13.0 is the CPU wheel on this machine's disk; any other version
 # downloads several GB of CUDA.
 "$PYTHON" -m pip install --quiet --no-build-isolation "torch==2.13.0" ".[studio,test]"
+
+# The simulated Xtion driver (cpp/drivers/) goes where the system OpenNI2 loads drivers
+# (beside libOpenNI2, or OpenNI.ini's [Drivers] Repository=; CMake works it out), so every
+# OpenNI2 program, the installed package included, sees its devices. It presents none
+# unless VOXMOCAP_SIMXTION_CONFIG names a configuration. Only the driver is built here.
+cmake -S . -B build/openni2-driver -G Ninja -DBUILD_TESTING=OFF -DVOXMOCAP_BUILD_PYTHON=OFF \
+  -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build/openni2-driver --target voxmocap_simxtion
+$SUDO cmake --install build/openni2-driver --component openni2_driver
 echo "setup: done ($("$PYTHON" -c 'import voxmocap, voxmocap._core; print("voxmocap", voxmocap.__version__)'))"

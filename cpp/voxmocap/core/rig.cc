@@ -77,6 +77,7 @@ std::string Rig::ToJson() const {
     }
     j["world_from_camera"] = rows;
     j["time_offset_us"] = s.time_offset_us;
+    if (!s.device.empty()) j["device"] = s.device;
     out["sensors"].push_back(j);
   }
   return out.dump(2);
@@ -124,6 +125,10 @@ Rig Rig::FromJson(const std::string& text) {
       const Json& t = js["time_offset_us"];
       VOXMOCAP_CHECK(t.is_number_integer(), where << ".time_offset_us: expected an integer");
       s.time_offset_us = t.get<int64_t>();
+    }
+    if (js.contains("device")) {
+      VOXMOCAP_CHECK(js["device"].is_string(), where << ".device: expected a serial or URI string");
+      s.device = js["device"].get<std::string>();
     }
     rig.sensors.push_back(std::move(s));
   }

@@ -18,6 +18,9 @@ struct Sensor {
   Eigen::Matrix4d world_from_camera = Eigen::Matrix4d::Identity();
   // Added to this sensor's frame timestamps to put them on the rig's clock.
   int64_t time_offset_us = 0;
+  // Which device feeds this sensor in live capture: its serial or OpenNI2 URI; empty means
+  // the next device in enumeration order.
+  std::string device;
 
   Eigen::Matrix4d CameraFromWorld() const;
   Eigen::Vector3d CameraCentreWorld() const { return world_from_camera.block<3, 1>(0, 3); }
