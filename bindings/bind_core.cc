@@ -58,24 +58,26 @@ void BindCore(py::module_& m) {
 
   py::class_<Sensor>(m, "Sensor", "One depth sensor: name, intrinsics, world_from_camera (4x4), time offset.")
       .def(py::init([](std::string name, Intrinsics intrinsics, const py::object& world_from_camera,
-                       int64_t time_offset_us) {
+                       int64_t time_offset_us, std::string device) {
              auto a = RequireArray<double>(world_from_camera, "world_from_camera", {4, 4});
              Sensor s;
              s.name = std::move(name);
              s.intrinsics = intrinsics;
              s.time_offset_us = time_offset_us;
+             s.device = std::move(device);
              s.world_from_camera = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(a.data());
              s.intrinsics.Validate("sensor '" + s.name + "'");
              CheckRigidTransform(s.world_from_camera, "sensor '" + s.name + "'.world_from_camera");
              return s;
            }),
-           "name"_a, "intrinsics"_a, "world_from_camera"_a, "time_offset_us"_a = 0)
+           "name"_a, "intrinsics"_a, "world_from_camera"_a, "time_offset_us"_a = 0, "device"_a = "")
       .def_readonly("name", &Sensor::name)
       .def_readonly("intrinsics", &Sensor::intrinsics)
       .def_property_readonly("world_from_camera", [](const Sensor& s) { return Eigen::Matrix4d(s.world_from_camera); })
       .def_property_readonly("camera_from_world", &Sensor::CameraFromWorld)
       .def_property_readonly("centre_m", [](const Sensor& s) { return Eigen::Vector3d(s.CameraCentreWorld()); })
       .def_readonly("time_offset_us", &Sensor::time_offset_us)
+      .def_readonly("device", &Sensor::device, "The device's serial or URI for live capture ('' = enumeration order).")
       .def("__repr__", [](const Sensor& s) { return "Sensor('" + s.name + "')"; });
 
   py::class_<Rig>(m, "Rig", "The sensor rig (rig.json).")

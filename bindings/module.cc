@@ -22,4 +22,7 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindLabels(m);
   voxmocap::bindings::BindJoints(m);
   voxmocap::bindings::BindPipeline(m);
+#ifdef VOXMOCAP_WITH_CAPTURE
+  voxmocap::bindings::BindCapture(m);
+#endif
 }

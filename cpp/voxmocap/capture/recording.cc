@@ -239,7 +239,12 @@ RecordingInfo Recording::Stop() {
   if (stopped_) return info_;
   stopped_ = true;
   for (size_t s = 0; s < info_.sensors.size(); ++s) {
-    info_.sensors[s].first_timestamp_us = source_.reader(static_cast<int>(s)).StopRecording();
+    try {
+      info_.sensors[s].first_timestamp_us = source_.reader(static_cast<int>(s)).StopRecording();
+    } catch (const std::out_of_range&) {
+      // The source was closed first: its readers closed the files; the first timestamps
+      // are unknown (-1).
+    }
   }
   for (auto& s : info_.sensors) {
     const std::string path = folder_ + "/" + s.file;

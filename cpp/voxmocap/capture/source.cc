@@ -154,6 +154,9 @@ void Source::Close() {
   }
   for (auto& r : readers_) r->Interrupt();
   for (auto& t : tasks_) t->Wait();
+  // The readers go now, not with the source: their devices, streams and files close here.
+  closed_bindings_ = bindings();
+  readers_.clear();
 }
 
 int64_t Source::NowUs() const { return (MonotonicNs() - start_ns_) / 1000; }
@@ -284,6 +287,7 @@ bool Source::finished() const {
 }
 
 std::vector<SensorBinding> Source::bindings() const {
+  if (readers_.empty()) return closed_bindings_;
   std::vector<SensorBinding> out;
   for (const auto& r : readers_) out.push_back(r->binding());
   return out;

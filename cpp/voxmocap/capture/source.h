@@ -84,12 +84,13 @@ class Source {
   std::optional<FrameSet> Next(int timeout_ms);
   // Every sensor finished and every frame handed on.
   bool finished() const;
-  // Stops the readers and joins them; idempotent.
+  // Stops the readers, joins them and closes their devices and files; idempotent.
   void Close();
 
   const Rig& rig() const { return rig_; }
   const std::string& description() const { return description_; }
   std::vector<SensorBinding> bindings() const;
+  // Throws std::out_of_range once closed.
   SensorReader& reader(int sensor) { return *readers_.at(sensor); }
   std::vector<SensorCounters> counters() const;
   std::vector<SensorEvent> events() const;
@@ -121,6 +122,7 @@ class Source {
   SourceOptions options_;
   std::string description_;
   std::vector<std::unique_ptr<SensorReader>> readers_;
+  std::vector<SensorBinding> closed_bindings_;
   struct ReaderTask;
   std::vector<std::shared_ptr<ReaderTask>> tasks_;
   std::vector<clockid_t> thread_clocks_;

@@ -276,7 +276,11 @@ void RecordAndPlayBack(bool check_depth) {
   {
     auto source = OpenDevices(d.rig, Options());
     Recording recording(*source, folder);
-    EXPECT_EQ(Drain(*source).size(), 10u);
+    const auto live = Drain(*source);
+    ASSERT_EQ(live.size(), 10u);
+    for (int f = 0; f < 10; ++f) {
+      for (int s = 0; s < 3; ++s) ExpectFrame(d, live[f], s, f);  // what the reader read is exact
+    }
     const RecordingInfo info = recording.Stop();
     // Frames read before the recorder was attached are not in the file.
     for (const auto& s : info.sensors) {
@@ -317,10 +321,11 @@ void RecordAndPlayBack(bool check_depth) {
 
 TEST(Recording, RecordedOniFilesPlayBackEveryFrameWithItsTimestamp) { RecordAndPlayBack(/*check_depth=*/false); }
 
-// Open: some played-back frames differ from what the reader read while recording (a tail
-// or a head of the image from another frame, a few frames in ten, in manual and in real
-// time pacing alike), so the recorder's copy or the player's is torn. Until it is found,
-// this test stays disabled: run it with --gtest_also_run_disabled_tests.
+// Open: the frames read while recording are exact, but a few in ten played back from the
+// .oni files differ from some pixel to the end of the image (in manual and real time
+// pacing, at playback speed -1 and 1 alike), and the files are about twice the length of
+// their records: Debian's OpenNI2 recorder seems to write frames over one another. Until
+// that is settled this test stays disabled (run it with --gtest_also_run_disabled_tests).
 TEST(Recording, DISABLED_RecordedOniFilesPlayBackBitForBit) { RecordAndPlayBack(/*check_depth=*/true); }
 
 TEST(Recording, ATruncatedOrDamagedOniIsRefusedWithWhatItHolds) {

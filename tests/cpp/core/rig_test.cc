@@ -28,6 +28,7 @@ TEST(Rig, JsonRoundTripIsExact) {
   Rig rig = testing::RingRig(4);
   rig.sensors[2].intrinsics.distortion = {0.01, -0.02, 0.0, 0.001, 0.0};
   rig.sensors[1].time_offset_us = -1234;
+  rig.sensors[3].device = "1d27/0601@2/7";
   const Rig back = Rig::FromJson(rig.ToJson());
   ASSERT_EQ(back.sensors.size(), 4u);
   for (size_t i = 0; i < 4; ++i) {
@@ -35,7 +36,17 @@ TEST(Rig, JsonRoundTripIsExact) {
     EXPECT_EQ(back.sensors[i].intrinsics, rig.sensors[i].intrinsics);
     EXPECT_EQ(back.sensors[i].world_from_camera, rig.sensors[i].world_from_camera);
     EXPECT_EQ(back.sensors[i].time_offset_us, rig.sensors[i].time_offset_us);
+    EXPECT_EQ(back.sensors[i].device, rig.sensors[i].device);
   }
+  // Without a device the key is left out, so older readers see the rig they know.
+  EXPECT_EQ(rig.ToJson().find("\"device\"", 0), rig.ToJson().rfind("\"device\""));
+}
+
+TEST(Rig, DeviceMustBeAString) {
+  const std::string text = R"({"sensors":[)" + SensorJson("a", kIdentity).substr(0, SensorJson("a", kIdentity).size() - 1) +
+                           R"(,"device":7}]})";
+  EXPECT_NE(ErrorOf(text).find("rig.sensors[0].device: expected a serial or URI string"), std::string::npos)
+      << ErrorOf(text);
 }
 
 TEST(Rig, CameraFromWorldInvertsWorldFromCamera) {
