@@ -23,4 +23,7 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindJoints(m);
   voxmocap::bindings::BindPipeline(m);
   voxmocap::bindings::BindCalibrate(m);
+#ifdef VOXMOCAP_WITH_CAPTURE
+  voxmocap::bindings::BindCapture(m);
+#endif
 }

@@ -1,8 +1,9 @@
 # The engine: one static, position-independent library; one folder a stage under voxmocap/.
 # Sources are collected per folder so that a new stage is a new folder, not a CMake edit.
+# capture/ links OpenNI2 and is its own library, so the core needs no sensor SDK.
 file(GLOB VOXMOCAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/*/*.cc)
 # Stages that link a library of their own get their own target below.
-list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/calibrate/")
+list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/(calibrate|capture)/")
 add_library(voxmocap_core STATIC ${VOXMOCAP_CORE_SOURCES})
 target_include_directories(voxmocap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmocap_core
@@ -25,3 +26,17 @@ target_link_libraries(voxmocap_calibrate PUBLIC voxmocap_core PRIVATE ${PCL_LIBR
 target_include_directories(voxmocap_calibrate SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(voxmocap_calibrate PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(voxmocap_calibrate PRIVATE -Wall -Wextra ${VOXMOCAP_OPT})
+
+if(VOXMOCAP_HAVE_OPENNI2)
+  # The sensor layer: OpenNI2 devices, .oni recordings and dataset folders as one source
+  # of synchronised frame sets; reused by the bindings and the live capture executable.
+  file(GLOB VOXMOCAP_CAPTURE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/capture/*.cc)
+  add_library(voxmocap_capture STATIC ${VOXMOCAP_CAPTURE_SOURCES})
+  target_link_libraries(voxmocap_capture
+    PUBLIC voxmocap_core ${OPENNI2_LIBRARY} Threads::Threads
+    PRIVATE nlohmann_json::nlohmann_json)
+  target_include_directories(voxmocap_capture PUBLIC ${OPENNI2_INCLUDE_DIR})
+  target_compile_options(voxmocap_capture PRIVATE -Wall -Wextra -O2)
+
+  add_subdirectory(drivers)
+endif()
