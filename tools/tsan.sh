@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${TSAN_BUILD:-build/tsan}
-FILTER=${1:-'VoxelPredict*:ForestTrain*:Forest*:Predict*:Carve*:MeanShift*:LimbPairs*:SkeletonPipeline*:Pipeline*:PixelPredict*:ThreadLimits*'}
+FILTER=${1:-'VoxelPredict*:ForestTrain*:Forest*:Predict*:Carve*:MeanShift*:LimbRepair*:SkeletonPipeline*:Pipeline*:PixelPredict*:ThreadLimits*'}
 CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DBUILD_TESTING=ON -DVOXMOCAP_BUILD_PYTHON=OFF \
   -DCMAKE_BUILD_TYPE=Release -DVOXMOCAP_SANITIZE=thread
 cmake --build "$BUILD"

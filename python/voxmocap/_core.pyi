@@ -1301,13 +1301,13 @@ def propagate_labels(carved: CarveResult, joints_m: typing.Any, max_seed_distanc
     """
     Propagative part labels of a carved person from its 13 joints ((13, 3) float64 world metres, NaN = missing): (parts (N,) uint8 in indices order, 0 = unreached; geodesic distance (N,) float32; seed voxels per part). New arrays.
     """
-def read_png16(path: str) -> numpy.ndarray:
+def read_png16(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
     """
-    Reads a 16-bit single-channel PNG into a new (H, W) uint16 array.
+    Reads a 16-bit single-channel PNG into a new (H, W) uint16 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
     """
-def read_png8(path: str) -> numpy.ndarray:
+def read_png8(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
     """
-    Reads an 8-bit single-channel PNG into a new (H, W) uint8 array.
+    Reads an 8-bit single-channel PNG into a new (H, W) uint8 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
     """
 def render_meshes(sensor: Sensor, meshes: list, background_depth_mm: typing.Any = None, background_ids: typing.Any = None, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> tuple:
     """
