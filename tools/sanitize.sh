@@ -3,7 +3,7 @@
 # the run. VOXMOCAP_TEST_REDUCED=1 gives the slowest tests sizes chosen for the sanitizer
 # (tests/cpp/test_sizes.h), so that the stage takes minutes, not an hour.
 #
-#   bash tools/sanitize.sh            (CI runs it after tools/test.sh)
+#   bash tools/sanitize.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${SANITIZE_BUILD:-build/asan}
