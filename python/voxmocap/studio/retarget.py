@@ -4,7 +4,9 @@ How it works (per frame, vectorised over frames, one step per anny bone):
 
 1. The motion is resampled (slerp of local rotations, linear translations) to ``fps``.
 2. Its naming is recognised (:data:`NAMINGS`: CMU MotionBuilder, DAZ/Poser, HumanIK
-   ``Character1_*``, DeepMimic humanoid3d, the 19-joint CMU skeleton) and each of anny's 31
+   ``Character1_*``, DeepMimic humanoid3d, the 19-joint CMU skeleton; any other humanoid is
+   mapped by structure, names and rest pose, with a user's bone map over that:
+   :func:`auto_naming`, :mod:`voxmocap.studio.skeleton_map`) and each of anny's 31
    bones gets a source: a segment (start joint -> end joint) whose world direction the
    bone must take, plus the source joint whose rotation gives the bone's twist; or, for
    bones without a reliable segment (feet, toes, fingers, some heads and collars), it
@@ -47,7 +49,7 @@ from voxmocap.io.deepmimic import read_deepmimic
 __all__ = [
     "ANNY_BONES", "NAMINGS", "BoneSource", "AnnyBody", "Retargeted", "RetargetError",
     "load_motion", "detect_naming", "bone_sources", "resample", "retarget", "pose_anny",
-    "bone_direction_errors", "axes_from_rest", "detect_units", "load_anny_model",
+    "bone_direction_errors", "axes_from_rest", "detect_units", "load_anny_model", "auto_naming",
 ]
 
 ANNY_BONES: tuple[str, ...] = (
@@ -129,6 +131,8 @@ class Naming:
     spine: str
     head: str
     required: tuple[str, ...]
+    # The joint whose rotation turns anny's pelvis; None: the hips' topmost ancestor.
+    root: str | None = None
 
 
 def _cmu_mb() -> Naming:
@@ -257,11 +261,30 @@ def detect_naming(names: Sequence[str]) -> str:
     return best
 
 
-def bone_sources(names: Sequence[str], naming: str | None = None) -> dict[str, BoneSource]:
+def auto_naming(motion: Motion, bone_map: Mapping[str, str] | None = None) -> Naming:
+    """A Naming for any humanoid skeleton, from its structure, names and rest pose
+    (:mod:`voxmocap.studio.skeleton_map`), with a user's ``bone_map`` (landmark or anny bone
+    -> joint name) over them. RetargetError names what could not be placed."""
+    from .skeleton_map import map_skeleton  # noqa: PLC0415 - it imports this module
+
+    sm = map_skeleton(motion.names, motion.parents, motion.rest_positions(), bone_map,
+                      motion.end_site, motion.source)
+    lm = sm.landmarks
+    return Naming("bone map" if bone_map else "auto", sm.sources(), lm["l_hip"], lm["r_hip"],
+                  lm["l_knee"], lm["r_knee"], lm["l_ankle"], lm["r_ankle"], sm.spine[-1], lm["head"],
+                  (), root=sm.root)
+
+
+def _naming(naming: "str | Naming | None", names: Sequence[str]) -> Naming:
+    if isinstance(naming, Naming):
+        return naming
+    return NAMINGS[detect_naming(names) if naming is None else naming]
+
+
+def bone_sources(names: Sequence[str], naming: "str | Naming | None" = None) -> dict[str, BoneSource]:
     """Each anny bone's source in a skeleton with these joint names (missing joints make a
     bone follow or, missing twist joints, rigid with its parent). Hips is the pelvis frame."""
-    key = detect_naming(names) if naming is None else naming
-    table = NAMINGS[key].bones
+    table = _naming(naming, names).bones
     have = set(names)
     out = {}
     for bone in ANNY_BONES[1:]:
@@ -370,11 +393,11 @@ def _rot_z(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def axes_from_rest(motion: Motion, naming: str | None = None) -> np.ndarray:
+def axes_from_rest(motion: Motion, naming: "str | Naming | None" = None) -> np.ndarray:
     """The rotation (3, 3) from the file's axes to the world's: the rest pose's up (ankles to
     head, snapped to the nearest axis when within 30 degrees of it) goes to +Z and its left
     (right hip to left hip) to +X, so the rest pose faces -Y like anny's."""
-    nm = NAMINGS[naming or detect_naming(motion.names)]
+    nm = _naming(naming, motion.names)
     rest = motion.rest_positions()
     idx = motion.index
     up = rest[idx(nm.head)] - 0.5 * (rest[idx(nm.lankle)] + rest[idx(nm.rankle)])
@@ -398,10 +421,10 @@ _UNITS = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "foot": 
           "cmu": 0.0254 / 0.45}
 
 
-def detect_units(motion: Motion, naming: str | None = None) -> tuple[str, float]:
+def detect_units(motion: Motion, naming: "str | Naming | None" = None) -> tuple[str, float]:
     """The unit (name, metres per unit) that makes the rest leg (hip to knee to ankle) the
     nearest to 0.8 m, on a log scale."""
-    nm = NAMINGS[naming or detect_naming(motion.names)]
+    nm = _naming(naming, motion.names)
     leg = _leg_length(motion.rest_positions(), motion.index, nm)
     if not leg > 0:
         raise RetargetError(f"{motion.source}: zero leg length in the rest pose")
@@ -538,28 +561,40 @@ class Retargeted:
 def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None = 30.0,
              naming: str | None = None, yaw_rad: float | None = None,
              rng: np.random.Generator | None = None, center_xy: Sequence[float] | None = (0.0, 0.0),
-             on_floor: bool = True) -> Retargeted:
+             on_floor: bool = True, bone_map: Mapping[str, str] | None = None) -> Retargeted:
     """Retarget ``motion`` onto ``body`` (the default anny body when None).
 
     Args:
         fps: resample to this rate first (None: keep the motion's frames).
-        naming: a key of NAMINGS; detected from the joint names when None.
+        naming: a key of NAMINGS, or "auto" for the mapping of any humanoid by structure,
+            names and rest pose (:func:`auto_naming`); when None, a known naming detected
+            from the joint names, else "auto".
         yaw_rad: a rotation about Z of the whole motion; with ``rng`` (a numpy Generator)
             and no yaw_rad, a uniform random yaw drawn from it.
         center_xy: put the middle of the root trajectory's bounding box here (None: keep).
         on_floor: lift the clip so that the body's lowest vertex over the clip is at z = 0.
+        bone_map: landmark (or anny bone) -> joint name, over what "auto" finds
+            (:mod:`voxmocap.studio.skeleton_map`); implies "auto".
     """
     body = AnnyBody.create() if body is None else body
     if fps is not None:
         motion = resample(motion, fps)
-    key = naming or detect_naming(motion.names)
-    nm = NAMINGS[key]
-    sources = bone_sources(motion.names, key)
+    if bone_map or naming == "auto":
+        nm = auto_naming(motion, bone_map)
+    elif naming is not None:
+        nm = NAMINGS[naming]
+    else:
+        try:
+            nm = NAMINGS[detect_naming(motion.names)]
+        except RetargetError:
+            nm = auto_naming(motion)
+    key = nm.name
+    sources = bone_sources(motion.names, nm)
     idx = motion.index
     for n in (nm.lhip, nm.rhip):
         idx(n)
 
-    m_axes = axes_from_rest(motion, key)
+    m_axes = axes_from_rest(motion, nm)
     rest = motion.rest_positions()
     leg = _leg_length(rest, idx, nm)
     sources = _extend_degenerate(motion, sources, rest, 1e-3 * leg)
@@ -587,6 +622,8 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     root_j = li
     while motion.parents[root_j] >= 0:
         root_j = int(motion.parents[root_j])
+    if nm.root is not None:
+        root_j = idx(nm.root)
     a[:, 0] = rot[:, root_j]
     calib[0] = np.eye(3)
     twist_of[0] = root_j
@@ -634,7 +671,7 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     result = Retargeted(bone_names=tuple(names), orientations=orient, root_position_m=root,
                         fps=1.0 / motion.frame_time, source=motion.source, naming=key,
                         sources=sources, source_names=list(motion.names), source_positions_m=pos,
-                        scale=scale, units=detect_units(motion, key), world_from_file=m_axes,
+                        scale=scale, units=detect_units(motion, nm), world_from_file=m_axes,
                         yaw_rad=float(yaw_rad), translation_m=np.zeros(3),
                         phenotype=dict(body.phenotype))
     shift = np.zeros(3)
