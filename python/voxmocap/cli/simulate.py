@@ -18,6 +18,12 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--workers", type=int)
     p.add_argument("--no-noise", action="store_true", help="switch the sensor model off")
+    p.add_argument("--randomise-sensor", action="store_true",
+                   help="draw the sensor model's parameters per sequence (domain randomisation)")
+    p.add_argument("--bone-map", dest="bone_map",
+                   help="JSON {landmark: joint name} for BVH skeletons the mapping cannot place "
+                        "(keys: pelvis, neck, head, l_hip, l_knee, l_ankle, l_shoulder, l_elbow, l_wrist, "
+                        "r_..., or anny's bone names)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=run)
 
@@ -36,6 +42,12 @@ def run(args: argparse.Namespace) -> int:
         config.rig = args.rig
     if args.no_noise:
         config.noise = False
+    if args.bone_map:
+        from voxmocap.studio.skeleton_map import load_bone_map
+
+        config.bone_map = load_bone_map(args.bone_map)
+    if args.randomise_sensor:
+        config.randomise_sensor = True
     path = simulate(config, args.out, progress=not args.quiet, overwrite=args.overwrite)
     print(f"dataset written: {path.parent}")
     return 0

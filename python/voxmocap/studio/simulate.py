@@ -41,6 +41,11 @@ class SimulateConfig:
     adults: bool = True
     noise: bool = True
     noise_config: dict | None = None  # overrides of the sensor model's parameters (JSON form)
+    # Domain randomisation: each sequence draws its sensor model's parameters uniformly within
+    # SENSOR_RANGES (sensor_ranges overrides them: {"parameter": [low, high]}) over noise_config.
+    randomise_sensor: bool = False
+    sensor_ranges: dict | None = None
+    bone_map: dict | None = None     # landmark -> joint name for BVH skeletons (skeleton_map)
     labels: bool = True
     background_frames: int = 5
     seed: int = 0
@@ -57,6 +62,12 @@ class SimulateConfig:
             raise ValueError("simulate: background_frames must be >= 1 (segmentation needs them)")
         if self.workers < 1:
             raise ValueError("simulate: workers must be >= 1")
+        for key, span in (self.sensor_ranges or {}).items():
+            if key not in SENSOR_RANGES:
+                raise ValueError(f"simulate: sensor_ranges: '{key}' cannot be randomised "
+                                 f"(randomised: {sorted(SENSOR_RANGES)})")
+            if not (isinstance(span, (list, tuple)) and len(span) == 2 and span[0] <= span[1]):
+                raise ValueError(f"simulate: sensor_ranges: '{key}' must be [low, high], low <= high")
 
     @classmethod
     def from_dict(cls, data: dict) -> "SimulateConfig":
@@ -72,6 +83,38 @@ class SimulateConfig:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+# Plausible ranges of the structured-light sensor model's parameters (SensorModelConfig) for
+# domain randomisation: about half to twice the defaults' noise (0.055 px axial, 0.8 px
+# lateral: Nguyen et al. 2012 measure 0.6-1.2 px lateral over angles), edge holes from rare
+# to most, the grazing dropout starting 60-75 deg, the shadow test's tolerance. Integer
+# parameters are drawn as integers.
+SENSOR_RANGES: dict[str, tuple[float, float]] = {
+    "sigma_disparity_px": (0.03, 0.10),
+    "lateral_sigma_px": (0.4, 1.4),
+    "edge_hole_probability": (0.2, 0.8),
+    "edge_hole_width_px": (1, 2),
+    "grazing_start_deg": (60.0, 75.0),
+    "grazing_span_deg": (10.0, 20.0),   # grazing_full_deg = start + span (at most 89.5)
+    "shadow_tolerance_px": (0.1, 0.5),
+}
+
+
+def draw_sensor_parameters(config: "SimulateConfig", index: int) -> dict:
+    """One sequence's sensor model overrides under domain randomisation, from its own
+    (seed, sequence, 2) stream (so the motions and bodies drawn stay the same)."""
+    rng = np.random.default_rng([config.seed, index, 2])
+    ranges = {**SENSOR_RANGES, **{k: tuple(v) for k, v in (config.sensor_ranges or {}).items()}}
+    out = {}
+    for key, (lo, hi) in sorted(ranges.items()):
+        if isinstance(lo, int) and isinstance(hi, int):
+            out[key] = int(rng.integers(lo, hi + 1))
+        else:
+            out[key] = round(float(rng.uniform(lo, hi)), 4)
+    span = out.pop("grazing_span_deg")
+    out["grazing_full_deg"] = round(min(out["grazing_start_deg"] + span, 89.5), 4)
+    return out
 
 
 def builtin_motion_files() -> list[Path]:
@@ -112,16 +155,18 @@ def build_rig(config: SimulateConfig):
                     jitter_m=config.ring_jitter_m, seed=config.seed)
 
 
-def sensor_model_config(config: SimulateConfig):
-    """The sensor model's configuration, or None when noise is off."""
+def sensor_model_config(config: SimulateConfig, overrides: dict | None = None):
+    """The sensor model's configuration, or None when noise is off; ``overrides`` (a
+    sequence's drawn parameters) go over noise_config."""
     from voxmocap import _core
 
     if not config.noise:
         return None
     model = _core.SensorModelConfig()
-    if config.noise_config:
+    changes = {**(config.noise_config or {}), **(overrides or {})}
+    if changes:
         merged = json.loads(model.to_json())
-        for key, value in config.noise_config.items():
+        for key, value in changes.items():
             if key not in merged:
                 raise ValueError(f"simulate: noise_config: unknown parameter '{key}'")
             merged[key] = value
@@ -175,6 +220,8 @@ def plan_sequences(config: SimulateConfig, motion_files: list[Path]) -> list[dic
             "phenotype": sample_phenotypes(1, rng, adults=config.adults)[0],
             "stream": [config.seed, i, 1],
         })
+        if config.randomise_sensor and config.noise:
+            plans[-1]["sensor_model"] = draw_sensor_parameters(config, i)
     return plans
 
 
@@ -192,8 +239,24 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
     window = motion.select_frames(frames)
     yaw = float(rng.uniform(0, 2 * math.pi)) if config.random_yaw else 0.0
     centre = rng.uniform(-a, a, 2) if a > 0 else np.zeros(2)
-    posed = retarget(window, body.body, fps=None, yaw_rad=yaw, center_xy=tuple(centre))
+    posed = retarget(window, body.body, fps=None, yaw_rad=yaw, center_xy=tuple(centre),
+                     bone_map=_bone_map_for(config.bone_map, motion))
     return posed, {"start_frame": start, "yaw_rad": yaw, "centre_xy_m": [float(c) for c in centre]}
+
+
+def _bone_map_for(bone_map: dict | None, motion) -> dict | None:
+    """The bone map for a motion of a mixed library: used where the skeleton has the joints
+    it names, not at all where it has none of them; a partial match is an error."""
+    if not bone_map:
+        return None
+    have = set(motion.names)
+    found = [j for j in bone_map.values() if j in have]
+    if not found:
+        return None
+    if len(found) < len(bone_map):
+        missing = sorted(j for j in bone_map.values() if j not in have)
+        raise ValueError(f"simulate: bone_map: {motion.source} lacks the joints {missing} (it has the others)")
+    return bone_map
 
 
 def simulate_sequence(plan: dict) -> dict:
@@ -204,7 +267,7 @@ def simulate_sequence(plan: dict) -> dict:
 
     config: SimulateConfig = _STATE["config"]
     rig = _core.Rig.from_json(_STATE["rig_json"])
-    noise = sensor_model_config(config)
+    noise = sensor_model_config(config, plan.get("sensor_model"))
     backgrounds = _STATE["backgrounds"]
     rng = np.random.default_rng(plan["stream"])
     body = StudioBody.create(plan["phenotype"], model=_anny_model())
@@ -236,6 +299,7 @@ def simulate_sequence(plan: dict) -> dict:
         "phenotype": plan["phenotype"],
         "body_height_m": round(float(body.height_m), 4),
         "seed_stream": plan["stream"],
+        **({"sensor_model": plan["sensor_model"]} if "sensor_model" in plan else {}),
         **placement,
     }
     info = writer.close(provenance)
