@@ -264,6 +264,10 @@ def _write_bvh(rows, mirror, scale, up, anchors, frames=8, seed=0, amplitude=35.
     n_channels = 6 + 3 * (len(order) - 1)
     data = rng.uniform(-amplitude, amplitude, size=(frames, n_channels))
     data[:, :3] = conv(anchors["Hips"])
+    # Twist segments inside a chain (Rigify's thigh.L.001) turn about their bone only: still.
+    for k, name in enumerate(order[1:]):
+        if name.endswith(".001"):
+            data[:, 6 + 3 * k: 9 + 3 * k] = 0.0
     lines += ["MOTION", f"Frames: {frames}", "Frame Time: 0.0333333"]
     lines += [" ".join(f"{v:.5f}" for v in row) for row in data]
     return "\n".join(lines) + "\n"

@@ -196,7 +196,7 @@ class SkeletonMap:
     how: dict[str, str]
     spine: list[str]            # joints from the pelvis to the neck
     neck_chain: list[str]       # joints from the neck to the head
-    root: str                   # the joint whose rotation turns anny's pelvis
+    root: str                   # the joint whose rotation turns anny's pelvis (the junction)
 
     def sources(self):
         """anny's bone sources (a dict bone -> BoneSource) for retarget.Naming."""
@@ -211,7 +211,10 @@ class SkeletonMap:
 
         for side, S, ab in (("l", "Left", "L"), ("r", "Right", "R")):
             g = lambda k: lm.get(f"{side}_{k}")  # noqa: E731
-            t[f"{ab}HipJoint"] = seg(pel, g("hip"), self._first_below(pel, g("hip")))
+            # Rigid with the pelvis (or the joint the thigh hangs from): the junction need
+            # not be where anny's pelvis bone starts (a Biped's Spine), and a direction from
+            # it would move the hip joint.
+            t[f"{ab}HipJoint"] = BoneSource(None, None, self._first_below(pel, g("hip")))
             t[f"{S}UpLeg"] = seg(g("hip"), g("knee"))
             t[f"{S}Leg"] = seg(g("knee"), g("ankle"))
             t[f"{S}Foot"] = BoneSource(None, None, g("ankle"))
@@ -428,7 +431,7 @@ def _limb(tree: _Tree, path: list[int], root_role: str, mid_role: str, end_role:
                     if not (0.75 <= r <= 1.35) or not straight(a, m) or not straight(m, e):
                         continue
                     u, v = pos[cand[m]] - pos[cand[a]], pos[cand[e]] - pos[cand[m]]
-                    if np.dot(u, v) < math.cos(math.radians(40)) * upper * lower:
+                    if np.dot(u, v) < math.cos(math.radians(60)) * upper * lower:
                         continue
                     score = upper + lower
                 if score > best_score:
@@ -575,7 +578,9 @@ def map_skeleton(names: Sequence[str], parents: Sequence[int], rest_positions: n
                 if collar is not None and np.linalg.norm(tree.rest[collar] - tree.rest[a]) > \
                         1e-3 * max(tree.size, 1e-9):
                     place(f"{s}_collar", collar, "geometry")
-        root_rot = next((j for j in tree.ancestors(pelvis) if name_role(tree.names[j]) == "pelvis"), pelvis)
+        # The pelvis's rotation: the junction's, which carries the hip joints (a Biped's
+        # thighs hang from its first spine joint, not from Bip01 Pelvis).
+        root_rot = pelvis
         place("pelvis", pelvis, "geometry")
         place("chest", chest, "geometry")
         place("neck", neck, neck_by)
