@@ -479,3 +479,28 @@ def test_shared_files_map_like_their_naming(body, rel):
         assert sm.landmarks[key] == name, (key, sm.landmarks[key], sm.how.get(key))
     result = retarget(motion, body, fps=None, naming="auto")
     _check(result, body)
+
+
+@pytest.mark.slow
+def test_simulate_cli_with_a_bone_map(body, anchors, tmp_path, capsys):
+    from voxmocap.cli import main
+    from voxmocap.dataset import Dataset
+
+    rows, mirror, rename = _nameless_rows()
+    toes = {rename["LeftToe"], rename["RightToe"]}
+    rows = [r for r in rows if r[0] not in toes and r[1] not in toes]
+    rows.append(("End", rename["LeftFoot"], "LeftFoot|LeftLeg|-0.1"))
+    motion_file = tmp_path / "nameless.bvh"
+    motion_file.write_text(_write_bvh(rows, mirror, 100.0, "y", anchors, frames=12, seed=5, amplitude=15.0))
+    (tmp_path / "sim.json").write_text(json.dumps({"random_pose_share": 0.0, "background_frames": 2}))
+    args = ["simulate", str(tmp_path / "ds"), "--config", str(tmp_path / "sim.json"), "--sequences", "1",
+            "--frames", "2", "--workers", "1", "--motions", str(motion_file), "--quiet", "--seed", "3"]
+    assert main(args) == 2
+    assert "could not place" in capsys.readouterr().err
+    expected = _expected(rows, mirror)
+    (tmp_path / "map.json").write_text(json.dumps({k: v for k, v in expected.items() if k != "head"}))
+    assert main(args + ["--bone-map", str(tmp_path / "map.json"), "--randomise-sensor", "--overwrite"]) == 0
+    ds = Dataset(tmp_path / "ds")
+    seq = ds.sequence(ds.sequence_names[0])
+    assert np.isfinite(seq.joints_m).all()
+    assert "sensor_model" in seq.info.provenance and seq.info.provenance["kind"] == "motion"
