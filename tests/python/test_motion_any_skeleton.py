@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from voxmocap.studio.bvh import parse_bvh
+from voxmocap.io.bvh import parse_bvh
 from voxmocap.studio.retarget import (AnnyBody, RetargetError, bone_direction_errors, load_motion,
                                       pose_anny, retarget)
 from voxmocap.studio.skeleton_map import load_bone_map, map_skeleton, name_role, name_side
@@ -484,7 +484,7 @@ def test_shared_files_map_like_their_naming(body, rel):
 @pytest.mark.slow
 def test_simulate_cli_with_a_bone_map(body, anchors, tmp_path, capsys):
     from voxmocap.cli import main
-    from voxmocap.dataset import Dataset
+    from voxmocap.io.dataset import Dataset
 
     rows, mirror, rename = _nameless_rows()
     toes = {rename["LeftToe"], rename["RightToe"]}
