@@ -45,6 +45,7 @@ import numpy as np
 
 from voxmocap.io.bvh import Motion, matrix_to_quaternion, quaternion_to_matrix, read_bvh
 from voxmocap.io.deepmimic import read_deepmimic
+from voxmocap.studio.skeleton_map import SkeletonMapError, map_skeleton
 
 __all__ = [
     "ANNY_BONES", "NAMINGS", "BoneSource", "AnnyBody", "Retargeted", "RetargetError",
@@ -265,12 +266,14 @@ def auto_naming(motion: Motion, bone_map: Mapping[str, str] | None = None) -> Na
     """A Naming for any humanoid skeleton, from its structure, names and rest pose
     (:mod:`voxmocap.studio.skeleton_map`), with a user's ``bone_map`` (landmark or anny bone
     -> joint name) over them. RetargetError names what could not be placed."""
-    from .skeleton_map import map_skeleton  # noqa: PLC0415 - it imports this module
-
-    sm = map_skeleton(motion.names, motion.parents, motion.rest_positions(), bone_map,
-                      motion.end_site, motion.source)
+    try:
+        sm = map_skeleton(motion.names, motion.parents, motion.rest_positions(), bone_map,
+                          motion.end_site, motion.source)
+    except SkeletonMapError as e:
+        raise RetargetError(str(e)) from None
     lm = sm.landmarks
-    return Naming("bone map" if bone_map else "auto", sm.sources(), lm["l_hip"], lm["r_hip"],
+    bones = {bone: BoneSource(*src) for bone, src in sm.sources().items()}
+    return Naming("bone map" if bone_map else "auto", bones, lm["l_hip"], lm["r_hip"],
                   lm["l_knee"], lm["r_knee"], lm["l_ankle"], lm["r_ankle"], sm.spine[-1], lm["head"],
                   (), root=sm.root)
 

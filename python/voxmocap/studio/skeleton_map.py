@@ -23,8 +23,8 @@ other humanoid (Mixamo, Character Creator / iClone, Rokoko, Xsens, OptiTrack Mot
    layers found, and is enough on its own when they fail.
 
 :func:`map_skeleton` returns the landmarks and the anny bone sources built from them; a
-skeleton it cannot place raises :class:`~voxmocap.studio.retarget.RetargetError` naming the
-landmarks it could not place and the file's joints left over.
+skeleton it cannot place raises :class:`SkeletonMapError` (retarget raises it as its
+RetargetError) naming the landmarks it could not place and the file's joints left over.
 """
 
 from __future__ import annotations
@@ -39,8 +39,12 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["LANDMARKS", "OPTIONAL_LANDMARKS", "BONE_MAP_ALIASES", "SkeletonMap", "map_skeleton",
-           "load_bone_map", "name_side", "name_role"]
+__all__ = ["LANDMARKS", "OPTIONAL_LANDMARKS", "BONE_MAP_ALIASES", "SkeletonMap", "SkeletonMapError",
+           "map_skeleton", "load_bone_map", "name_side", "name_role"]
+
+
+class SkeletonMapError(ValueError):
+    """A skeleton whose landmarks cannot be placed, or a bad bone map."""
 
 # What a mapping must place (file joints), in the names of voxmocap's skeleton where it has
 # them; pelvis: where the legs and the spine meet (its rotation turns anny's pelvis).
@@ -198,40 +202,43 @@ class SkeletonMap:
     neck_chain: list[str]       # joints from the neck to the head
     root: str                   # the joint whose rotation turns anny's pelvis (the junction)
 
-    def sources(self):
-        """anny's bone sources (a dict bone -> BoneSource) for retarget.Naming."""
-        from .retarget import BoneSource
-
+    def sources(self) -> dict[str, tuple[str | None, str | None, str | None]]:
+        """anny's bone sources, bone -> (start, end, twist) joint names (retarget's
+        BoneSource fields: a segment whose direction the bone takes, or none and the joint
+        whose rotation it follows)."""
         lm = self.landmarks
-        t: dict[str, BoneSource] = {}
+        t: dict[str, tuple] = {}
         pel = lm["pelvis"]
 
         def seg(a, b, twist=None):
-            return BoneSource(a, b, a if twist is None else twist)
+            return (a, b, a if twist is None else twist)
+
+        def follow(twist=None):
+            return (None, None, twist)
 
         for side, S, ab in (("l", "Left", "L"), ("r", "Right", "R")):
             g = lambda k: lm.get(f"{side}_{k}")  # noqa: E731
             # Rigid with the pelvis (or the joint the thigh hangs from): the junction need
             # not be where anny's pelvis bone starts (a Biped's Spine), and a direction from
             # it would move the hip joint.
-            t[f"{ab}HipJoint"] = BoneSource(None, None, self._first_below(pel, g("hip")))
+            t[f"{ab}HipJoint"] = follow(self._first_below(pel, g("hip")))
             t[f"{S}UpLeg"] = seg(g("hip"), g("knee"))
             t[f"{S}Leg"] = seg(g("knee"), g("ankle"))
-            t[f"{S}Foot"] = BoneSource(None, None, g("ankle"))
-            t[f"{S}ToeBase"] = BoneSource(None, None, g("toe"))
-            t[f"{S}Shoulder"] = seg(g("collar"), g("shoulder")) if g("collar") else BoneSource()
+            t[f"{S}Foot"] = follow(g("ankle"))
+            t[f"{S}ToeBase"] = follow(g("toe"))
+            t[f"{S}Shoulder"] = seg(g("collar"), g("shoulder")) if g("collar") else follow()
             t[f"{S}Arm"] = seg(g("shoulder"), g("elbow"))
             t[f"{S}ForeArm"] = seg(g("elbow"), g("wrist"))
-            t[f"{S}Hand"] = seg(g("wrist"), g("hand")) if g("hand") else BoneSource(None, None, g("wrist"))
-            t[f"{ab}Thumb"] = BoneSource(None, None, g("thumb"))
-            t[f"{S}FingerBase"] = BoneSource(None, None, g("hand"))
-            t[f"{S}HandFinger1"] = BoneSource(None, None, g("finger"))
+            t[f"{S}Hand"] = seg(g("wrist"), g("hand")) if g("hand") else follow(g("wrist"))
+            t[f"{ab}Thumb"] = follow(g("thumb"))
+            t[f"{S}FingerBase"] = follow(g("hand"))
+            t[f"{S}HandFinger1"] = follow(g("finger"))
         for bone, (a, b) in zip(("LowerBack", "Spine", "Spine1"), _split_chain(self.spine, 3)):
             t[bone] = seg(a, b)
         for bone, (a, b) in zip(("Neck", "Neck1"), _split_chain(self.neck_chain, 2)):
             t[bone] = seg(a, b)
         t["Head"] = seg(lm["head"], lm["head_end"]) if lm.get("head_end") else \
-            BoneSource(None, None, lm["head"])
+            follow(lm["head"])
         return t
 
     _parents: dict = dataclasses.field(default_factory=dict, repr=False)
@@ -493,8 +500,6 @@ def map_skeleton(names: Sequence[str], parents: Sequence[int], rest_positions: n
                  source: str = "") -> SkeletonMap:
     """The landmarks of a humanoid skeleton (joint names, parent indices, rest positions in
     any axes and unit). ``bone_map`` (landmark or anny bone name -> joint name) overrides."""
-    from .retarget import RetargetError
-
     tree = _Tree(names, parents, rest_positions, end_site)
     index = {n: i for i, n in reversed(list(enumerate(tree.names)))}
     user = _normalise_bone_map(bone_map or {}, index, source)
@@ -622,7 +627,7 @@ def map_skeleton(names: Sequence[str], parents: Sequence[int], rest_positions: n
         placed = set(lm.values())
         left_over = [n for j, n in enumerate(tree.names) if j not in placed and tree.usable[j]
                      and not tree.end_site[j]]
-        raise RetargetError(
+        raise SkeletonMapError(
             f"{source or 'skeleton'}: could not place {', '.join(missing)}"
             + (f" ({'; '.join(problems)})" if problems else "")
             + f"; joints left unplaced: {', '.join(left_over[:60])}"
@@ -659,17 +664,15 @@ def _forward(tree: _Tree, limbs: dict, head: int):
 
 
 def _normalise_bone_map(bone_map: Mapping[str, str], index: Mapping[str, int], source: str) -> dict[str, int]:
-    from .retarget import RetargetError
-
     known = set(LANDMARKS) | set(OPTIONAL_LANDMARKS)
     out = {}
     for key, joint in bone_map.items():
         k = BONE_MAP_ALIASES.get(key, key)
         if k not in known:
-            raise RetargetError(f"bone map: unknown key {key!r} (keys: {', '.join(LANDMARKS + OPTIONAL_LANDMARKS)}"
+            raise SkeletonMapError(f"bone map: unknown key {key!r} (keys: {', '.join(LANDMARKS + OPTIONAL_LANDMARKS)}"
                                 ", or anny's bone names)")
         if joint not in index:
-            raise RetargetError(f"bone map: {key}: no joint named {joint!r} in {source or 'the skeleton'}")
+            raise SkeletonMapError(f"bone map: {key}: no joint named {joint!r} in {source or 'the skeleton'}")
         out[k] = index[joint]
     return out
 
