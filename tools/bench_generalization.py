@@ -165,7 +165,8 @@ def summarise(blocks: list[Block]) -> dict:
     if unseen:
         err, kinds, views = _pool(unseen)
         out["unseen"] = figures(err)
-        out["by_rig"] = {b.rig: figures(b.errors) for b in unseen}
+        out["by_rig"] = {r: figures(_pool(unseen, lambda b, r=r: b.rig == r)[0])
+                         for r in dict.fromkeys(b.rig for b in unseen)}
         out["by_motion"] = {k: figures(err[np.asarray(kinds) == k]) for k in sorted(set(kinds))}
         out["by_view"] = {v: figures(err[np.asarray(views) == v]) for v in ("facing", "side", "back")
                           if v in views}
