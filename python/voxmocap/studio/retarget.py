@@ -45,6 +45,7 @@ import numpy as np
 
 from voxmocap.io.bvh import Motion, matrix_to_quaternion, quaternion_to_matrix, read_bvh
 from voxmocap.io.deepmimic import read_deepmimic
+from voxmocap.studio.skeleton_map import SkeletonMapError, map_skeleton
 
 __all__ = [
     "ANNY_BONES", "NAMINGS", "BoneSource", "AnnyBody", "Retargeted", "RetargetError",
@@ -265,12 +266,14 @@ def auto_naming(motion: Motion, bone_map: Mapping[str, str] | None = None) -> Na
     """A Naming for any humanoid skeleton, from its structure, names and rest pose
     (:mod:`voxmocap.studio.skeleton_map`), with a user's ``bone_map`` (landmark or anny bone
     -> joint name) over them. RetargetError names what could not be placed."""
-    from .skeleton_map import map_skeleton  # noqa: PLC0415 - it imports this module
-
-    sm = map_skeleton(motion.names, motion.parents, motion.rest_positions(), bone_map,
-                      motion.end_site, motion.source)
+    try:
+        sm = map_skeleton(motion.names, motion.parents, motion.rest_positions(), bone_map,
+                          motion.end_site, motion.source)
+    except SkeletonMapError as e:
+        raise RetargetError(str(e)) from None
     lm = sm.landmarks
-    return Naming("bone map" if bone_map else "auto", sm.sources(), lm["l_hip"], lm["r_hip"],
+    bones = {bone: BoneSource(*src) for bone, src in sm.sources().items()}
+    return Naming("bone map" if bone_map else "auto", bones, lm["l_hip"], lm["r_hip"],
                   lm["l_knee"], lm["r_knee"], lm["l_ankle"], lm["r_ankle"], sm.spine[-1], lm["head"],
                   (), root=sm.root)
 
@@ -327,11 +330,6 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
-# Ten hours at 30 fps: beyond it a motion's times are broken (the rotations alone would take
-# ~ 100 bytes a joint and frame).
-MAX_RESAMPLED_FRAMES = 1_080_000
-
-
 def resample(motion: Motion, fps: float = 30.0) -> Motion:
     """The motion at ``fps`` over the same time span: slerp for rotations, linear for
     translations. Uses the frames' times (``info['times_s']``) when the source has them."""
@@ -343,11 +341,7 @@ def resample(motion: Motion, fps: float = 30.0) -> Motion:
         else np.arange(n) * motion.frame_time
     if n < 2:
         return dataclasses.replace(motion, frame_time=1.0 / fps, info=dict(motion.info))
-    span_s = src_t[-1] - src_t[0]
-    if not (math.isfinite(span_s) and 0 <= span_s * fps < MAX_RESAMPLED_FRAMES):
-        raise ValueError(f"{motion.source or 'motion'}: {span_s:g} s at {fps:g} fps is more than "
-                         f"{MAX_RESAMPLED_FRAMES} frames")
-    count = int(math.floor(span_s * fps + 1e-6)) + 1
+    count = int(math.floor((src_t[-1] - src_t[0]) * fps + 1e-6)) + 1
     new_t = src_t[0] + np.arange(count) / fps
     i1 = np.clip(np.searchsorted(src_t, new_t, side="right"), 1, n - 1)
     i0 = i1 - 1
