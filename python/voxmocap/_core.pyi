@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'mean_shift_mode', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -86,7 +86,7 @@ class Sensor:
     """
     One depth sensor: name, intrinsics, world_from_camera (4x4), time offset.
     """
-    def __init__(self, name: str, intrinsics: Intrinsics, world_from_camera: typing.Any, time_offset_us: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def __init__(self, name: str, intrinsics: Intrinsics, world_from_camera: typing.Any, time_offset_us: typing.SupportsInt | typing.SupportsIndex = 0, device: str = '') -> None:
         ...
     def __repr__(self) -> str:
         ...
@@ -96,6 +96,11 @@ class Sensor:
     @property
     def centre_m(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         ...
+    @property
+    def device(self) -> str:
+        """
+        The device's serial or URI for live capture ('' = enumeration order).
+        """
     @property
     def intrinsics(self) -> Intrinsics:
         ...
@@ -1237,123 +1242,6 @@ class SkeletonPipeline:
     @property
     def config(self) -> PipelineConfig:
         ...
-def apply_sensor_model(intrinsics: Intrinsics, depth_mm: typing.Any, config: SensorModelConfig, seed: typing.SupportsInt | typing.SupportsIndex, overlap_mask: typing.Any = None) -> numpy.ndarray:
-    """
-    What a structured-light sensor delivers for a clean depth image: (H, W) uint16 mm (0 = nothing) -> a new (H, W) uint16 array. Deterministic for a seed (use one per sensor and frame). overlap_mask (H, W) uint8, nonzero = also lit by another sensor, is needed when config.interference_enabled.
-    """
-def apply_sensor_model_rig(rig: Rig, depths: list, config: SensorModelConfig, seeds: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> list:
-    """
-    apply_sensor_model for every sensor, one sensor a core; seeds[s] for sensor s. New arrays.
-    """
-def back_project(sensor: Sensor, depth_mm: typing.Any, labels: typing.Any = None, label: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
-    """
-    World points (N, 3) float32 of the valid pixels (only those whose label equals `label` when labels are given), row-major order. New array.
-    """
-def body_tables_json() -> str:
-    """
-    The joint and body-part tables as JSON.
-    """
-def carve(rig: Rig, depths: list, labels: list, person: typing.SupportsInt | typing.SupportsIndex, grid: GridSpec, config: CarveConfig = ..., reference: bool = False) -> CarveResult:
-    """
-    Carves `grid` for label `person` from per-sensor (H, W) uint16 depths and uint8 labels (views, not copied). reference=True runs the slow reference carver.
-    """
-def carve_persons(rig: Rig, depths: list, labels: list, num_persons: typing.SupportsInt | typing.SupportsIndex, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05, config: CarveConfig = ...) -> list[CarveResult]:
-    """
-    One grid per person 1..num_persons, around its fused points, carved.
-    """
-def estimate_heading(carved: CarveResult) -> tuple[float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]]:
-    """
-    (yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).
-    """
-def estimate_joints(points_m: typing.Any, posteriors: typing.Any, config: MeanShiftConfig = ..., limb_repair: LimbRepairConfig | None = None) -> dict:
-    """
-    The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the one-call pipeline does.
-    """
-def forest_body_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
-    """
-    A solid body-like stand-in: (occupancy, indices, labels) with 11 limb-segment labels.
-    """
-def forest_box_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
-    """
-    The known-answer scene: (occupancy, indices, labels); labels 1 top, 2 bottom, 3 low-x face, 4 inside.
-    """
-def grid_around_points(points: typing.Any, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> GridSpec:
-    """
-    The lattice-aligned grid covering world points (N, 3) float32 plus padding.
-    """
-def mean_shift_mode(points_m: typing.Any, weights: typing.Any, config: MeanShiftConfig = ..., reference: bool = False) -> dict:
-    """
-    The mode of weighted points (N, 3) float32 with weights (N,) float32, as a dict.
-    """
-def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, depths: list, tolerance_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> numpy.ndarray:
-    """
-    (H, W) uint8 mask of sensor `index`: 1 where its surface is also seen (and so lit) by another sensor of the rig, from one clean depth image per sensor. For apply_sensor_model's overlap_mask.
-    """
-def pixel_features(depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, offsets: typing.Any, background_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> numpy.ndarray:
-    """
-    The depth-pixel feature: values (N, K) float32 (metres, a new array) at the foreground pixels (N, 2) int32 (col, row) for K offset pairs (K, 4) float32 (ux, uy, vx, vy in pixel metres).
-    """
-def position_reference(carved: CarveResult) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[3, 1]"]:
-    """
-    (ix, iy, iz) int: the voxel that the forest's position tests measure from: the occupied voxels' centroid across, the floor (world z = 0) up.
-    """
-def propagate_labels(carved: CarveResult, joints_m: typing.Any, max_seed_distance_m: typing.SupportsFloat | typing.SupportsIndex = 0.06) -> tuple[numpy.ndarray, numpy.ndarray, list[int]]:
-    """
-    Propagative part labels of a carved person from its 13 joints ((13, 3) float64 world metres, NaN = missing): (parts (N,) uint8 in indices order, 0 = unreached; geodesic distance (N,) float32; seed voxels per part). New arrays.
-    """
-def read_png16(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
-    """
-    Reads a 16-bit single-channel PNG into a new (H, W) uint16 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
-    """
-def read_png8(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
-    """
-    Reads an 8-bit single-channel PNG into a new (H, W) uint8 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
-    """
-def render_meshes(sensor: Sensor, meshes: list, background_depth_mm: typing.Any = None, background_ids: typing.Any = None, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> tuple:
-    """
-    Z-buffer render of meshes [(vertices_m (V, 3) float32, faces (F, 3) int32, face_parts (F,) uint8 or None, object_id)] over an optional static background. Returns new arrays (depth_mm uint16, parts uint8, object_ids uint8), each (H, W).
-    """
-def render_meshes_rig(rig: Rig, meshes: list, backgrounds: list) -> list:
-    """
-    render_meshes for every sensor, the sensors shared between the cores: a list of (depth_mm, parts, object_ids) per sensor.
-    """
-def segment_frame_set(rig: Rig, depths: list, backgrounds: list, config: SegmentConfig = ...) -> Segmentation:
-    """
-    Segments one frame set: per sensor a (H, W) uint16 depth and background (views, not copied).
-    """
-def train_forest(frames: list, config: ForestTrainConfig, progress: typing.Any = None) -> Forest:
-    """
-    Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8[, position_reference (ix, iy, iz)[, mirror_x]])], read in place (views); position tests need the references. mirror_x=True: the frame is the grid and indices reflected along x (labels and reference given as the reflection's), without a copy. progress(ForestTrainProgress) is called with the GIL held, once per tree level.
-    """
-def train_pixel_forest(images: list, config: ForestTrainConfig, pixel_config: PixelFeatureConfig = ..., progress: typing.Any = None) -> PixelForest:
-    """
-    Trains a depth-pixel forest on images [(depth_mm (H,W) uint16, mask (H,W) uint8, pixels (N,2) int32 (col, row), labels (N,) uint8)], read in place, with the same trainer as the voxel forest (config.test_family is forced to THRESHOLD). progress(ForestTrainProgress) once per tree level.
-    """
-def turn_to_heading(carved: CarveResult, yaw_rad: typing.SupportsFloat | typing.SupportsIndex, pivot_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> CarveResult:
-    """
-    The carved person turned by -yaw about the vertical through pivot, resampled into a new grid.
-    """
-def vector_kernel_available() -> bool:
-    """
-    Whether this CPU runs the AVX-512 forest inference kernel.
-    """
-def voxel_feature_codes(occupancy: typing.Any, indices: typing.Any, offsets: typing.Any) -> numpy.ndarray:
-    """
-    The voxel feature (paper eq. 1): codes (N, K) uint8 of voxels (N, 3) int32 for K offset sets (K, 15) int32 (dx, dy, dz x 5). A new array.
-    """
-def write_png16(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
-    """
-    Writes an (H, W) uint16 image as a 16-bit PNG.
-    """
-def write_png8(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
-    """
-    Writes an (H, W) uint8 image as an 8-bit PNG.
-    """
-FOREST_FORMAT_VERSION: int = 1
-JOINT_NAMES: list = ['head', 'r_shoulder', 'r_elbow', 'r_wrist', 'l_shoulder', 'l_elbow', 'l_wrist', 'r_hip', 'r_knee', 'r_foot', 'l_hip', 'l_knee', 'l_foot']
-JOINT_PARENTS: list = [-1, -1, 1, 2, -1, 4, 5, -1, 7, 8, -1, 10, 11]
-NUM_PARTS: int = 27
-
 class BallDetectorConfig:
     """
     Finding the calibration ball in a depth image.
@@ -1440,7 +1328,6 @@ class BallDetectorConfig:
     @tukey_sigmas.setter
     def tukey_sigmas(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-
 class TrackRegistrationConfig:
     """
     Registering the sensors from ball tracks.
@@ -1516,7 +1403,6 @@ class TrackRegistrationConfig:
     @sigma_per_m2.setter
     def sigma_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-
 class SensorRegistration:
     """
     One sensor's pose and clock against the reference.
@@ -1545,7 +1431,6 @@ class SensorRegistration:
     @property
     def used(self) -> typing.Any:
         ...
-
 class TrackRegistration:
     """
     Every sensor's registration and the fused track.
@@ -1565,7 +1450,6 @@ class TrackRegistration:
     @property
     def track_times_us(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
-
 class FloorConfig:
     """
     Fitting the floor plane of the empty scene.
@@ -1610,7 +1494,6 @@ class FloorConfig:
     @threshold_per_m2.setter
     def threshold_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-
 class FloorPlane:
     """
     A plane normal . p + offset_m = 0, normal towards up.
@@ -1635,33 +1518,294 @@ class FloorPlane:
     @property
     def rms_m(self) -> float:
         ...
-
+class CaptureDevice:
+    """
+    A device OpenNI2 sees.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def serial(self) -> str:
+        ...
+    @property
+    def uri(self) -> str:
+        ...
+    @property
+    def usb_product_id(self) -> int:
+        ...
+    @property
+    def usb_vendor_id(self) -> int:
+        ...
+    @property
+    def vendor(self) -> str:
+        ...
+class FrameSet:
+    """
+    Synchronised frames: per rig sensor a (H, W) uint16 depth array (mm, owned by the set, no copy) or None where the sensor is absent.
+    """
+    @property
+    def complete(self) -> bool:
+        ...
+    @property
+    def depth(self) -> list:
+        ...
+    @property
+    def device_timestamps_us(self) -> list:
+        ...
+    @property
+    def frame_indices(self) -> list:
+        ...
+    @property
+    def index(self) -> int:
+        ...
+    @property
+    def present(self) -> list[bool]:
+        ...
+    @property
+    def spread_us(self) -> int:
+        """
+        Latest minus earliest member time.
+        """
+    @property
+    def timestamp_us(self) -> int:
+        """
+        The earliest member's time (rig clock).
+        """
+    @property
+    def timestamps_us(self) -> list:
+        """
+        Per sensor: device time + time_offset_us.
+        """
+class CaptureRecording:
+    """
+    An .oni recording in progress (see CaptureSource.record).
+    """
+    def stop(self) -> dict:
+        """
+        Closes every .oni file and completes recording.json; returns what it holds.
+        """
+class CaptureSource:
+    """
+    Synchronised frame sets from devices, a recording or a dataset folder.
+    """
+    def __enter__(self) -> CaptureSource:
+        ...
+    def __exit__(self, *args) -> None:
+        ...
+    def __iter__(self) -> CaptureSource:
+        ...
+    def __next__(self) -> FrameSet:
+        ...
+    def bindings(self) -> list:
+        """
+        Which device or file feeds each rig sensor.
+        """
+    def close(self) -> None:
+        ...
+    def counters(self) -> list:
+        """
+        Per sensor: what came in and what became of it (frames.h).
+        """
+    def events(self) -> list:
+        """
+        Losses, recoveries, reconnections, ends and errors, with their times.
+        """
+    def next(self, timeout_ms: typing.SupportsInt | typing.SupportsIndex = -1) -> typing.Any:
+        """
+        The next FrameSet, or None on timeout or at the end (see finished). The GIL is released while waiting.
+        """
+    def record(self, folder: str) -> CaptureRecording:
+        """
+        Starts recording every sensor into folder/<sensor>.oni with rig.json and recording.json (devices only).
+        """
+    def states(self) -> list[str]:
+        ...
+    @property
+    def cpu_seconds(self) -> float:
+        """
+        CPU time of this layer so far (readers and the consumer inside next).
+        """
+    @property
+    def description(self) -> str:
+        ...
+    @property
+    def finished(self) -> bool:
+        ...
+    @property
+    def rig(self) -> Rig:
+        ...
+def apply_sensor_model(intrinsics: Intrinsics, depth_mm: typing.Any, config: SensorModelConfig, seed: typing.SupportsInt | typing.SupportsIndex, overlap_mask: typing.Any = None) -> numpy.ndarray:
+    """
+    What a structured-light sensor delivers for a clean depth image: (H, W) uint16 mm (0 = nothing) -> a new (H, W) uint16 array. Deterministic for a seed (use one per sensor and frame). overlap_mask (H, W) uint8, nonzero = also lit by another sensor, is needed when config.interference_enabled.
+    """
+def apply_sensor_model_rig(rig: Rig, depths: list, config: SensorModelConfig, seeds: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> list:
+    """
+    apply_sensor_model for every sensor, one sensor a core; seeds[s] for sensor s. New arrays.
+    """
+def back_project(sensor: Sensor, depth_mm: typing.Any, labels: typing.Any = None, label: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
+    """
+    World points (N, 3) float32 of the valid pixels (only those whose label equals `label` when labels are given), row-major order. New array.
+    """
+def body_tables_json() -> str:
+    """
+    The joint and body-part tables as JSON.
+    """
+def carve(rig: Rig, depths: list, labels: list, person: typing.SupportsInt | typing.SupportsIndex, grid: GridSpec, config: CarveConfig = ..., reference: bool = False) -> CarveResult:
+    """
+    Carves `grid` for label `person` from per-sensor (H, W) uint16 depths and uint8 labels (views, not copied). reference=True runs the slow reference carver.
+    """
+def carve_persons(rig: Rig, depths: list, labels: list, num_persons: typing.SupportsInt | typing.SupportsIndex, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05, config: CarveConfig = ...) -> list[CarveResult]:
+    """
+    One grid per person 1..num_persons, around its fused points, carved.
+    """
 def detect_balls(intrinsics: Intrinsics, depths: typing.Any, background: typing.Any, config: BallDetectorConfig = ...) -> dict:
     """
     The ball in each of depths (N, H, W) uint16 against background (H, W) uint16, frames on the cores. Returns a dict of new arrays: found (N,) bool, centre_m (N, 3) camera frame, num_points, num_inliers (N,) int32, rms_m, fitted_radius_m (N,) float64.
     """
-
+def estimate_heading(carved: CarveResult) -> tuple[float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]]:
+    """
+    (yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).
+    """
+def estimate_joints(points_m: typing.Any, posteriors: typing.Any, config: MeanShiftConfig = ..., limb_repair: LimbRepairConfig | None = None) -> dict:
+    """
+    The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the one-call pipeline does.
+    """
 def fit_floor_plane(depths: list, intrinsics: collections.abc.Sequence[Intrinsics], frame_from_camera: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 4]"]], up_hint: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], config: FloorConfig = ...) -> FloorPlane:
     """
     The floor plane (in the common frame) from every sensor's empty-scene depth (H, W) uint16, mapped by frame_from_camera (4x4 each); only planes facing up_hint are candidates.
     """
-
 def fit_sphere_fixed_radius(points: typing.Any, start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius_m: typing.SupportsFloat | typing.SupportsIndex, threshold_m: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"], float, int]:
     """
     Least-squares sphere of a known radius through points (N, 3): (centre, rms_m, num_inliers).
     """
-
+def forest_body_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    A solid body-like stand-in: (occupancy, indices, labels) with 11 limb-segment labels.
+    """
+def forest_box_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
+    """
+    The known-answer scene: (occupancy, indices, labels); labels 1 top, 2 bottom, 3 low-x face, 4 inside.
+    """
+def grid_around_points(points: typing.Any, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> GridSpec:
+    """
+    The lattice-aligned grid covering world points (N, 3) float32 plus padding.
+    """
+def inspect_oni_file(path: str) -> dict:
+    """
+    Walks an .oni file's records: sound or not, whole frames, where it breaks off.
+    """
+def list_capture_devices() -> list[CaptureDevice]:
+    """
+    Every device OpenNI2 sees (its drivers loaded from OpenNI2's driver folder), in enumeration order. RuntimeError when OpenNI2 cannot start.
+    """
+def mean_shift_mode(points_m: typing.Any, weights: typing.Any, config: MeanShiftConfig = ..., reference: bool = False) -> dict:
+    """
+    The mode of weighted points (N, 3) float32 with weights (N,) float32, as a dict.
+    """
+def open_dataset_source(folder: str, sequence: str = '', *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+    """
+    Plays a dataset folder's sequence ('' = the first) through the same synchroniser; nothing is dropped.
+    
+    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    """
+def open_devices(rig: Rig, *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+    """
+    Opens the OpenNI2 devices of a rig: a sensor's `device` (serial or URI) picks its device, the others take the rest in enumeration order (printed). ValueError naming a device no one has; RuntimeError for device failures.
+    
+    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    """
+def open_oni_files(rig: Rig, paths: collections.abc.Sequence[str], *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+    """
+    Plays one .oni file a rig sensor through OpenNI2's file player (checked first: RuntimeError names a truncated or damaged file).
+    
+    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    """
+def open_recording(folder: str, *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+    """
+    Plays a recording folder (recording.json, rig.json, one .oni a sensor).
+    
+    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    """
+def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, depths: list, tolerance_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> numpy.ndarray:
+    """
+    (H, W) uint8 mask of sensor `index`: 1 where its surface is also seen (and so lit) by another sensor of the rig, from one clean depth image per sensor. For apply_sensor_model's overlap_mask.
+    """
+def pixel_features(depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, offsets: typing.Any, background_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> numpy.ndarray:
+    """
+    The depth-pixel feature: values (N, K) float32 (metres, a new array) at the foreground pixels (N, 2) int32 (col, row) for K offset pairs (K, 4) float32 (ux, uy, vx, vy in pixel metres).
+    """
+def position_reference(carved: CarveResult) -> typing.Annotated[numpy.typing.NDArray[numpy.int32], "[3, 1]"]:
+    """
+    (ix, iy, iz) int: the voxel that the forest's position tests measure from: the occupied voxels' centroid across, the floor (world z = 0) up.
+    """
+def propagate_labels(carved: CarveResult, joints_m: typing.Any, max_seed_distance_m: typing.SupportsFloat | typing.SupportsIndex = 0.06) -> tuple[numpy.ndarray, numpy.ndarray, list[int]]:
+    """
+    Propagative part labels of a carved person from its 13 joints ((13, 3) float64 world metres, NaN = missing): (parts (N,) uint8 in indices order, 0 = unreached; geodesic distance (N,) float32; seed voxels per part). New arrays.
+    """
+def read_png16(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
+    """
+    Reads a 16-bit single-channel PNG into a new (H, W) uint16 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
+    """
+def read_png8(path: str, width: typing.SupportsInt | typing.SupportsIndex = 0, height: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.ndarray:
+    """
+    Reads an 8-bit single-channel PNG into a new (H, W) uint8 array. width, height: the size required (0: any); the header is checked before decoding (ValueError naming the file).
+    """
 def register_tracks(tracks: list, config: TrackRegistrationConfig = ...) -> TrackRegistration:
     """
     Registers [(name, timestamps_us (N,) int64, centres_m (N, 3) float64 camera frame)] to the reference sensor (config.reference): poses, time offsets, residuals, the fused track.
     """
-
+def render_meshes(sensor: Sensor, meshes: list, background_depth_mm: typing.Any = None, background_ids: typing.Any = None, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> tuple:
+    """
+    Z-buffer render of meshes [(vertices_m (V, 3) float32, faces (F, 3) int32, face_parts (F,) uint8 or None, object_id)] over an optional static background. Returns new arrays (depth_mm uint16, parts uint8, object_ids uint8), each (H, W).
+    """
+def render_meshes_rig(rig: Rig, meshes: list, backgrounds: list) -> list:
+    """
+    render_meshes for every sensor, the sensors shared between the cores: a list of (depth_mm, parts, object_ids) per sensor.
+    """
 def rigid_align(a: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], b: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], weights: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
     """
     b_from_a (4x4) minimising sum w |R a + t - b|^2 (Kabsch / Umeyama without scale).
     """
-
+def segment_frame_set(rig: Rig, depths: list, backgrounds: list, config: SegmentConfig = ...) -> Segmentation:
+    """
+    Segments one frame set: per sensor a (H, W) uint16 depth and background (views, not copied).
+    """
+def train_forest(frames: list, config: ForestTrainConfig, progress: typing.Any = None) -> Forest:
+    """
+    Trains a forest on frames [(occupancy (nx,ny,nz) uint8, indices (N,3) int32, labels (N,) uint8[, position_reference (ix, iy, iz)[, mirror_x]])], read in place (views); position tests need the references. mirror_x=True: the frame is the grid and indices reflected along x (labels and reference given as the reflection's), without a copy. progress(ForestTrainProgress) is called with the GIL held, once per tree level.
+    """
+def train_pixel_forest(images: list, config: ForestTrainConfig, pixel_config: PixelFeatureConfig = ..., progress: typing.Any = None) -> PixelForest:
+    """
+    Trains a depth-pixel forest on images [(depth_mm (H,W) uint16, mask (H,W) uint8, pixels (N,2) int32 (col, row), labels (N,) uint8)], read in place, with the same trainer as the voxel forest (config.test_family is forced to THRESHOLD). progress(ForestTrainProgress) once per tree level.
+    """
+def turn_to_heading(carved: CarveResult, yaw_rad: typing.SupportsFloat | typing.SupportsIndex, pivot_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> CarveResult:
+    """
+    The carved person turned by -yaw about the vertical through pivot, resampled into a new grid.
+    """
+def vector_kernel_available() -> bool:
+    """
+    Whether this CPU runs the AVX-512 forest inference kernel.
+    """
+def voxel_feature_codes(occupancy: typing.Any, indices: typing.Any, offsets: typing.Any) -> numpy.ndarray:
+    """
+    The voxel feature (paper eq. 1): codes (N, K) uint8 of voxels (N, 3) int32 for K offset sets (K, 15) int32 (dx, dy, dz x 5). A new array.
+    """
 def world_from_floor(floor: FloorPlane, forward: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
     """
     world_from_frame (4x4): Z the floor's normal, floor at 0, x = forward on the floor, origin under centre.
     """
+def write_png16(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+    """
+    Writes an (H, W) uint16 image as a 16-bit PNG.
+    """
+def write_png8(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+    """
+    Writes an (H, W) uint8 image as an 8-bit PNG.
+    """
+FOREST_FORMAT_VERSION: int = 1
+JOINT_NAMES: list = ['head', 'r_shoulder', 'r_elbow', 'r_wrist', 'l_shoulder', 'l_elbow', 'l_wrist', 'r_hip', 'r_knee', 'r_foot', 'l_hip', 'l_knee', 'l_foot']
+JOINT_PARENTS: list = [-1, -1, 1, 2, -1, 4, 5, -1, 7, 8, -1, 10, 11]
+NUM_PARTS: int = 27
