@@ -11,14 +11,14 @@
 # the path it was loaded by, loads the freshly built driver; installed programs use the
 # system library and the system driver folder, where tools/setup.sh installs the driver
 # (cmake --install <build> --component openni2_driver).
-# Only the few engine files it needs (the dataset folder, PNG, rig and JSON readers) are
+# Only the few engine files it needs (the dataset folder, PNG, rig, JSON and file readers) are
 # compiled in, so the driver builds in seconds (tools/setup.sh) and brings no OpenMP into
 # the OpenNI2 programs that load it; they are kept private (hidden visibility), so a
 # process that also loads the Python module never mixes the two copies.
 set(_engine ${PROJECT_SOURCE_DIR}/cpp/voxmocap)
 add_library(voxmocap_simxtion MODULE simxtion/simxtion_driver.cc simxtion/simxtion_config.cc
   ${_engine}/io/dataset_folder.cc ${_engine}/io/png_io.cc ${_engine}/core/rig.cc
-  ${_engine}/core/intrinsics.cc ${_engine}/core/json_util.cc)
+  ${_engine}/core/intrinsics.cc ${_engine}/core/json_util.cc ${_engine}/core/file_util.cc)
 # Debian's OpenNI2 loads the drivers matching lib*.so.0, upstream's lib*.so: the driver is
 # libVoxmocapSimXtion.so.0 with a link libVoxmocapSimXtion.so, so each finds it once.
 set_target_properties(voxmocap_simxtion PROPERTIES
@@ -31,7 +31,7 @@ set_target_properties(voxmocap_simxtion PROPERTIES
 target_include_directories(voxmocap_simxtion PRIVATE ${OPENNI2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/simxtion
   ${PROJECT_SOURCE_DIR}/cpp ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(voxmocap_simxtion PRIVATE Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  Threads::Threads -Wl,-Bsymbolic)
+  Threads::Threads -Wl,-Bsymbolic -Wl,--no-undefined)  # a missing engine file fails the link, not OpenNI2's load
 target_compile_options(voxmocap_simxtion PRIVATE -Wall -Wextra -O2)
 add_custom_command(TARGET voxmocap_simxtion POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E create_symlink libVoxmocapSimXtion.so.0
