@@ -7,6 +7,7 @@
 
 #include "bindings.h"
 #include "voxmocap/forest/model_io.h"
+#include "voxmocap/pipeline/model_settings.h"
 #include "voxmocap/pipeline/skeleton_pipeline.h"
 
 namespace voxmocap::bindings {
@@ -166,6 +167,19 @@ void BindPipeline(py::module_& m) {
           "The people's skeletons, in the segmentation's order (views into this result, not copies).")
       .def_property_readonly("timings_ms", [](const PipelineResult& r) { return TimingsDict(r.timings); },
                              "Milliseconds of segment, carve, turn, classify, joints (summed over people) and total.");
+
+  m.def(
+      "pipeline_config_of_model",
+      [](const py::bytes& model, const PipelineConfig& base) {
+        const std::string data = model;
+        py::gil_scoped_release release;
+        return PipelineConfigOfModel(forest::DeserializeForest(reinterpret_cast<const uint8_t*>(data.data()), data.size()),
+                                     base);
+      },
+      "model"_a, "base"_a = PipelineConfig{},
+      "The settings a model file carries (pipeline/model_settings.h): its voxel size, heading rule, mean shift, "
+      "limb repairs and joint corrections, on top of `base` (segmentation, carving, threads). model: the file's "
+      "bytes. ValueError naming the provenance key for a malformed entry.");
 
   py::class_<SkeletonPipeline>(m, "SkeletonPipeline",
                                "Frame set to skeletons in one call: segment, carve, turn, classify, joints.")

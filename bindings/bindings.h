@@ -30,6 +30,7 @@ void BindJoints(py::module_& m);
 void BindPipeline(py::module_& m);
 void BindCalibrate(py::module_& m);
 void BindCapture(py::module_& m);  // built where OpenNI2 is (VOXMOCAP_WITH_CAPTURE)
+void BindLive(py::module_& m);     // likewise
 
 // Checks an array argument and returns it as array_t<T> without copying.
 // Wrong type or dtype -> TypeError; wrong ndim or shape (-1 = any), non-contiguous or empty

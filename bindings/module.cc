@@ -25,5 +25,6 @@ PYBIND11_MODULE(_core, m) {
   voxmocap::bindings::BindCalibrate(m);
 #ifdef VOXMOCAP_WITH_CAPTURE
   voxmocap::bindings::BindCapture(m);
+  voxmocap::bindings::BindLive(m);
 #endif
 }

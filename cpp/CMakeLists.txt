@@ -3,7 +3,7 @@
 # capture/ links OpenNI2 and is its own library, so the core needs no sensor SDK.
 file(GLOB VOXMOCAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/*/*.cc)
 # Stages that link a library of their own get their own target below.
-list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/(calibrate|capture)/")
+list(FILTER VOXMOCAP_CORE_SOURCES EXCLUDE REGEX "/voxmocap/(calibrate|capture|live)/")
 add_library(voxmocap_core STATIC ${VOXMOCAP_CORE_SOURCES})
 target_include_directories(voxmocap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmocap_core
@@ -38,5 +38,23 @@ if(VOXMOCAP_HAVE_OPENNI2)
   target_include_directories(voxmocap_capture PUBLIC ${OPENNI2_INCLUDE_DIR})
   target_compile_options(voxmocap_capture PRIVATE -Wall -Wextra -O2)
 
+  # Live capture: the loop from frame sets to skeleton lines (file, UDP), shared by the
+  # voxmocap-capture executable and the Python binding.
+  file(GLOB VOXMOCAP_LIVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmocap/live/*.cc)
+  add_library(voxmocap_live STATIC ${VOXMOCAP_LIVE_SOURCES})
+  target_link_libraries(voxmocap_live PUBLIC voxmocap_capture PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(voxmocap_live PRIVATE -Wall -Wextra ${VOXMOCAP_OPT})
+
   add_subdirectory(drivers)
+
+  add_executable(voxmocap_capture_app apps/voxmocap_capture.cc)
+  set_target_properties(voxmocap_capture_app PROPERTIES OUTPUT_NAME voxmocap-capture
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  target_link_libraries(voxmocap_capture_app PRIVATE voxmocap_live)
+  target_compile_options(voxmocap_capture_app PRIVATE -Wall -Wextra)
+  voxmocap_use_build_openni2(voxmocap_capture_app)
+  # pip (scikit-build-core) puts it among the package's scripts, on PATH beside `voxmocap`.
+  if(DEFINED SKBUILD_SCRIPTS_DIR)
+    install(TARGETS voxmocap_capture_app RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+  endif()
 endif()

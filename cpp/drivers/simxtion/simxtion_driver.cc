@@ -389,11 +389,15 @@ void SimDepthStream::Run() {
       std::lock_guard<std::mutex> lock(driver_->mutex());
       if (!sensor_->connected) return;  // unplugged: this handle's streams are dead
       pacing = sensor_->pacing;
-      if (first && pacing == Pacing::kRealtime && driver_->epoch_set_ && sensor_->cursor > 0) {
-        // Plugged in again while the scene went on: join it where it is now.
+      if (first && pacing == Pacing::kRealtime && driver_->epoch_set_ && (sensor_->cursor > 0 || sensor_->loops > 0)) {
+        // Plugged in again while the scene went on: join it where it is now, however many
+        // passes of a looping scene went by meanwhile.
         const auto now = Clock::now();
-        while (sensor_->cursor < num_frames && driver_->DueTimeLocked(*sensor_, sensor_->cursor) < now) {
-          ++sensor_->cursor;
+        while (num_frames > 0 && driver_->DueTimeLocked(*sensor_, sensor_->cursor) < now) {
+          if (++sensor_->cursor < num_frames) continue;
+          if (!sensor_->loop) break;
+          ++sensor_->loops;
+          sensor_->cursor = 0;
         }
       }
       frame = sensor_->cursor;

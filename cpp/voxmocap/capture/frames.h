@@ -13,6 +13,7 @@ struct CapturedFrame {
   int64_t device_timestamp_us = 0;  // as the device stamped it
   int64_t timestamp_us = 0;         // device_timestamp_us + the sensor's time_offset_us: the rig's clock
   int frame_index = 0;              // the device's own count (OpenNI2 starts at 1)
+  int64_t arrival_us = 0;           // when its reader handed it on (Source::NowUs)
   int width = 0, height = 0;
   std::vector<uint16_t> depth_mm;   // row-major, millimetres, 0 = no reading
 };

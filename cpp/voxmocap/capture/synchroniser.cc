@@ -53,6 +53,7 @@ Synchroniser::Synchroniser(int num_sensors, const SyncConfig& config) : config_(
 void Synchroniser::Push(CapturedFrame frame, int64_t arrival_us) {
   const int s = frame.sensor;
   VOXMOCAP_CHECK(s >= 0 && s < num_sensors(), "Synchroniser: sensor " << s << " out of range");
+  frame.arrival_us = arrival_us;
   PerSensor& p = sensors_[s];
   SensorCounters& c = counters_[s];
   ++c.received;

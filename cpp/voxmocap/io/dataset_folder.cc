@@ -79,6 +79,10 @@ DatasetFolder DatasetFolder::Open(const std::string& path) {
     VOXMOCAP_CHECK(e.num_frames >= 0, where << ".num_frames: must be >= 0");
     d.sequences.push_back(e);
   }
+  if (meta.contains("background_frames")) {
+    d.background_frames = json_util::Integer(meta, "background_frames", meta_path);
+    VOXMOCAP_CHECK(d.background_frames >= 0, meta_path << ".background_frames: must be >= 0");
+  }
   d.rig = Rig::Load(path + "/rig.json");
   VOXMOCAP_CHECK(d.rig.sensors.size() == d.sensors.size(),
                  meta_path << ": " << d.sensors.size() << " sensors, rig.json has " << d.rig.sensors.size());
@@ -154,6 +158,13 @@ std::string DatasetFolder::DepthPath(const std::string& sequence, int sensor, in
   char name[32];
   std::snprintf(name, sizeof(name), "%06d.png", frame);
   return path + "/" + Sequence(sequence).name + "/depth/" + sensors[sensor] + "/" + name;
+}
+
+std::string DatasetFolder::BackgroundPath(int sensor, int frame) const {
+  VOXMOCAP_CHECK(sensor >= 0 && sensor < static_cast<int>(sensors.size()), "sensor index out of range");
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06d.png", frame);
+  return path + "/background/" + sensors[sensor] + "/" + name;
 }
 
 }  // namespace voxmocap

@@ -22,6 +22,7 @@ struct DatasetFolder {
   std::vector<std::string> sensors;  // dataset.json's order, equal to the rig's
   double frame_rate_hz = 30.0;
   std::vector<DatasetSequenceEntry> sequences;
+  int background_frames = 0;  // frames of the empty scene under background/<sensor>/
 
   // Reads dataset.json and rig.json; throws std::invalid_argument naming the file and field
   // (missing dataset.json, another format or version, sensors that differ from the rig's).
@@ -36,6 +37,7 @@ struct DatasetFolder {
   std::vector<std::vector<int64_t>> SensorTimestampsUs(const std::string& sequence) const;
 
   std::string DepthPath(const std::string& sequence, int sensor, int frame) const;
+  std::string BackgroundPath(int sensor, int frame) const;
 };
 
 }  // namespace voxmocap

@@ -118,20 +118,39 @@ SkeletonPipeline::SkeletonPipeline(Rig rig, std::vector<std::vector<uint16_t>> b
 }
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) const {
-  const Clock::time_point start = Clock::now();
+  return Process(depths, std::vector<bool>(rig_.sensors.size(), true));
+}
+
+PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present) const {
   VOXMOCAP_CHECK(depths.size() == rig_.sensors.size(),
                  "pipeline: got " << depths.size() << " depth frames for " << rig_.sensors.size() << " sensors");
-  std::vector<DepthView> backgrounds;
+  VOXMOCAP_CHECK(present.size() == rig_.sensors.size(),
+                 "pipeline: got " << present.size() << " presence flags for " << rig_.sensors.size() << " sensors");
+  std::vector<DepthView> views, backgrounds;
   for (size_t s = 0; s < rig_.sensors.size(); ++s) {
+    if (!present[s]) continue;
     VOXMOCAP_CHECK(depths[s].data != nullptr, "pipeline: no depth frame for sensor '" << rig_.sensors[s].name << "'");
     CheckImageSize(rig_.sensors[s], depths[s].width, depths[s].height, "pipeline depth");
     const Intrinsics& k = rig_.sensors[s].intrinsics;
+    views.push_back(depths[s]);
     backgrounds.push_back({backgrounds_mm_[s].data(), k.width, k.height});
   }
+  VOXMOCAP_CHECK(!views.empty(), "pipeline: no sensor present in the frame set");
+  if (views.size() == rig_.sensors.size()) return ProcessSensors(rig_, views, backgrounds);
+  Rig subset;
+  for (size_t s = 0; s < rig_.sensors.size(); ++s) {
+    if (present[s]) subset.sensors.push_back(rig_.sensors[s]);
+  }
+  return ProcessSensors(subset, views, backgrounds);
+}
+
+PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
+                                                const std::vector<DepthView>& backgrounds) const {
+  const Clock::time_point start = Clock::now();
   PipelineResult out;
 
   Clock::time_point t = Clock::now();
-  const Segmentation seg = SegmentFrameSet(rig_, depths, backgrounds, config_.segment);
+  const Segmentation seg = SegmentFrameSet(rig, depths, backgrounds, config_.segment);
   out.timings.segment_ms = MillisecondsSince(t);
 
   t = Clock::now();
@@ -139,7 +158,7 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) c
   for (size_t s = 0; s < depths.size(); ++s) {
     images.push_back({depths[s], {seg.labels[s].data(), seg.widths[s], seg.heights[s]}});
   }
-  std::vector<CarveResult> carved = CarvePersons(rig_, images, static_cast<int>(seg.persons.size()),
+  std::vector<CarveResult> carved = CarvePersons(rig, images, static_cast<int>(seg.persons.size()),
                                                  config_.voxel_size_m, config_.padding_m, config_.carve);
   out.timings.carve_ms = MillisecondsSince(t);
 

@@ -94,11 +94,17 @@ class SkeletonPipeline {
   // wrong number of frames or a wrong image size. Nobody in view: no skeletons. Const and
   // free of shared state, so frame sets may be processed concurrently.
   PipelineResult Process(const std::vector<DepthView>& depths) const;
+  // The same with only the sensors marked present (a lost sensor in live capture): the
+  // others take no part in segmentation or carving, as if the rig had never had them;
+  // their entries in `depths` are not read. At least one sensor must be present.
+  PipelineResult Process(const std::vector<DepthView>& depths, const std::vector<bool>& present) const;
 
   const Rig& rig() const { return rig_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
+  PipelineResult ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
+                                const std::vector<DepthView>& backgrounds) const;
   PersonSkeleton ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const;
   // The heading rule "forest": the heading and the grid turned by it.
   std::pair<Heading, CarveResult> TurnByForest(const CarveResult& carved) const;

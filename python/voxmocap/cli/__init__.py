@@ -9,7 +9,7 @@ import shlex
 import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
-COMMANDS = ("demo", "simulate", "train", "evaluate", "train_baseline", "calibrate", "export", "view")
+COMMANDS = ("demo", "simulate", "train", "evaluate", "score", "train_baseline", "calibrate", "capture", "export", "view")
 
 
 def _version() -> str:

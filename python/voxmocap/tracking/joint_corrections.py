@@ -75,9 +75,8 @@ def limb_repair_from_dict(d: dict) -> "_core.LimbRepairConfig":
 
 def limb_repair_of_model(model) -> "_core.LimbRepairConfig":
     """The limb repairs a model's offsets were fitted after (its provenance), or the engine's
-    default for models from before they were recorded."""
-    d = model.provenance.get(LIMB_REPAIR_KEY)
-    return limb_repair_from_dict(d) if d is not None else _core.LimbRepairConfig()
+    default for models from before they were recorded (read by pipeline/model_settings.h)."""
+    return _core.pipeline_config_of_model(model.to_bytes()).limb_repair
 
 
 def fused_mean_shift() -> "_core.MeanShiftConfig":
@@ -89,9 +88,8 @@ def fused_mean_shift() -> "_core.MeanShiftConfig":
 
 def mean_shift_of_model(model) -> "_core.MeanShiftConfig":
     """The mean shift a model's offsets were fitted with (its provenance), or the engine's
-    default for models from before it was recorded (they were fitted with that)."""
-    d = model.provenance.get(MEAN_SHIFT_KEY)
-    return mean_shift_from_dict(d) if d is not None else _core.MeanShiftConfig()
+    default for models from before it was recorded (read by pipeline/model_settings.h)."""
+    return _core.pipeline_config_of_model(model.to_bytes()).mean_shift
 
 
 # The joint each end or middle joint is pulled towards (the engine's table, kJointParent).

@@ -12,9 +12,8 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.io.model_file import ForestModel
-from voxmocap.tracking.heading import FEET_SIGN, FOREST_SIGN, HEADING_SIGN_KEY, turn_by_forest
-from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets, limb_repair_of_model,
-                                    mean_shift_of_model, offset_arrays)
+from voxmocap.tracking.heading import FOREST_SIGN, turn_by_forest
+from voxmocap.tracking.joint_corrections import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets
 from voxmocap.tracking.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
 
 
@@ -51,38 +50,31 @@ class SkeletonTracker:
         self.backgrounds = backgrounds
         self.model = model
         self.reconstruction = reconstruction or ReconstructionConfig(voxel_size_m=model.config.voxel_size_m)
-        # The model's own settings unless the caller overrides them: its joint corrections
-        # were fitted with them.
-        self.mean_shift = mean_shift or mean_shift_of_model(model)
-        # Knees and feet that mean shift put on one limb are repaired, and elbows and wrists
-        # sought within reach of the joint above (joints/limb_repair.h);
-        # LimbRepairConfig(enabled=False) leaves the modes as mean shift found them. By default
-        # the repairs the model's offsets were fitted after.
-        self.limb_repair = limb_repair or limb_repair_of_model(model)
+        model_bytes = model.to_bytes()
+        # The settings the model carries (pipeline/model_settings.h reads them, for live
+        # capture too): its joint corrections were fitted with its mean shift and limb
+        # repairs, so those are the defaults; a caller may override them.
+        settings = _core.pipeline_config_of_model(model_bytes)
+        self.mean_shift = mean_shift or settings.mean_shift
+        # LimbRepairConfig(enabled=False) leaves the modes as mean shift found them.
+        self.limb_repair = limb_repair or settings.limb_repair
         self.limb_repair.validate()
         self.keep_voxels = keep_voxels
-        self.canonical_heading = bool(model.provenance.get("canonical_heading", False))
-        # Models from before the forest rule were trained, and so must be captured, with the feet cue.
-        self.heading_sign = model.provenance.get(HEADING_SIGN_KEY, FEET_SIGN)
-        if self.heading_sign not in (FEET_SIGN, FOREST_SIGN):
-            raise ValueError(f"the model's heading rule {self.heading_sign!r} is unknown to this version "
-                             f"(known: {FEET_SIGN!r}, {FOREST_SIGN!r})")
-        # Learnt mode-to-joint corrections (joint_corrections.py), in the turned frame only.
+        self.canonical_heading = settings.canonical_heading
+        self.heading_sign = settings.heading_sign
+        # The corrections as process_by_stages applies them (the one-call pipeline has its arrays).
         self.joint_offsets = model.provenance.get(OFFSETS_KEY) if self.canonical_heading else None
-        offset_arrays(self.joint_offsets)  # refuses a malformed entry here, not mid-capture
-        self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model.to_bytes(), self._pipeline_config())
+        self._settings = settings
+        self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model_bytes, self._pipeline_config())
 
     def _pipeline_config(self) -> _core.PipelineConfig:
-        c = _core.PipelineConfig()
+        c = self._settings
         c.segment = self.reconstruction.segment
         c.carve = self.reconstruction.carve
         c.voxel_size_m = self.reconstruction.voxel_size_m
         c.padding_m = self.reconstruction.padding_m
         c.mean_shift = self.mean_shift
         c.limb_repair = self.limb_repair
-        c.canonical_heading = self.canonical_heading
-        c.heading_sign = self.heading_sign
-        c.turned_joint_constant_m, c.joint_pull_m = offset_arrays(self.joint_offsets)
         c.keep_voxels = self.keep_voxels
         return c
 

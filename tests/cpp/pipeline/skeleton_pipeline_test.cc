@@ -1,5 +1,6 @@
 // The one-call pipeline against the stages composed one by one, on a small rendered scene.
 #include "voxmocap/pipeline/skeleton_pipeline.h"
+#include "voxmocap/pipeline/model_settings.h"
 
 #include <gtest/gtest.h>
 
@@ -230,6 +231,98 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   auto other_parts = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.01, 9));
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, other_parts, {}); },
                         "the model has 9 classes");
+}
+
+}  // namespace
+}  // namespace voxmocap
+
+namespace voxmocap {
+namespace {
+
+TEST(SkeletonPipeline, AnAbsentSensorIsAsIfTheRigNeverHadIt) {
+  const Scene scene = TwoPeople();
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  PipelineConfig c;
+  c.keep_voxels = true;
+  const SkeletonPipeline full(scene.rig, scene.backgrounds, forest, c);
+  Rig two;
+  two.sensors = {scene.rig.sensors[0], scene.rig.sensors[2]};
+  const SkeletonPipeline without_middle(two, {scene.backgrounds[0], scene.backgrounds[2]}, forest, c);
+
+  std::vector<DepthView> views = scene.Views(scene.depths);
+  views[1] = {nullptr, 0, 0};  // never read
+  const PipelineResult got = full.Process(views, {true, false, true});
+  const std::vector<DepthView> all = scene.Views(scene.depths);
+  const PipelineResult want = without_middle.Process({all[0], all[2]});
+  ExpectSameSkeletons(got, want, true);
+  // Two views carve less away than three: the absence changed the answer.
+  const PipelineResult three = full.Process(all);
+  auto voxels = [](const PipelineResult& r) {
+    int64_t n = 0;
+    for (const PersonSkeleton& s : r.skeletons) n += s.num_voxels;
+    return n;
+  };
+  EXPECT_GT(voxels(got), voxels(three));
+
+  ExpectInvalidArgument([&] { full.Process(views, {false, false, false}); }, "no sensor present");
+  ExpectInvalidArgument([&] { full.Process(views, {true, true}); }, "presence flags");
+}
+
+TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
+  Forest f = LeaningForest(0.02);
+  f.provenance_json = R"({"canonical_heading": true, "heading_sign": "forest",
+    "mean_shift": {"target_radius_m": 0.15, "max_iterations": 12, "a_newer_field": 1},
+    "limb_pairs": {"enabled": false, "wrist_reach_m": 0.3},
+    "joint_offsets": {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05}}})";
+  PipelineConfig base;
+  base.num_threads = 1;
+  base.padding_m = 0.07;
+  const PipelineConfig c = PipelineConfigOfModel(f, base);
+  EXPECT_EQ(c.voxel_size_m, 0.02);
+  EXPECT_EQ(c.num_threads, 1);
+  EXPECT_EQ(c.padding_m, 0.07);
+  EXPECT_TRUE(c.canonical_heading);
+  EXPECT_EQ(c.heading_sign, PipelineConfig::HeadingSign::kForest);
+  EXPECT_EQ(c.mean_shift.target_radius_m, 0.15);
+  EXPECT_EQ(c.mean_shift.max_iterations, 12);
+  EXPECT_EQ(c.mean_shift.start_radius_m, MeanShiftConfig{}.start_radius_m);
+  EXPECT_FALSE(c.limb_repair.enabled);
+  EXPECT_EQ(c.limb_repair.wrist_reach_m, 0.3);
+  EXPECT_EQ(c.limb_repair.elbow_reach_m, LimbRepairConfig{}.elbow_reach_m);
+  int wrist = -1;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (std::string(kJointNames[j]) == "r_wrist") wrist = j;
+  }
+  ASSERT_GE(wrist, 0);
+  EXPECT_EQ(c.turned_joint_constant_m[3 * wrist + 1], -0.02);
+  EXPECT_EQ(c.joint_pull_m[wrist], 0.05);
+  EXPECT_EQ(c.joint_pull_m[0], 0.0);
+
+  // A model trained unturned has no turned-frame corrections to apply; none given, defaults.
+  f.provenance_json = R"({"joint_offsets": {"r_wrist": {"constant_m": [1, 1, 1], "pull_m": 1}}})";
+  const PipelineConfig plain = PipelineConfigOfModel(f);
+  EXPECT_FALSE(plain.canonical_heading);
+  EXPECT_EQ(plain.heading_sign, PipelineConfig::HeadingSign::kFeet);
+  EXPECT_EQ(plain.joint_pull_m[wrist], 0.0);
+  EXPECT_EQ(plain.mean_shift.target_radius_m, MeanShiftConfig{}.target_radius_m);
+}
+
+TEST(ModelSettings, MalformedSettingsAreRefusedByName) {
+  Forest f = LeaningForest();
+  auto refused = [&](const std::string& provenance, const std::string& expected) {
+    f.provenance_json = provenance;
+    ExpectInvalidArgument([&] { PipelineConfigOfModel(f); }, expected);
+  };
+  refused(R"({"heading_sign": "nose"})", "heading rule 'nose'");
+  refused(R"({"mean_shift": {"target_radius_m": -1}})", "target_radius_m");
+  refused(R"({"mean_shift": {"max_iterations": 2.5}})", "max_iterations");
+  refused(R"({"limb_pairs": {"feet_follow_knees": 1}})", "feet_follow_knees");
+  refused(R"({"canonical_heading": true, "joint_offsets": {"nose": {"constant_m": [0, 0, 0], "pull_m": 0}}})",
+          "unknown joint 'nose'");
+  refused(R"({"canonical_heading": true, "joint_offsets": {"head": {"constant_m": [0, 0], "pull_m": 0}}})",
+          "constant_m");
+  refused(R"([1, 2])", "model provenance");
+  refused("{not json", "model provenance");
 }
 
 }  // namespace

@@ -1,0 +1,115 @@
+// voxmocap._core.run_capture: the live capture loop of voxmocap-capture (live/), run from
+// Python with the GIL released; Ctrl-C and SIGTERM handlers of Python stop it cleanly.
+#include <optional>
+
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+
+#include "bindings.h"
+#include "voxmocap/live/capture_session.h"
+#include "voxmocap/live/summary_json.h"
+
+namespace voxmocap::bindings {
+
+using namespace pybind11::literals;
+
+namespace {
+
+py::dict StatusDict(const live::LiveStatus& s) {
+  py::dict d;
+  d["line"] = live::FormatStatusLine(s);
+  d["elapsed_s"] = s.elapsed_s;
+  d["sensors"] = s.sensors;
+  d["input_fps"] = s.input_fps;
+  d["output_fps"] = s.output_fps;
+  d["latency_median_ms"] = s.latency_median_ms;
+  d["latency_p99_ms"] = s.latency_p99_ms;
+  d["processed"] = s.processed;
+  d["skipped"] = s.skipped;
+  d["incomplete"] = s.incomplete;
+  d["lost_sensors"] = s.lost_sensors;
+  d["warnings"] = s.warnings;
+  return d;
+}
+
+}  // namespace
+
+void BindLive(py::module_& m) {
+  m.def(
+      "run_capture",
+      [](const std::string& model, const std::string& rig, const std::string& source, const std::string& sequence,
+         const std::string& background, const std::string& record, const std::string& out, const std::string& udp,
+         double seconds, int64_t max_frame_sets, bool realtime, double voxel_size_m, int threads,
+         int status_interval_ms, std::optional<py::function> on_status, std::optional<py::function> on_log) {
+        live::CaptureSessionOptions o;
+        o.model_path = model;
+        o.rig_path = rig;
+        o.source = source;
+        o.sequence = sequence;
+        o.background = background;
+        o.record_folder = record;
+        o.realtime = realtime;
+        o.voxel_size_m = voxel_size_m;
+        o.threads = threads;
+        o.loop.out_path = out;
+        o.loop.udp = udp;
+        o.loop.seconds = seconds;
+        o.loop.max_frame_sets = max_frame_sets;
+        o.loop.status_interval_ms = status_interval_ms;
+
+        // Called on this thread with the GIL released: Python's signal handlers run here
+        // (KeyboardInterrupt from Ctrl-C, or a SIGTERM handler that raises), and end the loop.
+        bool interrupted = false;
+        std::optional<py::error_already_set> callback_error;
+        auto stop = [&]() {
+          if (interrupted) return true;
+          py::gil_scoped_acquire gil;
+          if (PyErr_CheckSignals() != 0) {
+            PyErr_Clear();
+            interrupted = true;
+          }
+          return interrupted;
+        };
+        auto log = [&](const std::string& line) {
+          if (!on_log) return;
+          py::gil_scoped_acquire gil;
+          try {
+            (*on_log)(line);
+          } catch (py::error_already_set& e) {
+            if (!callback_error) callback_error = std::move(e);
+            interrupted = true;
+          }
+        };
+        auto status = [&](const live::LiveStatus& s) {
+          if (!on_status) return;
+          py::gil_scoped_acquire gil;
+          try {
+            (*on_status)(StatusDict(s));
+          } catch (py::error_already_set& e) {
+            if (!callback_error) callback_error = std::move(e);
+            interrupted = true;
+          }
+        };
+        std::string summary;
+        {
+          py::gil_scoped_release release;
+          live::CaptureSession session(o, log, stop);
+          summary = live::SummaryToJson(session.Run(stop, status));
+        }
+        if (callback_error) throw std::move(*callback_error);
+        py::dict d = py::module_::import("json").attr("loads")(summary);
+        if (interrupted) d["stop_reason"] = "stop requested";
+        return d;
+      },
+      "model"_a, "rig"_a = "", "source"_a = "devices", "sequence"_a = "", "background"_a = "", "record"_a = "",
+      "out"_a = "", "udp"_a = "", "seconds"_a = 0.0, "max_frame_sets"_a = 0, "realtime"_a = true,
+      "voxel_size_m"_a = 0.0, "threads"_a = 0, "status_interval_ms"_a = 1000, "on_status"_a = py::none(),
+      "on_log"_a = py::none(),
+      "Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from "
+      "'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or "
+      "`udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, "
+      "on_log(str) with the set-up messages. Ctrl-C stops it cleanly. Returns the summary (the --summary-json "
+      "object). ValueError/RuntimeError before capture for a bad model, rig, source or output.");
+}
+
+}  // namespace voxmocap::bindings

@@ -1,0 +1,165 @@
+"""Live capture end to end, as a lab runs it: the voxmocap-capture executable reading the
+simulated Xtions through real OpenNI2 (the driver tools/setup.sh installs), its lines
+scored against the dataset the sensors play, and `voxmocap capture` (the same loop from
+Python). The live and the offline paths must agree frame for frame."""
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from stand_in_dataset import write_any_model, write_stand_in_dataset
+
+from voxmocap import _core
+from voxmocap.evaluation.evaluate import evaluate_fused
+from voxmocap.evaluation.stream_score import score_stream
+from voxmocap.export.stream import read_skeleton_stream
+from voxmocap.io.dataset import Dataset
+from voxmocap.io.model_file import load_forest
+
+FRAMES = 12
+EXECUTABLE = shutil.which("voxmocap-capture")
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory, rig3):
+    root = tmp_path_factory.mktemp("live")
+    ds = write_stand_in_dataset(root / "ds", rig3, frames=FRAMES)
+    return {"root": root, "ds": ds, "model": write_any_model(root / "m.vxf")}
+
+
+def simulated_sensors(scene, tmp_path, monkeypatch, **config) -> None:
+    """Points the simulated Xtion driver (for this test's subprocesses) at the stand-in dataset."""
+    path = tmp_path / "simxtion.json"
+    path.write_text(json.dumps({"dataset": str(scene["ds"]), "pacing": "realtime", **config}))
+    monkeypatch.setenv("VOXMOCAP_SIMXTION_CONFIG", str(path))
+
+
+def capture(scene, out, *extra, timeout=120):
+    assert EXECUTABLE, "voxmocap-capture is not on PATH: tools/setup.sh installs it with the package"
+    cmd = [EXECUTABLE, "--model", str(scene["model"]), "--rig", str(scene["ds"] / "rig.json"), "--source", "devices",
+           "--background", str(scene["ds"]), "--out", str(out), "--summary-json", str(out) + ".summary.json", *extra]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    assert run.returncode == 0, run.stderr
+    return json.loads(open(str(out) + ".summary.json").read()), run.stderr
+
+
+def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch):
+    simulated_sensors(scene, tmp_path, monkeypatch)
+    out = tmp_path / "skeletons.jsonl"
+    summary, stderr = capture(scene, out, "--as-fast-as-possible")
+    assert summary["processed"] == FRAMES and summary["skipped"] == 0 and summary["incomplete"] == 0
+    assert "xtion1 <- simxtion://xtion1" in stderr  # the device mapping is shown
+
+    ds = Dataset(scene["ds"])
+    stream = read_skeleton_stream(out)
+    assert len(stream.frames) == FRAMES and not stream.truncated
+    live = score_stream(stream, ds)
+    assert live.unmatched == 0 and sum(live.coverage()["frames_without_line"].values()) == 0
+    offline = evaluate_fused(load_forest(scene["model"]), ds, progress=False, with_confusion=False)
+    assert live.evaluation.summary()["overall"]["map_10cm"] == offline.summary()["overall"]["map_10cm"]
+    for a, b in zip(sorted(live.evaluation.records, key=lambda r: r.frame), offline.records):
+        assert a.frame == b.frame
+        np.testing.assert_allclose(a.estimate_m, b.estimate_m, atol=1e-6, equal_nan=True)
+
+
+def test_at_the_sensors_pace_skipped_sets_are_counted_and_kept_lines_agree(scene, tmp_path, monkeypatch):
+    simulated_sensors(scene, tmp_path, monkeypatch)
+    out = tmp_path / "realtime.jsonl"
+    summary, _ = capture(scene, out, "--realtime")
+    assert summary["frame_sets"] == FRAMES
+    assert summary["processed"] + summary["skipped"] == FRAMES
+    assert summary["lines_written"] == summary["processed"] > 0
+    offline = {r.frame: r for r in evaluate_fused(load_forest(scene["model"]), Dataset(scene["ds"]),
+                                                  progress=False, with_confusion=False).records}
+    for r in score_stream(read_skeleton_stream(out), Dataset(scene["ds"])).evaluation.records:
+        np.testing.assert_allclose(r.estimate_m, offline[r.frame].estimate_m, atol=1e-6, equal_nan=True)
+
+
+def test_sigterm_mid_capture_closes_every_file_whole_and_exits_0(scene, tmp_path, monkeypatch):
+    simulated_sensors(scene, tmp_path, monkeypatch, loop=True)
+    out = tmp_path / "stopped.jsonl"
+    cmd = [EXECUTABLE, "--model", str(scene["model"]), "--rig", str(scene["ds"] / "rig.json"), "--background",
+           str(scene["ds"]), "--out", str(out), "--record", str(tmp_path / "rec")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 2000):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr
+    assert "capture stopped (stop requested)" in stderr
+    stream = read_skeleton_stream(out)
+    assert len(stream.frames) > 0 and not stream.truncated
+    recording = json.loads((tmp_path / "rec" / "recording.json").read_text())
+    assert recording["complete"] and all(s["frames"] > 0 for s in recording["sensors"])
+    for s in recording["sensors"]:
+        check = _core.inspect_oni_file(str(tmp_path / "rec" / s["file"]))
+        assert check["sound"] and check["frames"] == s["frames"], check
+
+
+def test_a_lost_sensor_flags_its_lines_and_the_others_go_on(scene, tmp_path, monkeypatch):
+    simulated_sensors(scene, tmp_path, monkeypatch,
+                      faults={"xtion2": {"disconnect_after_frames": 3, "reconnect_after_ms": 150}})
+    out = tmp_path / "lost.jsonl"
+    summary, _ = capture(scene, out, "--realtime")
+    lines = [json.loads(x) for x in out.read_text().splitlines()]
+    flagged = [x for x in lines if x["missing_sensors"] == ["xtion2"]]
+    assert flagged and all(x["sensors"] == ["xtion1", "xtion3"] for x in flagged)
+    by_name = {s["name"]: s for s in summary["sensors"]}
+    assert by_name["xtion2"]["losses"] == 1
+    assert by_name["xtion1"]["delivered"] == by_name["xtion3"]["delivered"] == FRAMES
+    assert any(e["sensor"] == "xtion2" and e["kind"] == "lost" for e in summary["events"])
+
+
+def test_a_corrupt_model_is_refused_before_capture(scene, tmp_path):
+    bad = tmp_path / "bad.vxf"
+    data = bytearray(open(scene["model"], "rb").read())
+    data[len(data) // 2] ^= 0xFF
+    bad.write_bytes(bytes(data))
+    out = tmp_path / "never.jsonl"
+    run = subprocess.run([EXECUTABLE, "--model", str(bad), "--source", str(scene["ds"]), "--out", str(out)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 1 and "bad.vxf" in run.stderr and "checksum" in run.stderr
+    assert not out.exists()
+    run = subprocess.run([EXECUTABLE, "--source", str(scene["ds"])], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "--model is required" in run.stderr
+
+
+def test_python_capture_is_the_same_loop_and_sends_udp_on_request(scene, tmp_path):
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.settimeout(10)
+    port = rx.getsockname()[1]
+    py_out, exe_out = tmp_path / "py.jsonl", tmp_path / "exe.jsonl"
+    run = subprocess.run([sys.executable, "-m", "voxmocap.cli", "capture", "--model", str(scene["model"]),
+                          "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(py_out),
+                          "--udp", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    datagrams = [rx.recv(65536).decode() for _ in range(FRAMES)]
+    rx.close()
+    assert "".join(datagrams) == py_out.read_text()
+    run = subprocess.run([EXECUTABLE, "--model", str(scene["model"]), "--source", str(scene["ds"]),
+                          "--as-fast-as-possible", "--out", str(exe_out)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert exe_out.read_text() == py_out.read_text()
+    assert len(py_out.read_text().splitlines()) == FRAMES
+
+
+def test_the_python_tracker_reads_the_settings_the_engine_reads(scene):
+    model = load_forest(scene["model"])
+    c = _core.pipeline_config_of_model(model.to_bytes())
+    assert c.canonical_heading is True and c.voxel_size_m == model.config.voxel_size_m
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+
+    ds = Dataset(scene["ds"])
+    tracker = SkeletonTracker(ds.rig, ds.backgrounds(), model)
+    assert tracker.canonical_heading and tracker.heading_sign == c.heading_sign
+    assert tracker.mean_shift.target_radius_m == c.mean_shift.target_radius_m
