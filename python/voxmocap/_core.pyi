@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1733,6 +1733,10 @@ def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, dep
     """
     (H, W) uint8 mask of sensor `index`: 1 where its surface is also seen (and so lit) by another sensor of the rig, from one clean depth image per sensor. For apply_sensor_model's overlap_mask.
     """
+def pipeline_config_of_model(model: bytes, base: PipelineConfig = ...) -> PipelineConfig:
+    """
+    The settings a model file carries (pipeline/model_settings.h): its voxel size, heading rule, mean shift, limb repairs and joint corrections, on top of `base` (segmentation, carving, threads). model: the file's bytes. ValueError naming the provenance key for a malformed entry.
+    """
 def pixel_features(depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, offsets: typing.Any, background_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> numpy.ndarray:
     """
     The depth-pixel feature: values (N, K) float32 (metres, a new array) at the foreground pixels (N, 2) int32 (col, row) for K offset pairs (K, 4) float32 (ux, uy, vx, vy in pixel metres).
@@ -1768,6 +1772,10 @@ def render_meshes_rig(rig: Rig, meshes: list, backgrounds: list) -> list:
 def rigid_align(a: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], b: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]], weights: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
     """
     b_from_a (4x4) minimising sum w |R a + t - b|^2 (Kabsch / Umeyama without scale).
+    """
+def run_capture(model: str, rig: str = '', source: str = 'devices', sequence: str = '', background: str = '', record: str = '', out: str = '', udp: str = '', seconds: typing.SupportsFloat | typing.SupportsIndex = 0.0, max_frame_sets: typing.SupportsInt | typing.SupportsIndex = 0, realtime: bool = True, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.0, threads: typing.SupportsInt | typing.SupportsIndex = 0, status_interval_ms: typing.SupportsInt | typing.SupportsIndex = 1000, on_status: collections.abc.Callable | None = None, on_log: collections.abc.Callable | None = None) -> dict:
+    """
+    Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from 'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or `udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, on_log(str) with the set-up messages. Ctrl-C stops it cleanly. Returns the summary (the --summary-json object). ValueError/RuntimeError before capture for a bad model, rig, source or output.
     """
 def segment_frame_set(rig: Rig, depths: list, backgrounds: list, config: SegmentConfig = ...) -> Segmentation:
     """

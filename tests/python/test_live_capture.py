@@ -9,8 +9,8 @@ import shutil
 import signal
 import socket
 import subprocess
-import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -48,7 +48,7 @@ def capture(scene, out, *extra, timeout=120):
            "--background", str(scene["ds"]), "--out", str(out), "--summary-json", str(out) + ".summary.json", *extra]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     assert run.returncode == 0, run.stderr
-    return json.loads(open(str(out) + ".summary.json").read()), run.stderr
+    return json.loads(Path(str(out) + ".summary.json").read_text()), run.stderr
 
 
 def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch):
@@ -106,22 +106,33 @@ def test_sigterm_mid_capture_closes_every_file_whole_and_exits_0(scene, tmp_path
 
 
 def test_a_lost_sensor_flags_its_lines_and_the_others_go_on(scene, tmp_path, monkeypatch):
-    simulated_sensors(scene, tmp_path, monkeypatch,
-                      faults={"xtion2": {"disconnect_after_frames": 3, "reconnect_after_ms": 150}})
+    # At the sensors' pace, the scene looping, xtion2 unplugged after 3 frames and back 1 s later.
+    simulated_sensors(scene, tmp_path, monkeypatch, loop=True,
+                      faults={"xtion2": {"disconnect_after_frames": 3, "reconnect_after_ms": 1000}})
     out = tmp_path / "lost.jsonl"
-    summary, _ = capture(scene, out, "--realtime")
+    summary, _ = capture(scene, out, "--realtime", "--seconds", "4", "--threads", "1")
+    assert summary["stop_reason"] == "time limit"
     lines = [json.loads(x) for x in out.read_text().splitlines()]
-    flagged = [x for x in lines if x["missing_sensors"] == ["xtion2"]]
-    assert flagged and all(x["sensors"] == ["xtion1", "xtion3"] for x in flagged)
+    flagged = [i for i, x in enumerate(lines) if x["missing_sensors"] == ["xtion2"]]
+    assert flagged and all(lines[i]["sensors"] == ["xtion1", "xtion3"] for i in flagged)
+    assert any(not x["missing_sensors"] for x in lines[flagged[-1] + 1:]), "xtion2 rejoined"
     by_name = {s["name"]: s for s in summary["sensors"]}
-    assert by_name["xtion2"]["losses"] == 1
-    assert by_name["xtion1"]["delivered"] == by_name["xtion3"]["delivered"] == FRAMES
+    assert by_name["xtion2"]["losses"] >= 1 and by_name["xtion2"]["reconnects"] >= 1
+    assert by_name["xtion1"]["losses"] == by_name["xtion3"]["losses"] == 0
+    assert summary["incomplete"] == sum(1 for x in lines if x["missing_sensors"])
     assert any(e["sensor"] == "xtion2" and e["kind"] == "lost" for e in summary["events"])
+
+
+def test_a_rig_whose_other_sensors_ended_stops_though_one_stays_lost(scene, tmp_path, monkeypatch):
+    simulated_sensors(scene, tmp_path, monkeypatch, faults={"xtion2": {"disconnect_after_frames": 3}})
+    summary, _ = capture(scene, tmp_path / "ended.jsonl", "--realtime", timeout=60)
+    assert summary["stop_reason"] == "source ended"
+    assert {s["name"]: s["losses"] for s in summary["sensors"]}["xtion2"] == 1
 
 
 def test_a_corrupt_model_is_refused_before_capture(scene, tmp_path):
     bad = tmp_path / "bad.vxf"
-    data = bytearray(open(scene["model"], "rb").read())
+    data = bytearray(Path(scene["model"]).read_bytes())
     data[len(data) // 2] ^= 0xFF
     bad.write_bytes(bytes(data))
     out = tmp_path / "never.jsonl"
@@ -134,18 +145,18 @@ def test_a_corrupt_model_is_refused_before_capture(scene, tmp_path):
 
 
 def test_python_capture_is_the_same_loop_and_sends_udp_on_request(scene, tmp_path):
-    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    rx.bind(("127.0.0.1", 0))
-    rx.settimeout(10)
-    port = rx.getsockname()[1]
     py_out, exe_out = tmp_path / "py.jsonl", tmp_path / "exe.jsonl"
-    run = subprocess.run([sys.executable, "-m", "voxmocap.cli", "capture", "--model", str(scene["model"]),
-                          "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(py_out),
-                          "--udp", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=120)
-    assert run.returncode == 0, run.stderr
-    datagrams = [rx.recv(65536).decode() for _ in range(FRAMES)]
-    rx.close()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(10)
+        port = rx.getsockname()[1]
+        run = subprocess.run([shutil.which("voxmocap") or "voxmocap", "capture", "--model", str(scene["model"]),
+                              "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(py_out),
+                              "--udp", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        datagrams = [rx.recv(65536).decode() for _ in range(FRAMES)]
     assert "".join(datagrams) == py_out.read_text()
+    assert "capture stopped (source ended)" in run.stderr
     run = subprocess.run([EXECUTABLE, "--model", str(scene["model"]), "--source", str(scene["ds"]),
                           "--as-fast-as-possible", "--out", str(exe_out)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr

@@ -130,6 +130,17 @@ struct LiveCapture::State {
     WarnLocked(w);
   }
 
+  // A played source (a recording, a simulated rig) whose other sensors reached their end:
+  // what a lost sensor might still send would make no frame set with them, so it is over.
+  bool OnlyLostSensorsLeft() const {
+    bool finished = false;
+    for (capture::SensorState st : source.states()) {
+      if (st == capture::SensorState::kLive) return false;
+      finished = finished || st == capture::SensorState::kFinished;
+    }
+    return finished;
+  }
+
   void SourceLoop();
   void PipelineLoop();
   void WriterLoop();
@@ -165,7 +176,7 @@ void LiveCapture::State::SourceLoop() {
   while (!stopping.load()) {
     std::optional<capture::FrameSet> set = source.Next(50);
     if (!set) {
-      if (source.finished()) break;
+      if (source.finished() || OnlyLostSensorsLeft()) break;
       continue;
     }
     if (options.pace_by_timestamps) {

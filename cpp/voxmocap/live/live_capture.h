@@ -10,7 +10,8 @@
 //   caller's thread  Run(): the status once a second, the stop conditions
 //
 // A sensor lost mid-capture leaves frame sets without it; they are processed with the
-// sensors present and their lines name the missing ones. A failing output is reported and
+// sensors present and their lines name the missing ones. A played source ends when every
+// sensor has finished, or when only lost ones are left beside finished ones. A failing output is reported and
 // the others go on; when none is left, capture stops cleanly. A stop request (Ctrl-C,
 // SIGTERM) ends the loop after the frame set in hand: files are closed whole.
 #pragma once
