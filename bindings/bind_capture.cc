@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
+#include <sstream>
 
 #include "bindings.h"
 #include "voxmocap/capture/dataset_source.h"
@@ -20,21 +22,32 @@ namespace {
 
 constexpr int kWaitStepMs = 100;
 
-SourceOptions MakeOptions(int queue_capacity, bool drop_oldest, int lost_timeout_ms, bool reconnect,
-                          int reconnect_interval_ms, double playback_speed, int64_t tolerance_us,
-                          int64_t max_wait_us, double frame_rate_hz) {
-  SourceOptions o;
-  o.queue_capacity = queue_capacity;
-  o.drop_oldest = drop_oldest;
-  o.lost_timeout_ms = lost_timeout_ms;
-  o.reconnect = reconnect;
-  o.reconnect_interval_ms = reconnect_interval_ms;
-  o.playback_speed = playback_speed;
-  o.sync.tolerance_us = tolerance_us;
-  o.sync.max_wait_us = max_wait_us;
-  o.sync.frame_rate_hz = frame_rate_hz;
+// An attribute whose setter validates the whole struct with the new value before keeping
+// it: a bad value is a ValueError naming the field, and the object stays as it was.
+template <typename T, typename V>
+void ValidatedField(py::class_<T>& c, const char* name, V T::*member, const char* doc) {
+  c.def_property(
+      name, [member](const T& o) { return o.*member; },
+      [member](T& o, V value) {
+        T changed = o;
+        changed.*member = value;
+        changed.Validate();
+        o = changed;
+      },
+      doc);
+}
+
+SourceOptions OptionsOrDefault(const std::optional<SourceOptions>& options) {
+  const SourceOptions o = options.value_or(SourceOptions{});
   o.Validate();
   return o;
+}
+
+std::string SyncRepr(const SyncConfig& c) {
+  std::ostringstream s;
+  s << "SyncConfig(tolerance_us=" << c.tolerance_us << ", max_wait_us=" << c.max_wait_us
+    << ", frame_rate_hz=" << c.frame_rate_hz << ")";
+  return s.str();
 }
 
 py::dict CountersDict(const SensorCounters& c) {
@@ -131,23 +144,91 @@ class PyRecording {
   py::dict last_;
 };
 
-// The options every opener takes, as keyword arguments.
-#define VOXMOCAP_SOURCE_KWARGS                                                                        \
-  "queue_capacity"_a = 8, "drop_oldest"_a = true, "lost_timeout_ms"_a = 1000, "reconnect"_a = true,  \
-      "reconnect_interval_ms"_a = 250, "playback_speed"_a = -1.0, "tolerance_us"_a = 0,              \
-      "max_wait_us"_a = 0, "frame_rate_hz"_a = 30.0
-
-constexpr char kOptionsDoc[] =
-    "\n\nOptions: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue "
-    "drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); "
-    "reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed "
-    "(files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN "
-    "leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame "
-    "periods), frame_rate_hz.";
-
 }  // namespace
 
 void BindCapture(py::module_& m) {
+  py::class_<SyncConfig> sync(m, "SyncConfig",
+                              "How frames are grouped into frame sets by time (synchroniser.h). Setting an "
+                              "attribute validates it (ValueError naming the field).");
+  sync.def(py::init([](int64_t tolerance_us, int64_t max_wait_us, double frame_rate_hz) {
+             SyncConfig c;
+             c.tolerance_us = tolerance_us;
+             c.max_wait_us = max_wait_us;
+             c.frame_rate_hz = frame_rate_hz;
+             c.Validate();
+             return c;
+           }),
+           py::kw_only(), "tolerance_us"_a = SyncConfig{}.tolerance_us, "max_wait_us"_a = SyncConfig{}.max_wait_us,
+           "frame_rate_hz"_a = SyncConfig{}.frame_rate_hz);
+  ValidatedField(sync, "tolerance_us", &SyncConfig::tolerance_us,
+                 "Frames within this of a set's earliest one belong to it; 0 = half a frame period.");
+  ValidatedField(sync, "max_wait_us", &SyncConfig::max_wait_us,
+                 "How long a set waits for a live sensor with nothing queued; 0 = two frame periods.");
+  ValidatedField(sync, "frame_rate_hz", &SyncConfig::frame_rate_hz, "The frame period the defaults derive from.");
+  sync.def("__repr__", &SyncRepr);
+
+  py::class_<SourceOptions> options(m, "SourceOptions",
+                                    "What every opener of a CaptureSource takes (source.h). Setting an attribute "
+                                    "validates it (ValueError naming the field).");
+  options.def(py::init([](int queue_capacity, bool drop_oldest, int lost_timeout_ms, bool reconnect,
+                          int reconnect_interval_ms, double playback_speed, bool paused,
+                          std::optional<SyncConfig> sync) {
+                SourceOptions o;
+                o.queue_capacity = queue_capacity;
+                o.drop_oldest = drop_oldest;
+                o.lost_timeout_ms = lost_timeout_ms;
+                o.reconnect = reconnect;
+                o.reconnect_interval_ms = reconnect_interval_ms;
+                o.playback_speed = playback_speed;
+                o.paused = paused;
+                if (sync) o.sync = *sync;
+                o.Validate();
+                return o;
+              }),
+              py::kw_only(), "queue_capacity"_a = SourceOptions{}.queue_capacity,
+              "drop_oldest"_a = SourceOptions{}.drop_oldest, "lost_timeout_ms"_a = SourceOptions{}.lost_timeout_ms,
+              "reconnect"_a = SourceOptions{}.reconnect,
+              "reconnect_interval_ms"_a = SourceOptions{}.reconnect_interval_ms,
+              "playback_speed"_a = SourceOptions{}.playback_speed, "paused"_a = SourceOptions{}.paused,
+              "sync"_a = py::none());
+  ValidatedField(options, "queue_capacity", &SourceOptions::queue_capacity, "Frames a sensor, waiting to be grouped.");
+  ValidatedField(options, "drop_oldest", &SourceOptions::drop_oldest,
+                 "A full queue drops its oldest frame; else the reader waits for room.");
+  ValidatedField(options, "lost_timeout_ms", &SourceOptions::lost_timeout_ms,
+                 "A live sensor that delivers nothing this long is lost.");
+  ValidatedField(options, "reconnect", &SourceOptions::reconnect, "Reopen a lost device in the background.");
+  ValidatedField(options, "reconnect_interval_ms", &SourceOptions::reconnect_interval_ms,
+                 "Time between reconnection attempts.");
+  ValidatedField(options, "playback_speed", &SourceOptions::playback_speed,
+                 "Files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN "
+                 "leaves the device's own.");
+  ValidatedField(options, "paused", &SourceOptions::paused,
+                 "The readers wait for CaptureSource.start() or the first next(), so that a recording started "
+                 "meanwhile gets the first frame.");
+  // A reference into the options, so that options.sync.tolerance_us = ... changes them (and
+  // SyncConfig's own setters validate it).
+  options.def_property(
+      "sync", [](SourceOptions& o) -> SyncConfig& { return o.sync; },
+      [](SourceOptions& o, const SyncConfig& sync) {
+        sync.Validate();
+        o.sync = sync;
+      },
+      py::return_value_policy::reference_internal, "The synchroniser's settings (SyncConfig).");
+  options.def("__repr__", [](const SourceOptions& o) {
+    std::ostringstream s;
+    s << "SourceOptions(queue_capacity=" << o.queue_capacity << ", drop_oldest=" << (o.drop_oldest ? "True" : "False")
+      << ", lost_timeout_ms=" << o.lost_timeout_ms << ", reconnect=" << (o.reconnect ? "True" : "False")
+      << ", reconnect_interval_ms=" << o.reconnect_interval_ms << ", paused=" << (o.paused ? "True" : "False")
+      << ", playback_speed=";
+    if (std::isnan(o.playback_speed)) {
+      s << "nan";
+    } else {
+      s << o.playback_speed;
+    }
+    s << ", sync=" << SyncRepr(o.sync) << ")";
+    return s.str();
+  });
+
   py::class_<DeviceInfo>(m, "CaptureDevice", "A device OpenNI2 sees.")
       .def_readonly("uri", &DeviceInfo::uri)
       .def_readonly("vendor", &DeviceInfo::vendor)
@@ -201,6 +282,8 @@ void BindCapture(py::module_& m) {
         if (!set) throw py::stop_iteration();
         return ToPython(std::move(*set));
       })
+      .def("start", &Source::Start, "Starts the readers of a source opened with options.paused (next() does too).")
+      .def_property_readonly("started", &Source::started)
       .def_property_readonly("finished", &Source::finished)
       .def_property_readonly("rig", &Source::rig)
       .def_property_readonly("description", &Source::description)
@@ -244,64 +327,51 @@ void BindCapture(py::module_& m) {
                              "CPU time of this layer so far (readers and the consumer inside next).")
       .def("record", [](Source& s, const std::string& folder) { return std::make_unique<PyRecording>(s, folder); },
            "folder"_a, py::keep_alive<0, 1>(),
-           "Starts recording every sensor into folder/<sensor>.oni with rig.json and recording.json (devices only).");
+           "Starts recording every sensor into folder/<sensor>.oni with rig.json and recording.json (devices "
+           "only): from the next frame each device sends, or on a source opened paused and not yet started, from "
+           "its first.");
 
   m.def(
       "open_devices",
-      [](const Rig& rig, int queue_capacity, bool drop_oldest, int lost_timeout_ms, bool reconnect,
-         int reconnect_interval_ms, double playback_speed, int64_t tolerance_us, int64_t max_wait_us,
-         double frame_rate_hz) {
-        const SourceOptions o = MakeOptions(queue_capacity, drop_oldest, lost_timeout_ms, reconnect,
-                                            reconnect_interval_ms, playback_speed, tolerance_us, max_wait_us,
-                                            frame_rate_hz);
+      [](const Rig& rig, const std::optional<SourceOptions>& options) {
+        const SourceOptions o = OptionsOrDefault(options);
         py::gil_scoped_release release;
         return OpenDevices(rig, o);
       },
-      "rig"_a, py::kw_only(), VOXMOCAP_SOURCE_KWARGS,
-      (std::string("Opens the OpenNI2 devices of a rig: a sensor's `device` (serial or URI) picks its device, "
-                   "the others take the rest in enumeration order (printed). ValueError naming a device no one "
-                   "has; RuntimeError for device failures.") + kOptionsDoc).c_str());
+      "rig"_a, "options"_a = py::none(),
+      "Opens the OpenNI2 devices of a rig: a sensor's `device` (serial or URI) picks its device, the others take "
+      "the rest in enumeration order (printed). ValueError naming a device no one has; RuntimeError for device "
+      "failures. options: SourceOptions (None: the defaults).");
   m.def(
       "open_oni_files",
-      [](const Rig& rig, const std::vector<std::string>& paths, int queue_capacity, bool drop_oldest,
-         int lost_timeout_ms, bool reconnect, int reconnect_interval_ms, double playback_speed,
-         int64_t tolerance_us, int64_t max_wait_us, double frame_rate_hz) {
-        const SourceOptions o = MakeOptions(queue_capacity, drop_oldest, lost_timeout_ms, reconnect,
-                                            reconnect_interval_ms, playback_speed, tolerance_us, max_wait_us,
-                                            frame_rate_hz);
+      [](const Rig& rig, const std::vector<std::string>& paths, const std::optional<SourceOptions>& options) {
+        const SourceOptions o = OptionsOrDefault(options);
         py::gil_scoped_release release;
         return OpenOniFiles(rig, paths, o);
       },
-      "rig"_a, "paths"_a, py::kw_only(), VOXMOCAP_SOURCE_KWARGS,
-      (std::string("Plays one .oni file a rig sensor through OpenNI2's file player (checked first: "
-                   "RuntimeError names a truncated or damaged file).") + kOptionsDoc).c_str());
+      "rig"_a, "paths"_a, "options"_a = py::none(),
+      "Plays one .oni file a rig sensor through OpenNI2's file player (checked first: RuntimeError names a "
+      "truncated or damaged file). options: SourceOptions (None: the defaults).");
   m.def(
       "open_recording",
-      [](const std::string& folder, int queue_capacity, bool drop_oldest, int lost_timeout_ms, bool reconnect,
-         int reconnect_interval_ms, double playback_speed, int64_t tolerance_us, int64_t max_wait_us,
-         double frame_rate_hz) {
-        const SourceOptions o = MakeOptions(queue_capacity, drop_oldest, lost_timeout_ms, reconnect,
-                                            reconnect_interval_ms, playback_speed, tolerance_us, max_wait_us,
-                                            frame_rate_hz);
+      [](const std::string& folder, const std::optional<SourceOptions>& options) {
+        const SourceOptions o = OptionsOrDefault(options);
         py::gil_scoped_release release;
         return OpenRecording(folder, o);
       },
-      "folder"_a, py::kw_only(), VOXMOCAP_SOURCE_KWARGS,
-      (std::string("Plays a recording folder (recording.json, rig.json, one .oni a sensor).") + kOptionsDoc).c_str());
+      "folder"_a, "options"_a = py::none(),
+      "Plays a recording folder (recording.json, rig.json, one .oni a sensor); its frame rate overrides "
+      "options.sync.frame_rate_hz. options: SourceOptions (None: the defaults).");
   m.def(
       "open_dataset_source",
-      [](const std::string& folder, const std::string& sequence, int queue_capacity, bool drop_oldest,
-         int lost_timeout_ms, bool reconnect, int reconnect_interval_ms, double playback_speed,
-         int64_t tolerance_us, int64_t max_wait_us, double frame_rate_hz) {
-        const SourceOptions o = MakeOptions(queue_capacity, drop_oldest, lost_timeout_ms, reconnect,
-                                            reconnect_interval_ms, playback_speed, tolerance_us, max_wait_us,
-                                            frame_rate_hz);
+      [](const std::string& folder, const std::string& sequence, const std::optional<SourceOptions>& options) {
+        const SourceOptions o = OptionsOrDefault(options);
         py::gil_scoped_release release;
         return OpenDataset(folder, sequence, o);
       },
-      "folder"_a, "sequence"_a = "", py::kw_only(), VOXMOCAP_SOURCE_KWARGS,
-      (std::string("Plays a dataset folder's sequence ('' = the first) through the same synchroniser; "
-                   "nothing is dropped.") + kOptionsDoc).c_str());
+      "folder"_a, "sequence"_a = "", "options"_a = py::none(),
+      "Plays a dataset folder's sequence ('' = the first) through the same synchroniser; nothing is dropped. "
+      "options: SourceOptions (None: the defaults).");
 
   m.def(
       "inspect_oni_file",
@@ -315,6 +385,15 @@ void BindCapture(py::module_& m) {
                         "file_bytes"_a = c.file_bytes, "problem"_a = c.problem);
       },
       "path"_a, "Walks an .oni file's records: sound or not, whole frames, where it breaks off.");
+  m.def(
+      "write_oni_sound_prefix",
+      [](const std::string& path, const std::string& out) {
+        py::gil_scoped_release release;
+        return WriteOniSoundPrefix(path, out);
+      },
+      "path"_a, "out"_a,
+      "Writes the whole frames of a cut-off or damaged .oni file to out as a file OpenNI2 plays (an end "
+      "record, the header's node count); returns how many. RuntimeError naming the file when none is whole.");
 }
 
 }  // namespace voxmocap::bindings

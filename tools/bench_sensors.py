@@ -76,7 +76,7 @@ def main() -> int:
         os.environ["VOXMOCAP_SIMXTION_CONFIG"] = str(tmp / "simxtion.json")
 
         spreads, complete, sets = [], 0, 0
-        with _core.open_devices(rig, playback_speed=math.nan) as source:
+        with _core.open_devices(rig, _core.SourceOptions(playback_speed=math.nan)) as source:
             cpu0 = source.cpu_seconds
             start = time.monotonic()
             while time.monotonic() - start < args.seconds:

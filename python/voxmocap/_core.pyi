@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1518,6 +1518,110 @@ class FloorPlane:
     @property
     def rms_m(self) -> float:
         ...
+class SyncConfig:
+    """
+    How frames are grouped into frame sets by time (synchroniser.h). Setting an attribute validates it (ValueError naming the field).
+    """
+    def __init__(self, *, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def frame_rate_hz(self) -> float:
+        """
+        The frame period the defaults derive from.
+        """
+    @frame_rate_hz.setter
+    def frame_rate_hz(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_wait_us(self) -> int:
+        """
+        How long a set waits for a live sensor with nothing queued; 0 = two frame periods.
+        """
+    @max_wait_us.setter
+    def max_wait_us(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance_us(self) -> int:
+        """
+        Frames within this of a set's earliest one belong to it; 0 = half a frame period.
+        """
+    @tolerance_us.setter
+    def tolerance_us(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class SourceOptions:
+    """
+    What every opener of a CaptureSource takes (source.h). Setting an attribute validates it (ValueError naming the field).
+    """
+    def __init__(self, *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, paused: bool = False, sync: SyncConfig | None = None) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def drop_oldest(self) -> bool:
+        """
+        A full queue drops its oldest frame; else the reader waits for room.
+        """
+    @drop_oldest.setter
+    def drop_oldest(self, arg1: bool) -> None:
+        ...
+    @property
+    def lost_timeout_ms(self) -> int:
+        """
+        A live sensor that delivers nothing this long is lost.
+        """
+    @lost_timeout_ms.setter
+    def lost_timeout_ms(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def paused(self) -> bool:
+        """
+        The readers wait for CaptureSource.start() or the first next(), so that a recording started meanwhile gets the first frame.
+        """
+    @paused.setter
+    def paused(self, arg1: bool) -> None:
+        ...
+    @property
+    def playback_speed(self) -> float:
+        """
+        Files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own.
+        """
+    @playback_speed.setter
+    def playback_speed(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def queue_capacity(self) -> int:
+        """
+        Frames a sensor, waiting to be grouped.
+        """
+    @queue_capacity.setter
+    def queue_capacity(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reconnect(self) -> bool:
+        """
+        Reopen a lost device in the background.
+        """
+    @reconnect.setter
+    def reconnect(self, arg1: bool) -> None:
+        ...
+    @property
+    def reconnect_interval_ms(self) -> int:
+        """
+        Time between reconnection attempts.
+        """
+    @reconnect_interval_ms.setter
+    def reconnect_interval_ms(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sync(self) -> SyncConfig:
+        """
+        The synchroniser's settings (SyncConfig).
+        """
+    @sync.setter
+    def sync(self, arg1: SyncConfig) -> None:
+        ...
 class CaptureDevice:
     """
     A device OpenNI2 sees.
@@ -1619,7 +1723,11 @@ class CaptureSource:
         """
     def record(self, folder: str) -> CaptureRecording:
         """
-        Starts recording every sensor into folder/<sensor>.oni with rig.json and recording.json (devices only).
+        Starts recording every sensor into folder/<sensor>.oni with rig.json and recording.json (devices only): from the next frame each device sends, or on a source opened paused and not yet started, from its first.
+        """
+    def start(self) -> None:
+        """
+        Starts the readers of a source opened with options.paused (next() does too).
         """
     def states(self) -> list[str]:
         ...
@@ -1636,6 +1744,9 @@ class CaptureSource:
         ...
     @property
     def rig(self) -> Rig:
+        ...
+    @property
+    def started(self) -> bool:
         ...
 def apply_sensor_model(intrinsics: Intrinsics, depth_mm: typing.Any, config: SensorModelConfig, seed: typing.SupportsInt | typing.SupportsIndex, overlap_mask: typing.Any = None) -> numpy.ndarray:
     """
@@ -1705,29 +1816,21 @@ def mean_shift_mode(points_m: typing.Any, weights: typing.Any, config: MeanShift
     """
     The mode of weighted points (N, 3) float32 with weights (N,) float32, as a dict.
     """
-def open_dataset_source(folder: str, sequence: str = '', *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+def open_dataset_source(folder: str, sequence: str = '', options: SourceOptions | None = None) -> CaptureSource:
     """
-    Plays a dataset folder's sequence ('' = the first) through the same synchroniser; nothing is dropped.
-    
-    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    Plays a dataset folder's sequence ('' = the first) through the same synchroniser; nothing is dropped. options: SourceOptions (None: the defaults).
     """
-def open_devices(rig: Rig, *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+def open_devices(rig: Rig, options: SourceOptions | None = None) -> CaptureSource:
     """
-    Opens the OpenNI2 devices of a rig: a sensor's `device` (serial or URI) picks its device, the others take the rest in enumeration order (printed). ValueError naming a device no one has; RuntimeError for device failures.
-    
-    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    Opens the OpenNI2 devices of a rig: a sensor's `device` (serial or URI) picks its device, the others take the rest in enumeration order (printed). ValueError naming a device no one has; RuntimeError for device failures. options: SourceOptions (None: the defaults).
     """
-def open_oni_files(rig: Rig, paths: collections.abc.Sequence[str], *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+def open_oni_files(rig: Rig, paths: collections.abc.Sequence[str], options: SourceOptions | None = None) -> CaptureSource:
     """
-    Plays one .oni file a rig sensor through OpenNI2's file player (checked first: RuntimeError names a truncated or damaged file).
-    
-    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    Plays one .oni file a rig sensor through OpenNI2's file player (checked first: RuntimeError names a truncated or damaged file). options: SourceOptions (None: the defaults).
     """
-def open_recording(folder: str, *, queue_capacity: typing.SupportsInt | typing.SupportsIndex = 8, drop_oldest: bool = True, lost_timeout_ms: typing.SupportsInt | typing.SupportsIndex = 1000, reconnect: bool = True, reconnect_interval_ms: typing.SupportsInt | typing.SupportsIndex = 250, playback_speed: typing.SupportsFloat | typing.SupportsIndex = -1.0, tolerance_us: typing.SupportsInt | typing.SupportsIndex = 0, max_wait_us: typing.SupportsInt | typing.SupportsIndex = 0, frame_rate_hz: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> CaptureSource:
+def open_recording(folder: str, options: SourceOptions | None = None) -> CaptureSource:
     """
-    Plays a recording folder (recording.json, rig.json, one .oni a sensor).
-    
-    Options: queue_capacity (frames a sensor, waiting to be grouped); drop_oldest (a full queue drops its oldest frame; else the reader waits); lost_timeout_ms (no frame this long: lost); reconnect, reconnect_interval_ms (reopen a lost device in the background); playback_speed (files and simulated devices: -1 one frame per read, 0 fastest, > 0 real time times this, NaN leaves the device's own); tolerance_us (0 = half a frame period), max_wait_us (0 = two frame periods), frame_rate_hz.
+    Plays a recording folder (recording.json, rig.json, one .oni a sensor); its frame rate overrides options.sync.frame_rate_hz. options: SourceOptions (None: the defaults).
     """
 def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, depths: list, tolerance_m: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> numpy.ndarray:
     """
@@ -1796,6 +1899,10 @@ def voxel_feature_codes(occupancy: typing.Any, indices: typing.Any, offsets: typ
 def world_from_floor(floor: FloorPlane, forward: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
     """
     world_from_frame (4x4): Z the floor's normal, floor at 0, x = forward on the floor, origin under centre.
+    """
+def write_oni_sound_prefix(path: str, out: str) -> int:
+    """
+    Writes the whole frames of a cut-off or damaged .oni file to out as a file OpenNI2 plays (an end record, the header's node count); returns how many. RuntimeError naming the file when none is whole.
     """
 def write_png16(path: str, image: typing.Any, compression: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
     """

@@ -13,39 +13,13 @@ import pytest
 
 from voxmocap import _core
 
+from capture_dataset import write_dataset
+
 pytestmark = pytest.mark.skipif(not hasattr(_core, "open_devices"), reason="built without OpenNI2")
 
 NAN = math.nan
-
-
-def write_dataset(path, num_sensors=3, num_frames=6, seed=3):
-    """A small dataset folder: seeded depth, per-sensor timestamps 1 ms apart."""
-    rng = np.random.default_rng(seed)
-    k = _core.Intrinsics.xtion_default()
-    sensors = []
-    for s in range(num_sensors):
-        pose = np.eye(4)
-        pose[0, 3] = s
-        sensors.append(_core.Sensor(f"xtion{s + 1}", k, pose))
-    rig = _core.Rig(sensors)
-    path.mkdir(parents=True, exist_ok=True)
-    rig.save(str(path / "rig.json"))
-    depth = np.zeros((num_sensors, num_frames, 480, 640), np.uint16)
-    stamps = np.zeros((num_sensors, num_frames), np.int64)
-    rows = ["frame,sensor,timestamp_us"]
-    for s in range(num_sensors):
-        folder = path / "seq" / "depth" / f"xtion{s + 1}"
-        folder.mkdir(parents=True)
-        for f in range(num_frames):
-            depth[s, f] = rng.integers(0, 9000, (480, 640), dtype=np.uint16)
-            _core.write_png16(str(folder / f"{f:06d}.png"), depth[s, f])
-            stamps[s, f] = f * 33333 + 1000 * s + 5000
-            rows.append(f"{f},xtion{s + 1},{stamps[s, f]}")
-    (path / "seq" / "timestamps.csv").write_text("\n".join(rows) + "\n")
-    meta = {"format": "voxmocap-dataset", "format_version": 1, "sensors": [f"xtion{s + 1}" for s in range(num_sensors)],
-            "frame_rate_hz": 30.0, "sequences": [{"name": "seq", "num_frames": num_frames}]}
-    (path / "dataset.json").write_text(json.dumps(meta))
-    return rig, depth, stamps
+# The simulated devices keep their configured pacing (manual: one frame a read).
+PLAY_AS_READ = _core.SourceOptions(playback_speed=NAN) if hasattr(_core, "SourceOptions") else None
 
 
 @pytest.fixture
@@ -67,7 +41,7 @@ def test_devices_listed_and_frame_sets_bit_exact(sim):
     devices = [d for d in _core.list_capture_devices() if d.uri.startswith("simxtion://")]
     assert [(d.uri, d.serial, d.vendor) for d in devices] == [
         (f"simxtion://xtion{s}", f"xtion{s}", "voxmocap") for s in (1, 2, 3)]
-    with _core.open_devices(rig, playback_speed=NAN) as source:
+    with _core.open_devices(rig, PLAY_AS_READ) as source:
         sets = list(source)
         assert [b["how"] for b in source.bindings()] == ["enumeration order"] * 3
         counters = source.counters()
@@ -95,7 +69,7 @@ def test_unknown_serial_is_a_value_error_naming_it(sim):
 
 def test_lost_device_and_corrupt_frame_are_reported(sim):
     rig, depth, _ = sim({"xtion2": {"disconnect_after_frames": 2}, "xtion3": {"corrupt_frames": [4]}})
-    with _core.open_devices(rig, playback_speed=NAN, reconnect=False) as source:
+    with _core.open_devices(rig, _core.SourceOptions(playback_speed=NAN, reconnect=False)) as source:
         sets = [source.next(timeout_ms=5000) for _ in range(6)]
         events = source.events()
         counters = source.counters()
@@ -116,7 +90,7 @@ def test_record_and_play_back(sim, tmp_path):
     disabled RecordedOniFilesPlayBackBitForBit says why.)"""
     rig, depth, stamps = sim()
     folder = tmp_path / "recording"
-    with _core.open_devices(rig, playback_speed=NAN) as source:
+    with _core.open_devices(rig, PLAY_AS_READ) as source:
         recording = source.record(str(folder))
         live = list(source)
         info = recording.stop()
@@ -143,7 +117,7 @@ def test_record_and_play_back(sim, tmp_path):
 def test_truncated_oni_is_refused_with_what_it_holds(sim, tmp_path):
     rig, _, _ = sim()
     folder = tmp_path / "recording"
-    with _core.open_devices(rig, playback_speed=NAN) as source:
+    with _core.open_devices(rig, PLAY_AS_READ) as source:
         recording = source.record(str(folder))
         list(source)
         recording.stop()
@@ -166,6 +140,29 @@ def test_dataset_source_and_bad_options(sim, tmp_path):
     assert len(sets) == 6 and all(fs.complete for fs in sets)
     np.testing.assert_array_equal(sets[5].depth[2], depth[2, 5])
     with pytest.raises(ValueError, match="queue_capacity"):
-        _core.open_devices(rig, queue_capacity=0)
+        _core.open_devices(rig, _core.SourceOptions(queue_capacity=0))
     with pytest.raises(ValueError, match="no dataset.json"):
         _core.open_dataset_source(str(tmp_path))
+
+
+def test_source_options_validate_each_attribute():
+    options = _core.SourceOptions(queue_capacity=4, sync=_core.SyncConfig(tolerance_us=2000))
+    assert (options.queue_capacity, options.sync.tolerance_us, options.sync.frame_rate_hz) == (4, 2000, 30.0)
+    assert options.drop_oldest and options.reconnect and options.playback_speed == -1.0
+    for field, bad in (("queue_capacity", 0), ("lost_timeout_ms", 0), ("reconnect_interval_ms", -5),
+                       ("playback_speed", -2.0)):
+        with pytest.raises(ValueError, match=field):
+            setattr(options, field, bad)
+    assert options.queue_capacity == 4 and options.playback_speed == -1.0  # a refused value leaves them as they were
+    options.sync.max_wait_us = 70000  # sync is the options' own, not a copy
+    assert options.sync.max_wait_us == 70000
+    with pytest.raises(ValueError, match="tolerance_us"):
+        options.sync.tolerance_us = -1
+    with pytest.raises(ValueError, match="frame_rate_hz"):
+        options.sync = _core.SyncConfig(frame_rate_hz=0.0)
+    with pytest.raises(ValueError, match="frame_rate_hz"):
+        _core.SyncConfig(frame_rate_hz=math.inf)
+    options.playback_speed = NAN
+    assert "playback_speed=nan" in repr(options) and "tolerance_us=2000" in repr(options)
+    with pytest.raises(TypeError):
+        _core.SourceOptions(4)  # keywords only: ten positional numbers would be unreadable

@@ -35,6 +35,11 @@ constexpr int kFileHeaderBytes = 24;
 constexpr uint32_t kRecordNewData = 0x0A;
 constexpr uint32_t kRecordEnd = 0x0B;
 constexpr uint32_t kRecordSeekTable = 0x0E;
+// OpenNI2's recorder numbers its streams from 1; more than this in one file is damage.
+constexpr uint32_t kMaxNodes = 1024;
+
+// The file header's last field: the highest node id its records use.
+constexpr size_t kMaxNodeIdOffset = 20;
 
 bool KnownRecordType(uint32_t type) { return type >= 0x02 && type <= 0x0E; }
 
@@ -77,7 +82,7 @@ bool Exists(const std::string& path) {
 
 // Walks the records; `end_of_sound` is the byte after the last whole frame record (or
 // property record before the first frame).
-OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames) {
+OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames, uint32_t* max_node_id = nullptr) {
   OniFileCheck c;
   c.file_bytes = static_cast<int64_t>(bytes.size());
   *end_of_frames = 0;
@@ -88,6 +93,7 @@ OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames) {
   const size_t header = RecordHeaderBytes(bytes);
   size_t pos = kFileHeaderBytes;
   *end_of_frames = pos;
+  uint32_t nodes = 0;  // the highest node id of the sound part
   while (true) {
     if (pos + header > bytes.size()) {
       c.problem = "cut off at byte " + std::to_string(pos) + " (no end record)";
@@ -105,15 +111,32 @@ OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames) {
       break;
     }
     if (type == kRecordEnd) {
+      // OpenNI2's player sizes its node table by the header: a record beyond it would be
+      // written past the table's end.
+      const uint32_t declared = U32(bytes, kMaxNodeIdOffset);
+      if (nodes > declared) {
+        c.problem = "the header declares " + std::to_string(declared) + " nodes, records use node " +
+                    std::to_string(nodes) + " (not closed by its recorder, or damaged)";
+        break;
+      }
       c.sound = true;
       pos = next;
       break;
     }
+    const uint32_t node = U32(bytes, pos + 8);
+    if (node > kMaxNodes) {
+      c.problem = "damaged record at byte " + std::to_string(pos) + " (node id " + std::to_string(node) + ")";
+      break;
+    }
     if (type == kRecordNewData) ++c.frames;
     pos = static_cast<size_t>(next);
-    if (type != kRecordSeekTable) *end_of_frames = static_cast<int64_t>(pos);
+    if (type != kRecordSeekTable) {
+      *end_of_frames = static_cast<int64_t>(pos);
+      nodes = std::max(nodes, node);
+    }
   }
   c.sound_bytes = c.sound ? static_cast<int64_t>(pos) : *end_of_frames;
+  if (max_node_id != nullptr) *max_node_id = nodes;
   return c;
 }
 
@@ -127,6 +150,30 @@ OniFileCheck InspectOniFile(const std::string& path) {
 void CheckOniFile(const std::string& path) {
   const OniFileCheck c = InspectOniFile(path);
   VOXMOCAP_CHECK_IO(c.sound, path << ": " << c.problem << "; " << c.frames << " whole frames precede it");
+}
+
+int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out) {
+  const std::string bytes = ReadFile(path);
+  int64_t end_of_frames = 0;
+  uint32_t nodes = 0;
+  const OniFileCheck c = Walk(bytes, &end_of_frames, &nodes);
+  VOXMOCAP_CHECK_IO(c.frames >= 1, path << ": " << (c.problem.empty() ? "no frame" : c.problem)
+                                        << "; no whole frame precedes it, nothing to recover");
+  // The prefix ends after the last whole record (a sound file: before its seek table and end).
+  std::string fixed = bytes.substr(0, static_cast<size_t>(end_of_frames));
+  std::memcpy(fixed.data() + kMaxNodeIdOffset, &nodes, sizeof(nodes));
+  const size_t header = RecordHeaderBytes(bytes);
+  std::string end(header, '\0');
+  const uint32_t fields[] = {kRecordMagic, kRecordEnd, /*node id (ignored)=*/0, static_cast<uint32_t>(header),
+                             /*payload=*/0};
+  std::memcpy(end.data(), fields, sizeof(fields));  // the undo position stays 0
+  fixed += end;
+  std::ofstream file(out, std::ios::binary | std::ios::trunc);
+  VOXMOCAP_CHECK_IO(file.good(), out << ": cannot write");
+  file.write(fixed.data(), static_cast<std::streamsize>(fixed.size()));
+  file.close();
+  VOXMOCAP_CHECK_IO(file.good(), out << ": write failed");
+  return c.frames;
 }
 
 RecordingInfo RecordingInfo::Load(const std::string& folder) {

@@ -59,6 +59,13 @@ OniFileCheck InspectOniFile(const std::string& path);
 // it sound.
 void CheckOniFile(const std::string& path);
 
+// Writes to `out` the sound prefix of the .oni file at `path` (its whole frames), closed as
+// OpenNI2's recorder closes a file: an end record, and the header's node count (written
+// only when a recording stops; a cut file keeps 0 there, and OpenNI2's player would then
+// index past its node table). Returns the frames written; std::runtime_error naming the
+// file when no whole frame precedes the damage.
+int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out);
+
 // Records every sensor of a device source while it lives (or until Stop()).
 class Recording {
  public:

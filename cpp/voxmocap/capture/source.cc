@@ -109,6 +109,19 @@ Source::Source(Rig rig, std::vector<std::unique_ptr<SensorReader>> readers, cons
   clock_ready_.assign(n, false);
   reader_cpu_s_.assign(n, -1.0);
   reader_cpu_start_s_.assign(n, 0.0);
+  if (!options_.paused) Start();
+}
+
+bool Source::started() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return started_;
+}
+
+void Source::Start() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (started_ || closed_) return;
+  started_ = true;
+  const size_t n = readers_.size();
   for (size_t i = 0; i < n; ++i) {
     auto task = std::make_shared<ReaderTask>();
     tasks_.push_back(task);
@@ -249,6 +262,7 @@ bool Source::Sleep(int ms) {
 }
 
 std::optional<FrameSet> Source::Next(int timeout_ms) {
+  Start();
   const double cpu_start = SelfCpuSeconds();
   const int64_t give_up = timeout_ms < 0 ? -1 : NowUs() + static_cast<int64_t>(timeout_ms) * 1000;
   std::unique_lock<std::mutex> lock(mutex_);

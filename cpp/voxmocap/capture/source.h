@@ -37,6 +37,9 @@ struct SourceOptions {
   // read (as fast as the consumer reads), 0 as fast as possible, > 0 real time times this.
   // NaN leaves the device as it is.
   double playback_speed = -1.0;
+  // true: the readers wait for Source::Start() (or the first Next()), so that a recorder
+  // attached meanwhile gets the first frame (devices paced by their reads send none before).
+  bool paused = false;
 
   void Validate() const;
 };
@@ -79,7 +82,10 @@ class Source {
   Source(const Source&) = delete;
   Source& operator=(const Source&) = delete;
 
-  // The next frame set, waiting at most timeout_ms (< 0: until one comes or the source
+  // Starts the readers of a source opened paused; idempotent, and nothing once closed.
+  void Start();
+  bool started() const;
+  // The next frame set (starting a paused source first), waiting at most timeout_ms (< 0: until one comes or the source
   // ends); nullopt on timeout or at the end (finished() tells which).
   std::optional<FrameSet> Next(int timeout_ms);
   // Every sensor finished and every frame handed on.
@@ -137,6 +143,7 @@ class Source {
   std::vector<SensorEvent> events_;
   std::atomic<bool> stopping_{false};
   bool closed_ = false;
+  bool started_ = false;
   int64_t start_ns_ = 0;
   double consumer_cpu_s_ = 0;
   std::vector<double> reader_cpu_s_;        // a finished reader's CPU time
