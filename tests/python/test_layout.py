@@ -10,7 +10,7 @@ PACKAGE = Path(voxmocap.__file__).parent
 
 # Lower layers first; a module may import its own layer and those before it. The same order
 # as docs/architecture.md.
-LAYERS = (("skeleton", "terminal"), ("io", "export"), ("studio", "tracking", "calibration"), ("evaluation", "viewer"),
+LAYERS = (("skeleton", "terminal"), ("io", "export", "capture"), ("studio", "tracking", "calibration"), ("evaluation", "viewer"),
           ("training",), ("cli",))
 
 

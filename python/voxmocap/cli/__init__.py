@@ -9,7 +9,8 @@ import shlex
 import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
-COMMANDS = ("demo", "simulate", "train", "evaluate", "train_baseline", "calibrate", "export", "view")
+COMMANDS = ("demo", "simulate", "train", "evaluate", "train_baseline", "calibrate", "export", "view", "devices",
+            "record", "import_recording")
 
 
 def _version() -> str:
