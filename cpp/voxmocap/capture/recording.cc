@@ -8,6 +8,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <tuple>
 
@@ -32,6 +33,7 @@ constexpr int kFormatVersion = 1;
 // undo position: 64-bit from file version 1.0.1.0, 32-bit before) then fields and payload.
 constexpr uint32_t kRecordMagic = 0x0052494E;
 constexpr int kFileHeaderBytes = 24;
+constexpr uint32_t kRecordNodeAdded = 0x0D;
 constexpr uint32_t kRecordNewData = 0x0A;
 constexpr uint32_t kRecordEnd = 0x0B;
 constexpr uint32_t kRecordSeekTable = 0x0E;
@@ -163,6 +165,32 @@ int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out) {
   std::string fixed = bytes.substr(0, static_cast<size_t>(end_of_frames));
   std::memcpy(fixed.data() + kMaxNodeIdOffset, &nodes, sizeof(nodes));
   const size_t header = RecordHeaderBytes(bytes);
+  // A node-added record ends with its frame count, first and last timestamps and the seek
+  // table's position (OpenNI2's OniDataRecords.cpp), patched in when the recorder stops: a
+  // file cut after that (a copy cut short) points past its end, which the player refuses.
+  // They are set to what the prefix holds, with no seek table.
+  std::map<uint32_t, std::pair<uint32_t, uint64_t>> kept;  // node -> (frames, last timestamp)
+  for (size_t pos = kFileHeaderBytes; pos + header <= fixed.size();) {
+    const uint32_t type = U32(fixed, pos + 4), node = U32(fixed, pos + 8);
+    if (type == kRecordNewData) {
+      uint64_t stamp;
+      std::memcpy(&stamp, fixed.data() + pos + header, sizeof(stamp));
+      kept[node].first += 1;
+      kept[node].second = stamp;
+    }
+    pos += U32(fixed, pos + 12) + static_cast<size_t>(U32(fixed, pos + 16));
+  }
+  for (size_t pos = kFileHeaderBytes; pos + header <= fixed.size();) {
+    const uint32_t type = U32(fixed, pos + 4), node = U32(fixed, pos + 8), size = U32(fixed, pos + 12);
+    if (type == kRecordNodeAdded && size >= header + 28) {
+      const uint32_t frames = kept[node].first;
+      const uint64_t last = kept[node].second, no_seek_table = 0;
+      std::memcpy(fixed.data() + pos + size - 28, &frames, sizeof(frames));
+      std::memcpy(fixed.data() + pos + size - 16, &last, sizeof(last));
+      std::memcpy(fixed.data() + pos + size - 8, &no_seek_table, sizeof(no_seek_table));
+    }
+    pos += size + static_cast<size_t>(U32(fixed, pos + 16));
+  }
   std::string end(header, '\0');
   const uint32_t fields[] = {kRecordMagic, kRecordEnd, /*node id (ignored)=*/0, static_cast<uint32_t>(header),
                              /*payload=*/0};
