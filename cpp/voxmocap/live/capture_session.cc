@@ -122,6 +122,8 @@ CaptureSession::CaptureSession(CaptureSessionOptions options, const std::functio
     // Live devices keep their own pace; as fast as possible asks devices that can (the
     // simulated Xtion, .oni players) for one frame a read, so that none is lost.
     so.playback_speed = o.realtime ? std::nan("") : -1.0;
+    // Held until the recorders are attached, so that the recording starts at the first frame.
+    so.paused = !o.record_folder.empty();
     source_ = capture::OpenDevices(*rig, so);
   } else if (*kind == FolderKind::kRecording) {
     so.playback_speed = o.realtime ? 1.0 : -1.0;
@@ -144,6 +146,7 @@ CaptureSession::CaptureSession(CaptureSessionOptions options, const std::functio
     recording_ = std::make_unique<capture::Recording>(*source_, o.record_folder);
     say("recording the raw streams into " + o.record_folder);
   }
+  source_->Start();
 
   Backgrounds backgrounds;
   const int count = FrameSetCount(o.background);

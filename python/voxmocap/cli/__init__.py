@@ -9,7 +9,8 @@ import shlex
 import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
-COMMANDS = ("demo", "simulate", "train", "evaluate", "score", "train_baseline", "calibrate", "capture", "export", "view")
+COMMANDS = ("demo", "devices", "record", "import_recording", "simulate", "train", "evaluate", "score",
+            "train_baseline", "calibrate", "capture", "export", "view")
 
 
 def _version() -> str:
