@@ -23,8 +23,9 @@ foreach(dir ${VOXMOCAP_TEST_DIRS})
         voxmocap_use_build_openni2(${stage}_test)
       endif()
       target_include_directories(${stage}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-      if(stage STREQUAL "live")
-        # Capture at the sensors' pace measures what arrives in time: alone on the machine.
+      if(stage STREQUAL "live" OR stage STREQUAL "capture")
+        # Sensors at their pace, recorders and players on OpenNI2's threads: what arrives in
+        # time is what is tested, so these run alone on the machine.
         gtest_discover_tests(${stage}_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
       else()
         gtest_discover_tests(${stage}_test DISCOVERY_TIMEOUT 60)
