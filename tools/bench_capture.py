@@ -83,8 +83,9 @@ def simulated_sensors(dataset: Path, work: Path) -> None:
     os.environ["VOXMOCAP_SIMXTION_CONFIG"] = str(path)
 
 
-def run_executable(model: Path, dataset: Path, work: Path, seconds: float, fast: bool, sample_rss_at: float = 60.0):
-    exe = shutil.which("voxmocap-capture")
+def run_executable(model: Path, dataset: Path, work: Path, seconds: float, fast: bool, sample_rss_at: float = 60.0,
+                   exe: str | None = None):
+    exe = exe or shutil.which("voxmocap-capture")
     if exe is None:
         sys.exit("voxmocap-capture is not on PATH (bash tools/setup.sh installs it)")
     summary = work / "summary.json"
@@ -144,13 +145,15 @@ def main() -> int:
     ap.add_argument("--soak", type=float, default=0.0, help="seconds of as-fast-as-possible capture (memory check)")
     ap.add_argument("--no-python", action="store_true", help="skip the Python-loop comparison")
     ap.add_argument("--json", help="write the figures here")
+    ap.add_argument("--executable", help="the voxmocap-capture to run (default: the one on PATH; a build tree's "
+                                         "bin/voxmocap-capture loads that tree's simulated driver)")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_capture_"))
     model, dataset = material(args, work)
     simulated_sensors(dataset, work)
     report = {"machine": f"{cpu_name()}, {os.cpu_count()} cores", "model": str(model), "dataset": str(dataset)}
     if args.soak:
-        s, early, last = run_executable(model, dataset, work, args.soak, fast=True)
+        s, early, last = run_executable(model, dataset, work, args.soak, fast=True, exe=args.executable)
         growth = None if early is None or last is None else 100.0 * (last - early) / early
         report["soak"] = {"seconds": args.soak, "processed": s["processed"], "output_fps": s["output_fps"],
                           "rss_mb_after_60s": early, "rss_mb_end": last, "growth_percent": growth,
@@ -158,7 +161,7 @@ def main() -> int:
         print(f"soak {args.soak:.0f} s as fast as possible: {s['processed']} frame sets ({s['output_fps']:.1f}/s); "
               f"resident memory {early:.1f} MB after 60 s, {last:.1f} MB at the end ({growth:+.2f}%)")
     else:
-        s, _, _ = run_executable(model, dataset, work, args.seconds, fast=False)
+        s, _, _ = run_executable(model, dataset, work, args.seconds, fast=False, exe=args.executable)
         report["voxmocap_capture"] = s
         lat, st = s["latency_ms"], s["stage_ms"]
         print(f"{report['machine']}")

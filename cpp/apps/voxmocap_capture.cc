@@ -1,5 +1,6 @@
 // voxmocap-capture: depth streams in, skeletons out, live. See --help, and the README's
 // "Capture" section for the line format and the route from new sensors to skeletons.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -84,6 +85,10 @@ long ParseInteger(const std::string& flag, const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Each frame set allocates a few MB of results (grids, images): served from the heap, which
+  // reuses them, rather than as fresh mmap pages each time (as the Python module does).
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   using voxmocap::live::CaptureSession;
   using voxmocap::live::CaptureSessionOptions;
   CaptureSessionOptions o;
