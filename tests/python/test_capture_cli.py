@@ -25,7 +25,6 @@ from capture_dataset import write_dataset
 
 pytestmark = pytest.mark.skipif(not hasattr(_core, "open_devices"), reason="built without OpenNI2")
 
-REPO = Path(__file__).resolve().parents[2]
 BACKGROUND_FRAMES = 2
 
 
@@ -167,7 +166,7 @@ def test_a_signal_stops_a_recording_with_every_file_closed(dataset, tmp_path, mo
     path, rig, _, _, _ = dataset
     config = point_driver_at(monkeypatch, tmp_path, path, pacing="realtime", loop=True)
     rig.save(str(tmp_path / "rig.json"))
-    env = {**os.environ, "PYTHONPATH": str(REPO / "python"), "VOXMOCAP_SIMXTION_CONFIG": str(config)}
+    env = {**os.environ, "VOXMOCAP_SIMXTION_CONFIG": str(config)}
     process = subprocess.Popen([sys.executable, "-m", "voxmocap", "record", "--rig", str(tmp_path / "rig.json"),
                                 "--out", str(tmp_path / "rec")], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
@@ -179,6 +178,7 @@ def test_a_signal_stops_a_recording_with_every_file_closed(dataset, tmp_path, mo
     finally:
         if process.poll() is None:
             process.kill()
+            process.communicate()  # closes the pipes: a failure here leaves nothing open for later tests
     assert process.returncode == 0, err
     assert "stopped by signal" in out
     meta = json.loads((tmp_path / "rec" / "recording.json").read_text())
@@ -198,7 +198,7 @@ def take(dataset, tmp_path):
 
 def run_import(*args):
     """`voxmocap import` in a process of its own: a crash is a failed test, not a dead pytest."""
-    env = {**os.environ, "PYTHONPATH": str(REPO / "python")}
+    env = dict(os.environ)
     return subprocess.run([sys.executable, "-m", "voxmocap", "import", *map(str, args)], env=env,
                           capture_output=True, text=True, timeout=120)
 
