@@ -12,10 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "test_forests.h"
 #include "test_scenes.h"
-#include "voxmocap/core/body_model_tables.h"
 #include "voxmocap/forest/model_io.h"
-#include "voxmocap/forest/random.h"
 #include "voxmocap/io/png_io.h"
 
 namespace voxmocap::live::testing {
@@ -88,46 +87,9 @@ inline LiveScene WriteLiveScene(const std::string& name, int num_frames) {
   return d;
 }
 
-// A full tree of random tests whose leaves each lean to one part, so that joints are found.
-inline forest::Forest LeaningForest(double voxel_size_m = 0.01) {
-  forest::SplitMix64 rng(7);
-  forest::Forest f;
-  f.window_vox = 20;
-  f.voxel_size_m = voxel_size_m;
-  f.num_classes = kNumParts;
-  for (int t = 0; t < 2; ++t) {
-    forest::Tree tree;
-    const int depth = 8, num_nodes = (1 << (depth + 1)) - 1;
-    tree.nodes.resize(num_nodes);
-    tree.params.assign(static_cast<size_t>(num_nodes) * forest::kVoxelParamsPerNode, 0.0f);
-    for (int i = 0, leaves = 0; i < num_nodes; ++i) {
-      if (2 * i + 1 < num_nodes) {
-        tree.nodes[i].left = 2 * i + 1;
-        tree.nodes[i].left_bins = static_cast<uint32_t>(rng.Next());
-        for (int k = 0; k < forest::kVoxelParamsPerNode; ++k) {
-          tree.params[static_cast<size_t>(i) * forest::kVoxelParamsPerNode + k] = static_cast<float>(rng.Between(-10, 10));
-        }
-        continue;
-      }
-      tree.nodes[i].leaf = leaves++;
-      std::vector<float> row(kNumParts, 0.02f);
-      row[rng.Below(kNumParts)] += 1.0f;
-      float sum = 0;
-      for (float v : row) sum += v;
-      for (float v : row) tree.leaf_posteriors.push_back(v / sum);
-    }
-    f.trees.push_back(std::move(tree));
-  }
-  f.part_table_json = BodyTablesToJson();
-  f.training_config_json = "{}";
-  f.provenance_json = "{}";
-  f.Validate();
-  return f;
-}
-
 inline std::string WriteModel(const std::string& folder, double voxel_size_m = 0.01) {
   const std::string path = folder + "/model.vxf";
-  forest::SaveForest(LeaningForest(voxel_size_m), path);
+  forest::SaveForest(voxmocap::testing::LeaningForest(voxel_size_m), path);
   return path;
 }
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include "test_forests.h"
 #include "test_scenes.h"
 #include "voxmocap/forest/random.h"
 
@@ -15,6 +16,7 @@ namespace {
 
 using forest::Forest;
 using forest::VoxelForestPredictor;
+using testing::LeaningForest;
 using testing::RenderScene;
 using testing::RingRig;
 using testing::Room;
@@ -26,43 +28,6 @@ std::vector<Solid> Person(double x, double y, uint8_t id) {
           Solid::Cylinder({x - 0.22, y, 1.4}, {x - 0.5, y - 0.1, 1.1}, 0.05, id),
           Solid::Cylinder({x + 0.22, y, 1.4}, {x + 0.45, y + 0.1, 1.0}, 0.05, id),
           Solid::Sphere({x, y, 1.6}, 0.11, id)};
-}
-
-// A full tree of random tests whose leaves each lean to one part, so that every joint gets
-// voxels of some weight: enough to compare two routes through the same stages.
-forest::Tree LeaningTree(int depth, int num_classes, forest::SplitMix64& rng) {
-  forest::Tree t;
-  const int num_nodes = (1 << (depth + 1)) - 1;
-  t.nodes.resize(num_nodes);
-  t.params.assign(static_cast<size_t>(num_nodes) * forest::kVoxelParamsPerNode, 0.0f);
-  for (int i = 0, leaves = 0; i < num_nodes; ++i) {
-    if (2 * i + 1 < num_nodes) {
-      t.nodes[i].left = 2 * i + 1;
-      t.nodes[i].left_bins = static_cast<uint32_t>(rng.Next());
-      for (int k = 0; k < forest::kVoxelParamsPerNode; ++k) {
-        t.params[static_cast<size_t>(i) * forest::kVoxelParamsPerNode + k] = static_cast<float>(rng.Between(-10, 10));
-      }
-      continue;
-    }
-    t.nodes[i].leaf = leaves++;
-    std::vector<float> row(num_classes, 0.02f);
-    row[rng.Below(num_classes)] += 1.0f;
-    float sum = 0;
-    for (float v : row) sum += v;
-    for (float v : row) t.leaf_posteriors.push_back(v / sum);
-  }
-  return t;
-}
-
-Forest LeaningForest(double voxel_size_m = 0.01, int num_classes = kNumParts) {
-  forest::SplitMix64 rng(7);
-  Forest f;
-  f.window_vox = 20;
-  f.voxel_size_m = voxel_size_m;
-  f.num_classes = num_classes;
-  for (int t = 0; t < 3; ++t) f.trees.push_back(LeaningTree(8, num_classes, rng));
-  f.Validate();
-  return f;
 }
 
 struct Scene {
