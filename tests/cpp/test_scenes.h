@@ -77,4 +77,14 @@ inline std::vector<Solid> Room() {
           Solid::Plane({0, -4, 0}, {0, -1, 0}, kSceneryId + 4)};
 }
 
+// A person-sized stand-in of boxes, limbs and a head at (x, y), all labelled `id`.
+inline std::vector<Solid> BoxPerson(double x, double y, uint8_t id) {
+  return {Solid::Box({x - 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
+          Solid::Box({x + 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
+          Solid::Box({x, y, 1.15}, {0.2, 0.11, 0.3}, Eigen::Matrix3d::Identity(), id),
+          Solid::Cylinder({x - 0.22, y, 1.4}, {x - 0.5, y - 0.1, 1.1}, 0.05, id),
+          Solid::Cylinder({x + 0.22, y, 1.4}, {x + 0.45, y + 0.1, 1.0}, 0.05, id),
+          Solid::Sphere({x, y, 1.6}, 0.11, id)};
+}
+
 }  // namespace voxmocap::testing

@@ -26,15 +26,6 @@ inline std::string FreshDir(const std::string& name) {
   return path;
 }
 
-inline std::vector<Solid> BoxPerson(double x, double y, uint8_t id) {
-  return {Solid::Box({x - 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
-          Solid::Box({x + 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
-          Solid::Box({x, y, 1.15}, {0.2, 0.11, 0.3}, Eigen::Matrix3d::Identity(), id),
-          Solid::Cylinder({x - 0.22, y, 1.4}, {x - 0.5, y - 0.1, 1.1}, 0.05, id),
-          Solid::Cylinder({x + 0.22, y, 1.4}, {x + 0.45, y + 0.1, 1.0}, 0.05, id),
-          Solid::Sphere({x, y, 1.6}, 0.11, id)};
-}
-
 struct LiveScene {
   std::string path;  // the dataset folder
   Rig rig;
@@ -68,7 +59,7 @@ inline LiveScene WriteLiveScene(const std::string& name, int num_frames) {
   csv << "frame,sensor,timestamp_us\n";
   for (int f = 0; f < num_frames; ++f) {
     std::vector<Solid> scene = room;
-    const std::vector<Solid> person = BoxPerson(-0.4 + 0.03 * f, 0.1, 1);
+    const std::vector<Solid> person = voxmocap::testing::BoxPerson(-0.4 + 0.03 * f, 0.1, 1);
     scene.insert(scene.end(), person.begin(), person.end());
     d.depth.push_back(voxmocap::testing::RenderScene(d.rig, {scene}).depth);
     char file[32];

@@ -16,19 +16,11 @@ namespace {
 
 using forest::Forest;
 using forest::VoxelForestPredictor;
+using testing::BoxPerson;
 using testing::LeaningForest;
 using testing::RenderScene;
 using testing::RingRig;
 using testing::Room;
-
-std::vector<Solid> Person(double x, double y, uint8_t id) {
-  return {Solid::Box({x - 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
-          Solid::Box({x + 0.09, y, 0.42}, {0.07, 0.09, 0.42}, Eigen::Matrix3d::Identity(), id),
-          Solid::Box({x, y, 1.15}, {0.2, 0.11, 0.3}, Eigen::Matrix3d::Identity(), id),
-          Solid::Cylinder({x - 0.22, y, 1.4}, {x - 0.5, y - 0.1, 1.1}, 0.05, id),
-          Solid::Cylinder({x + 0.22, y, 1.4}, {x + 0.45, y + 0.1, 1.0}, 0.05, id),
-          Solid::Sphere({x, y, 1.6}, 0.11, id)};
-}
 
 struct Scene {
   Rig rig = RingRig(3);
@@ -51,8 +43,8 @@ struct Scene {
 };
 
 Scene TwoPeople() {
-  std::vector<Solid> people = Person(-0.55, 0.1, 1);
-  const std::vector<Solid> second = Person(0.6, -0.2, 2);
+  std::vector<Solid> people = BoxPerson(-0.55, 0.1, 1);
+  const std::vector<Solid> second = BoxPerson(0.6, -0.2, 2);
   people.insert(people.end(), second.begin(), second.end());
   return Scene(people);
 }
