@@ -28,14 +28,6 @@ pytestmark = pytest.mark.skipif(not hasattr(_core, "open_devices"), reason="buil
 BACKGROUND_FRAMES = 2
 
 
-
-# A recovered file's frames are sometimes grouped into the wrong frame set on playback (in 2
-# of 4 runs one of its frames lands one set late, under load), so the import of a recovered
-# take is not yet reliable; the refusals above are, and stay tested. The next step: play the
-# repaired file alone and compare its frames and timestamps with the original's prefix.
-RECOVERED_FRAMES_KEEP_THEIR_SETS = False
-RECOVERY_DEFECT = "recovery of a damaged .oni is not yet reliable (see RECOVERED_FRAMES_KEEP_THEIR_SETS)"
-
 def add_background(path: Path, rig, seed=11):
     """Background frames for write_dataset's folder (seeded depth, as its frames)."""
     rng = np.random.default_rng(seed)
@@ -213,8 +205,6 @@ def test_a_cut_oni_is_refused_or_its_whole_frames_recovered(take, dataset, tmp_p
     refused = run_import(take, "--out", tmp_path / "ds")
     assert refused.returncode == 2 and not (tmp_path / "ds" / "dataset.json").exists()
     assert f"{oni}: " in refused.stderr and f"{kept} whole frames before it" in refused.stderr, refused.stderr
-    if not RECOVERED_FRAMES_KEEP_THEIR_SETS:
-        pytest.skip(RECOVERY_DEFECT)
     recovered = run_import(take, "--out", tmp_path / "ds", "--recover", "--sequence", "seq")
     assert recovered.returncode == 0, recovered.stderr
     assert f"imported its {kept} whole frames" in recovered.stdout
@@ -250,8 +240,6 @@ def test_a_bit_flipped_oni_never_crashes_the_import(take, dataset, tmp_path, whe
         np.testing.assert_array_equal(seq.depth(5)[0], dataset[2][0, 5])
         return
     assert result.returncode == 2 and str(oni) in result.stderr, result.stderr
-    if not RECOVERED_FRAMES_KEEP_THEIR_SETS:
-        pytest.skip(RECOVERY_DEFECT)
     recovered = run_import(take, "--out", tmp_path / "ds", "--recover", "--sequence", "seq")
     assert recovered.returncode == 0, recovered.stderr
     kept = 3 if where == "record header" else 6

@@ -442,15 +442,9 @@ void SimDepthStream::Run() {
         }
       }
     }
+    // A trigger that comes while this frame is being made asks for the next one, as with
+    // OpenNI2's file player (it clears its trigger when it takes it, not when it has sent).
     Send(frame);
-    if (pacing == Pacing::kManual) {
-      // Triggers that came while this frame was being made asked for this frame: a reader
-      // polls again when its wait times out before the frame is out. Honouring them would
-      // send the next frame at once, and OpenNI2, which holds one frame a stream, would
-      // drop this one unread.
-      std::lock_guard<std::mutex> lock(mutex_);
-      triggered_ = false;
-    }
     std::lock_guard<std::mutex> lock(driver_->mutex());
     if (sensor_->cursor == frame) sensor_->cursor = frame + 1;
   }

@@ -52,7 +52,7 @@ struct SensorEvent {
   int sensor = 0;
   Kind kind = Kind::kLost;
   int64_t time_us = 0;               // wall time since the source opened
-  int64_t last_timestamp_us = -1;    // the sensor's last delivered frame timestamp (rig clock)
+  int64_t last_timestamp_us = -1;    // of the sensor's last frame read before the event (rig clock)
   std::string detail;
 };
 

@@ -2,10 +2,14 @@
 
 #include <OpenNI.h>
 
+#include <algorithm>
 #include <atomic>
+#include <climits>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
 #include <iostream>
 #include <mutex>
 #include <set>
@@ -79,6 +83,15 @@ int64_t FirstDeviceTimestamp(const std::string& path, const std::vector<std::pai
   return first;
 }
 
+// Streams paced by their reads (a file player, a device in manual pacing) send one frame a
+// trigger, and waitForAnyStream triggers its stream's device every time it wakes without a
+// frame. It wakes on any stream's frame in the process (each thread has one wake-up event),
+// so readers of several such streams, waiting side by side, trigger each other's devices
+// twice; a device then sends two frames at once and OpenNI2, which holds one frame a
+// stream, drops the first. Their reads therefore take turns: a reader holds the turn from
+// its trigger to its frame, so that no other paced frame can wake it meanwhile.
+std::mutex g_paced_read_turn;
+
 // Watches OpenNI2's unplug events for one URI.
 class UnplugWatch : public openni::OpenNI::DeviceDisconnectedListener {
  public:
@@ -104,8 +117,8 @@ class OpenNIReader : public SensorReader {
  public:
   OpenNIReader(std::shared_ptr<OpenNISession> session, int sensor, const Sensor& rig_sensor,
                SensorBinding binding, bool is_file, const SourceOptions& options,
-               int64_t file_timestamp_offset_us = 0)
-      : file_timestamp_offset_us_(file_timestamp_offset_us),
+               int64_t file_timestamp_offset_us = 0, int file_frames = 0)
+      : file_timestamp_offset_us_(file_timestamp_offset_us), file_frames_(file_frames),
         session_(std::move(session)),
         sensor_(sensor), rig_sensor_(rig_sensor), binding_(std::move(binding)), is_file_(is_file),
         options_(options) {
@@ -175,6 +188,9 @@ class OpenNIReader : public SensorReader {
 
   // A file's times start at 0 (OpenNI2's recorder); this puts them back on the device's clock.
   const int64_t file_timestamp_offset_us_;
+  // The frames a file holds (counted by InspectOniFile: OpenNI2's player does not say), so
+  // that its end is known when its last frame is read.
+  const int file_frames_;
   // OpenNI2 stays initialised until the stream and device are gone.
   std::shared_ptr<OpenNISession> session_;
   const int sensor_;
@@ -260,6 +276,7 @@ bool OpenNIReader::Open(std::string* error) {
     int n = 0;
     if (stream_.getProperty(ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES, &n) == openni::STATUS_OK) num_frames_ = n;
   }
+  if (is_file_ && num_frames_ == 0) num_frames_ = file_frames_;
   if (stream_.start() != openni::STATUS_OK) {
     *error = what + ": cannot start the depth stream: " + OpenNIError();
     return false;
@@ -316,16 +333,15 @@ bool OpenNIReader::Reopen(Source& source) {
 void OpenNIReader::Run(Source& source) {
   const int width = rig_sensor_.intrinsics.width, height = rig_sensor_.intrinsics.height;
   const size_t expected_bytes = sizeof(uint16_t) * width * height;
-  // A wait for a frame, and so a manual trigger of a device paced by its reads, lasts this
-  // long: long enough that a frame being made is rarely asked for twice (a file player
-  // then sends the next one at once and OpenNI2 drops the first), short enough to notice a
-  // loss or a stop soon.
-  const int poll_ms = paced_by_read_ ? 250 : 100;
+  // A wait for a frame lasts this long: short enough to notice a loss or a stop soon.
+  const int poll_ms = 100;
   auto last_frame = std::chrono::steady_clock::now();
   int last_index = 0;
   bool lost = false;
   auto next_retry = last_frame;
   source.SetBlocking(sensor_, paced_by_read_);
+  std::unique_lock<std::mutex> turn(g_paced_read_turn, std::defer_lock);
+  bool silent = false;  // marked lost, waiting on the open stream
   while (!source.stopping()) {
     if (lost) {
       if (is_file_ || !options_.reconnect) {
@@ -344,6 +360,7 @@ void OpenNIReader::Run(Source& source) {
       next_retry = now + std::chrono::milliseconds(options_.reconnect_interval_ms);
       if (Reopen(source)) {
         lost = false;
+        silent = false;
         last_index = 0;
         last_frame = std::chrono::steady_clock::now();
         source.SetBlocking(sensor_, paced_by_read_);
@@ -352,22 +369,53 @@ void OpenNIReader::Run(Source& source) {
       continue;
     }
     openni::VideoStream* streams[] = {&stream_};
+    openni::VideoStream* no_stream[] = {nullptr};
     int ready = -1;
-    const openni::Status status = openni::OpenNI::waitForAnyStream(streams, 1, &ready, poll_ms);
+    bool got = false;
+    if (!paced_by_read_) {
+      got = openni::OpenNI::waitForAnyStream(streams, 1, &ready, poll_ms) == openni::STATUS_OK;
+    } else if (silent) {
+      // Marked lost, still open: look for a frame now and then, without the turn (a
+      // silent stream must not hold the others up).
+      source.Sleep(poll_ms);
+      openni::OpenNI::waitForAnyStream(no_stream, 1, &ready, 0);
+      got = openni::OpenNI::waitForAnyStream(streams, 1, &ready, 0) == openni::STATUS_OK;
+    } else if (!turn.owns_lock()) {
+      turn.lock();
+      // This thread's wake-up event may still be set by frames read since its last wait: a
+      // wait on no stream clears it, so that the wait below triggers once.
+      openni::OpenNI::waitForAnyStream(no_stream, 1, &ready, 0);
+      got = openni::OpenNI::waitForAnyStream(streams, 1, &ready, poll_ms) == openni::STATUS_OK;
+    } else {
+      // The trigger is out: wait for its frame without triggering again.
+      got = openni::OpenNI::waitForAnyStream(no_stream, 1, &ready, poll_ms) == openni::STATUS_OK &&
+            openni::OpenNI::waitForAnyStream(streams, 1, &ready, 0) == openni::STATUS_OK;
+    }
     const auto now = std::chrono::steady_clock::now();
-    if (status != openni::STATUS_OK) {
-      if (unplug_.unplugged()) {
-        lost = true;
-        source.MarkLost(sensor_, "device unplugged");
-      } else if (now - last_frame > std::chrono::milliseconds(options_.lost_timeout_ms)) {
-        lost = !is_file_ ? options_.reconnect : true;
-        source.MarkLost(sensor_, "no frame for " + std::to_string(options_.lost_timeout_ms) + " ms");
-        if (!lost) last_frame = now;  // keep waiting on the open stream
+    if (!got) {
+      const bool unplugged = unplug_.unplugged();
+      if (unplugged || now - last_frame > std::chrono::milliseconds(options_.lost_timeout_ms)) {
+        // A lost stream gives up its turn: the others go on without it.
+        if (turn.owns_lock()) turn.unlock();
+        if (unplugged) {
+          lost = true;
+          source.MarkLost(sensor_, "device unplugged");
+        } else {
+          lost = !is_file_ ? options_.reconnect : true;
+          source.MarkLost(sensor_, "no frame for " + std::to_string(options_.lost_timeout_ms) + " ms");
+          if (!lost) {  // keep waiting on the open stream
+            last_frame = now;
+            silent = true;
+          }
+        }
       }
       continue;
     }
     openni::VideoFrameRef frame;
-    if (stream_.readFrame(&frame) != openni::STATUS_OK || !frame.isValid()) continue;
+    const bool read = stream_.readFrame(&frame) == openni::STATUS_OK && frame.isValid();
+    if (turn.owns_lock()) turn.unlock();
+    if (!read) continue;
+    silent = false;
     last_frame = now;
     if (last_index > 0 && frame.getFrameIndex() > last_index + 1) {
       source.CountGaps(sensor_, frame.getFrameIndex() - last_index - 1);
@@ -504,14 +552,17 @@ std::unique_ptr<Source> OpenOniFiles(const Rig& rig, const std::vector<std::stri
                  "OpenOniFiles: " << paths.size() << " files for " << rig.sensors.size() << " rig sensors");
   VOXMOCAP_CHECK(first_timestamps_us.empty() || first_timestamps_us.size() == paths.size(),
                  "OpenOniFiles: " << first_timestamps_us.size() << " first timestamps for " << paths.size() << " files");
-  for (size_t s = 0; s < paths.size(); ++s) CheckOniFile(paths[s]);
+  std::vector<int> frames;
+  for (const std::string& path : paths) {
+    frames.push_back(static_cast<int>(std::min<int64_t>(CheckOniFile(path).max_stream_frames, INT32_MAX)));
+  }
   auto session = std::make_shared<OpenNISession>();
   std::vector<std::unique_ptr<SensorReader>> readers;
   for (size_t s = 0; s < rig.sensors.size(); ++s) {
     SensorBinding b{rig.sensors[s].name, paths[s], "", "recording"};
     readers.push_back(
         std::make_unique<OpenNIReader>(session, static_cast<int>(s), rig.sensors[s], b, /*is_file=*/true, options,
-                                       s < first_timestamps_us.size() ? first_timestamps_us[s] : 0));
+                                       s < first_timestamps_us.size() ? first_timestamps_us[s] : 0, frames[s]));
   }
   return std::make_unique<Source>(rig, std::move(readers), options, "oni files");
 }

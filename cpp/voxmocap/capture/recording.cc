@@ -96,6 +96,7 @@ OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames, uint32_t* ma
   size_t pos = kFileHeaderBytes;
   *end_of_frames = pos;
   uint32_t nodes = 0;  // the highest node id of the sound part
+  std::map<uint32_t, int64_t> stream_frames;
   while (true) {
     if (pos + header > bytes.size()) {
       c.problem = "cut off at byte " + std::to_string(pos) + " (no end record)";
@@ -130,7 +131,10 @@ OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames, uint32_t* ma
       c.problem = "damaged record at byte " + std::to_string(pos) + " (node id " + std::to_string(node) + ")";
       break;
     }
-    if (type == kRecordNewData) ++c.frames;
+    if (type == kRecordNewData) {
+      ++c.frames;
+      c.max_stream_frames = std::max(c.max_stream_frames, ++stream_frames[node]);
+    }
     pos = static_cast<size_t>(next);
     if (type != kRecordSeekTable) {
       *end_of_frames = static_cast<int64_t>(pos);
@@ -149,9 +153,10 @@ OniFileCheck InspectOniFile(const std::string& path) {
   return Walk(ReadFile(path), &end_of_frames);
 }
 
-void CheckOniFile(const std::string& path) {
+OniFileCheck CheckOniFile(const std::string& path) {
   const OniFileCheck c = InspectOniFile(path);
   VOXMOCAP_CHECK_IO(c.sound, path << ": " << c.problem << "; " << c.frames << " whole frames precede it");
+  return c;
 }
 
 int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out) {

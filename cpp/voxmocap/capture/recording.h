@@ -49,6 +49,7 @@ struct RecordingInfo {
 struct OniFileCheck {
   bool sound = false;           // header and every record well formed, end record present
   int64_t frames = 0;           // new-data records (frames) in the sound part
+  int64_t max_stream_frames = 0;  // of those, the most one stream (node) holds
   int64_t sound_bytes = 0;      // length of the well-formed prefix
   int64_t file_bytes = 0;
   std::string problem;          // why it is not sound
@@ -56,8 +57,8 @@ struct OniFileCheck {
 OniFileCheck InspectOniFile(const std::string& path);
 
 // Throws std::runtime_error naming the file and what is wrong unless InspectOniFile finds
-// it sound.
-void CheckOniFile(const std::string& path);
+// it sound; else returns what it found.
+OniFileCheck CheckOniFile(const std::string& path);
 
 // Writes to `out` the sound prefix of the .oni file at `path` (its whole frames), closed as
 // OpenNI2's recorder closes a file: an end record, and the header's node count (written

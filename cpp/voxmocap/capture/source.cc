@@ -187,6 +187,7 @@ bool Source::Deliver(CapturedFrame frame) {
     sync_.SetState(s, SensorState::kLive);
     AddEvent(s, SensorEvent::Kind::kRecovered, "frames again");
   }
+  last_timestamp_us_[s] = frame.timestamp_us;
   sync_.Push(std::move(frame), NowUs());
   frames_changed_.notify_all();
   return !stopping_;
@@ -270,9 +271,6 @@ std::optional<FrameSet> Source::Next(int timeout_ms) {
   while (!stopping_) {
     set = sync_.Pop(NowUs());
     if (set) {
-      for (size_t s = 0; s < set->present.size(); ++s) {
-        if (set->present[s]) last_timestamp_us_[s] = set->frames[s].timestamp_us;
-      }
       room_.notify_all();
       break;
     }

@@ -324,18 +324,16 @@ void RecordAndPlayBack(bool check_depth) {
   EXPECT_TRUE(playback->finished());
 }
 
-// Disabled: in about 1 run of 3 one sensor's played-back timestamps run one frame ahead from
-// its second frame on (file frame 1 reads as device frame 2), with 10 frames recorded and
-// played; recording three sensors in one process is also exposed to OpenNI2's compressor race
-// (README, "Sensors"). voxmocap record --play-dataset, one sensor a pass, is tested bit for
-// bit from Python (test_capture_cli.py). To do: dump the recorded file's own timestamps.
-TEST(Recording, DISABLED_RecordedOniFilesPlayBackEveryFrameWithItsTimestamp) { RecordAndPlayBack(/*check_depth=*/false); }
+// Three sensors recorded in one process and played back together: every frame, in order,
+// with its device timestamp (file playback is triggered one frame a read, so no frame of a
+// file is skipped however the readers' threads interleave).
+TEST(Recording, RecordedOniFilesPlayBackEveryFrameWithItsTimestamp) { RecordAndPlayBack(/*check_depth=*/false); }
 
-// Open: the frames read while recording are exact, but a few in ten played back from the
-// .oni files differ from some pixel to the end of the image (in manual and real time
-// pacing, at playback speed -1 and 1 alike), and the files are about twice the length of
-// their records: Debian's OpenNI2 recorder seems to write frames over one another. Until
-// that is settled this test stays disabled (run it with --gtest_also_run_disabled_tests).
+// Disabled until recordings are written without OpenNI2's depth compressor: it keeps its
+// value table in a function-level static array (XnStreamCompressDepth16ZWithEmbTable), so
+// two recorders of one process compressing at once overwrite each other's table and the
+// frame written is wrong from the first pixel the other changed (seen here in most runs;
+// playback itself is exact, see the test above). Run it with --gtest_also_run_disabled_tests.
 TEST(Recording, DISABLED_RecordedOniFilesPlayBackBitForBit) { RecordAndPlayBack(/*check_depth=*/true); }
 
 TEST(Recording, ATruncatedOrDamagedOniIsRefusedWithWhatItHolds) {
