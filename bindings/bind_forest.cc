@@ -52,7 +52,7 @@ void SetReference(forest::OccupancyView& view, const py::object& reference, cons
 }
 
 py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py::object& indices, int num_threads,
-                    forest::GridLayout layout, bool vector_kernel, bool reference,
+                    forest::GridLayout layout, bool vector_kernel, forest::VectorIsa vector_isa, bool reference,
                     const py::object& position_reference) {
   auto occ = RequireArray<uint8_t>(occupancy, "occupancy", {-1, -1, -1});
   CheckGridShape(occ, "occupancy");
@@ -71,7 +71,7 @@ py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py
     if (reference) {
       forest::PredictVoxelsReference(h.forest, view, idx.data(), n, p, l);
     } else {
-      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout, vector_kernel});
+      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout, vector_kernel, vector_isa});
     }
   }
   return py::make_tuple(post, labels);
@@ -96,8 +96,16 @@ void BindForest(py::module_& m) {
       .value("PADDED_BYTES", forest::GridLayout::kPaddedBytes)
       .value("DIRECT", forest::GridLayout::kDirect)
       .value("AUTO", forest::GridLayout::kAuto, "bit-packed with the vector kernel, padded bytes without (the default)");
+  py::enum_<forest::VectorIsa>(m, "VectorIsa", "The instruction set of a vector inference kernel.")
+      .value("BEST", forest::VectorIsa::kBest, "this CPU's default (vector_kernel_name())")
+      .value("AVX2", forest::VectorIsa::kAvx2)
+      .value("AVX512", forest::VectorIsa::kAvx512);
   m.def("vector_kernel_available", &forest::VectorKernelAvailable,
-        "Whether this CPU runs the AVX-512 forest inference kernel.");
+        "Whether this CPU runs a vector forest inference kernel (AVX2 or AVX-512).");
+  m.def("vector_kernel_name", &forest::BestVectorKernelName,
+        "The kernel that inference runs by default: 'avx512' where the CPU has it, else 'scalar' (the AVX2 "
+        "kernel is slower than the scalar one); the environment variable VOXMOCAP_FOREST_KERNEL=avx2|scalar "
+        "sets it instead (read once).");
 
   py::class_<forest::TrainConfig>(m, "ForestTrainConfig", "Forest training parameters (see voxmocap.forest.ForestConfig).")
       .def(py::init<>())
@@ -147,12 +155,13 @@ void BindForest(py::module_& m) {
                     [](ForestHandle& h, const std::string& s) { h.forest.provenance_json = s; },
                     "What the data was (JSON object); checked when saved.")
       .def("predict", &PredictPy, "occupancy"_a, "indices"_a, "num_threads"_a = 0,
-           "layout"_a = forest::PredictOptions{}.layout, "vector_kernel"_a = true, "reference"_a = false,
-           "position_reference"_a = py::none(),
+           "layout"_a = forest::PredictOptions{}.layout, "vector_kernel"_a = true,
+           "vector_isa"_a = forest::VectorIsa::kBest, "reference"_a = false, "position_reference"_a = py::none(),
            "Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels "
            "`indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). "
-           "vector_kernel=False runs the scalar kernel where the CPU has the AVX-512 one "
-           "(vector_kernel_available()); no option changes the result. "
+           "vector_kernel=False runs the scalar kernel where the CPU has a vector one "
+           "(vector_kernel_available()); vector_isa picks AVX2 or AVX-512 (one the CPU lacks falls back to the "
+           "best below it); no option changes the result. "
            "reference=True runs the plain reference implementation. position_reference: the grid's "
            "(ix, iy, iz) that position tests measure from (position_reference(carved)); a model with "
            "position tests refuses None.")

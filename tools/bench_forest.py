@@ -3,7 +3,7 @@
 
 (a) inference: a carved stand-in person (~100,000 voxels, 3 sensors) through 3 trees of
     depth 20; median milliseconds of model.predict for each occupancy layout and kernel
-    (scalar, and AVX-512 where the CPU has it), 1 and 2 threads, interleaved, with the load
+    (scalar, AVX2 and AVX-512 where the CPU has them), 1 and 2 threads, interleaved, with the load
     average (the budget is 10 ms).
 (b) training throughput in samples x candidate features per second, against scikit-learn's
     RandomForestClassifier on the same samples with the same candidate features
@@ -70,24 +70,29 @@ def bench_inference(repeats: int) -> None:
         print(f"model: {model!r}, {num_classes} classes (trained in {time.perf_counter() - t0:.1f} s)")
         ref = model.predict(occupancy, indices, reference=True)
         print(f"  load average before: {os.getloadavg()[0]:.2f} (2-thread numbers mean little above ~0.5)")
-        print(f"  AVX-512 kernel on this CPU: {'yes' if _core.vector_kernel_available() else 'no (vector = scalar)'}")
-        variants = [(name, vector) for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT")
-                    for vector in ((False, True) if name != "DIRECT" else (False,))]
+        print(f"  default kernel on this CPU: {_core.vector_kernel_name()} (a kernel the CPU lacks runs the next "
+              f"one it has: AVX-512, AVX2, scalar)")
+        # (layout, kernel): "scalar", or a vector kernel's VectorIsa name.
+        variants = [(name, kernel) for name in ("BIT_PACKED", "PADDED_BYTES", "DIRECT")
+                    for kernel in (("scalar", "AVX2", "AVX512") if name != "DIRECT" else ("scalar",))]
         for threads in (1, 2):
             # Interleaved, one call of each variant in turn, so that a slow spell of a shared
             # host weighs on all of them alike.
             times = {v: [] for v in variants}
             for _ in range(repeats):
-                for name, vector in variants:
+                for name, kernel in variants:
+                    vector = kernel != "scalar"
+                    isa = getattr(_core.VectorIsa, kernel) if vector else _core.VectorIsa.BEST
                     t0 = time.perf_counter()
                     post, labels = model._core.predict(occupancy, indices, num_threads=threads,
-                                                       layout=getattr(_core.GridLayout, name), vector_kernel=vector)
-                    times[(name, vector)].append(time.perf_counter() - t0)
+                                                       layout=getattr(_core.GridLayout, name), vector_kernel=vector,
+                                                       vector_isa=isa)
+                    times[(name, kernel)].append(time.perf_counter() - t0)
                     assert post.tobytes() == ref[0].tobytes() and np.array_equal(labels, ref[1])
-            base = statistics.median(times[("PADDED_BYTES", False)])
-            for (name, vector), ts in times.items():
+            base = statistics.median(times[("PADDED_BYTES", "scalar")])
+            for (name, kernel), ts in times.items():
                 med = statistics.median(ts)
-                print(f"  {name:12s} {'vector' if vector else 'scalar'} {threads} thread{'s' if threads > 1 else ' '}: "
+                print(f"  {name:12s} {kernel:6s} {threads} thread{'s' if threads > 1 else ' '}: "
                       f"median {1e3 * med:6.2f} ms  (min {1e3 * min(ts):.2f}) over {repeats}, "
                       f"{base / med:.2f}x scalar padded bytes")
         print(f"  load average after: {os.getloadavg()[0]:.2f}")
@@ -217,7 +222,9 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
     expect = model._core.predict(f.occupancy, indices, reference=True, position_reference=ref)
     # The default (bit-packed copy, the vector kernel where the CPU has it) against the
     # scalar kernel on padded bytes (the kernel any CPU has), interleaved.
-    variants = {"default": {}, "scalar padded bytes": {"layout": _core.GridLayout.PADDED_BYTES, "vector_kernel": False}}
+    variants = {"default": {}, "scalar padded bytes": {"layout": _core.GridLayout.PADDED_BYTES, "vector_kernel": False},
+                "AVX2 bit-packed": {"layout": _core.GridLayout.BIT_PACKED, "vector_isa": _core.VectorIsa.AVX2},
+                "AVX-512 bit-packed": {"layout": _core.GridLayout.BIT_PACKED, "vector_isa": _core.VectorIsa.AVX512}}
     for threads in (1, 2):
         times = {k: [] for k in variants}
         for _ in range(repeats):
@@ -227,9 +234,9 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
                 times[name].append(time.perf_counter() - t0)
                 assert post.tobytes() == expect[0].tobytes()
         med = {k: statistics.median(v) for k, v in times.items()}
-        print(f"    {threads} thread{'s' if threads > 1 else ' '}: default median {1e3 * med['default']:.1f} ms "
-              f"(min {1e3 * min(times['default']):.1f}), scalar padded bytes {1e3 * med['scalar padded bytes']:.1f} ms: "
-              f"{med['scalar padded bytes'] / med['default']:.2f}x, over {repeats}")
+        base = med["scalar padded bytes"]
+        print(f"    {threads} thread{'s' if threads > 1 else ' '}, median over {repeats} (x: scalar padded bytes' "
+              f"time over its): " + ", ".join(f"{k} {1e3 * v:.1f} ms {base / v:.2f}x" for k, v in med.items()))
 
 
 def main() -> None:

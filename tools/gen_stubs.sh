@@ -10,6 +10,6 @@ PYTHON=${PYTHON:-python3}
 "$PYTHON" -m pip install --quiet "pybind11-stubgen>=2.5"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$PYTHON" -m pybind11_stubgen voxmocap._core -o "$out" --enum-class-locations "GridLayout:voxmocap._core" >/dev/null
+"$PYTHON" -m pybind11_stubgen voxmocap._core -o "$out" --enum-class-locations "GridLayout:voxmocap._core" --enum-class-locations "VectorIsa:voxmocap._core" >/dev/null
 cp "$out/voxmocap/_core.pyi" python/voxmocap/_core.pyi
 echo "stubs written: python/voxmocap/_core.pyi"

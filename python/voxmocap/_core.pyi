@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -699,6 +699,56 @@ class GridLayout:
     @property
     def value(self) -> int:
         ...
+class VectorIsa:
+    """
+    The instruction set of a vector inference kernel.
+    
+    Members:
+    
+      BEST : this CPU's default (vector_kernel_name())
+    
+      AVX2
+    
+      AVX512
+    """
+    AVX2: typing.ClassVar[VectorIsa]
+    AVX512: typing.ClassVar[VectorIsa]
+    BEST: typing.ClassVar[VectorIsa]
+    __members__: typing.ClassVar[dict[str, VectorIsa]]
+    @typing.overload
+    def __eq__(self, other: VectorIsa) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: VectorIsa) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class ForestTrainConfig:
     """
     Forest training parameters (see voxmocap.forest.ForestConfig).
@@ -839,9 +889,9 @@ class Forest:
         """
         RuntimeError if the file cannot be read, ValueError if it is not a valid model.
         """
-    def predict(self, occupancy: typing.Any, indices: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, layout: GridLayout = GridLayout.AUTO, vector_kernel: bool = True, reference: bool = False, position_reference: typing.Any = None) -> tuple:
+    def predict(self, occupancy: typing.Any, indices: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, layout: GridLayout = GridLayout.AUTO, vector_kernel: bool = True, vector_isa: VectorIsa = VectorIsa.BEST, reference: bool = False, position_reference: typing.Any = None) -> tuple:
         """
-        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels `indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). vector_kernel=False runs the scalar kernel where the CPU has the AVX-512 one (vector_kernel_available()); no option changes the result. reference=True runs the plain reference implementation. position_reference: the grid's (ix, iy, iz) that position tests measure from (position_reference(carved)); a model with position tests refuses None.
+        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels `indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). vector_kernel=False runs the scalar kernel where the CPU has a vector one (vector_kernel_available()); vector_isa picks AVX2 or AVX-512 (one the CPU lacks falls back to the best below it); no option changes the result. reference=True runs the plain reference implementation. position_reference: the grid's (ix, iy, iz) that position tests measure from (position_reference(carved)); a model with position tests refuses None.
         """
     def save(self, path: str) -> None:
         ...
@@ -1898,7 +1948,11 @@ def turn_to_heading(carved: CarveResult, yaw_rad: typing.SupportsFloat | typing.
     """
 def vector_kernel_available() -> bool:
     """
-    Whether this CPU runs the AVX-512 forest inference kernel.
+    Whether this CPU runs a vector forest inference kernel (AVX2 or AVX-512).
+    """
+def vector_kernel_name() -> str:
+    """
+    The kernel that inference runs by default: 'avx512' where the CPU has it, else 'scalar' (the AVX2 kernel is slower than the scalar one); the environment variable VOXMOCAP_FOREST_KERNEL=avx2|scalar sets it instead (read once).
     """
 def voxel_feature_codes(occupancy: typing.Any, indices: typing.Any, offsets: typing.Any) -> numpy.ndarray:
     """

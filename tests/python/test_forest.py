@@ -1,5 +1,9 @@
 """The forest through Python: known answer, determinism, the model file, the border."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -54,28 +58,44 @@ def test_fast_inference_equals_the_reference(box_scenes, model):
         assert other[0].tobytes() == ref[0].tobytes()
 
 
-def _cpu_has_avx512f() -> bool:
+def _cpu_flags() -> set[str]:
     try:
         with open("/proc/cpuinfo") as f:
             flags = next(line for line in f if line.startswith("flags"))
     except (OSError, StopIteration):
         pytest.skip("no /proc/cpuinfo to read the CPU's features from")
-    return "avx512f" in flags.split()
+    return set(flags.split())
 
 
-def test_vector_kernel_is_offered_exactly_where_the_cpu_has_avx512():
-    assert _core.vector_kernel_available() == _cpu_has_avx512f()
+def test_vector_kernels_are_offered_exactly_where_the_cpu_has_them():
+    flags = _cpu_flags()
+    assert _core.vector_kernel_available() == bool({"avx2", "avx512f"} & flags)
+    expected = "avx512" if "avx512f" in flags else "scalar"  # the AVX2 kernel only when asked for
+    assert _core.vector_kernel_name() == expected
 
 
-@pytest.mark.skipif(not _core.vector_kernel_available(), reason="this CPU has no AVX-512: the vector kernel "
-                    "cannot run here (predict falls back to the scalar kernel)")
+@pytest.mark.parametrize("cap", ["avx2", "scalar"])
+def test_the_environment_sets_the_default_kernel(cap):
+    flags = _cpu_flags()
+    if cap == "avx2" and "avx2" not in flags:
+        pytest.skip("this CPU has no AVX2")
+    env = {**os.environ, "VOXMOCAP_FOREST_KERNEL": cap}
+    out = subprocess.run([sys.executable, "-c", "from voxmocap import _core; print(_core.vector_kernel_name())"],
+                         env=env, capture_output=True, text=True, check=True).stdout.strip()
+    assert out == cap
+
+
+@pytest.mark.skipif(not _core.vector_kernel_available(), reason="this CPU has no AVX2 or AVX-512: no vector kernel "
+                    "can run here (predict falls back to the scalar kernel)")
 def test_vector_kernel_equals_the_reference(box_scenes, model):
     occupancy, indices, _ = box_scenes[1][0]
     ref = model.predict(occupancy, indices, reference=True)
     for layout in LAYOUTS:
-        other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=True)
-        assert other[0].tobytes() == ref[0].tobytes()
-        assert np.array_equal(other[1], ref[1])
+        for isa in (_core.VectorIsa.AVX2, _core.VectorIsa.AVX512, _core.VectorIsa.BEST):
+            other = model._core.predict(occupancy, indices, num_threads=1, layout=layout, vector_kernel=True,
+                                        vector_isa=isa)
+            assert other[0].tobytes() == ref[0].tobytes(), (layout, isa)
+            assert np.array_equal(other[1], ref[1])
 
 
 def test_same_seed_same_bytes_with_one_or_two_threads(box_scenes):

@@ -6,14 +6,16 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <type_traits>
+#include <utility>
 
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
 
-// The AVX-512 kernel is compiled on x86-64 GCC/Clang (a function target attribute, so the
-// rest of the library needs no AVX-512) and used only where the CPU has it.
+// The vector kernels are compiled on x86-64 GCC/Clang (function target attributes, so the
+// rest of the library needs neither AVX2 nor AVX-512) and used only where the CPU has them.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define VOXMOCAP_HAVE_AVX512_KERNEL 1
 #include <immintrin.h>
@@ -470,6 +472,120 @@ __attribute__((target("avx512f"))) void AverageLeafRowsAvx512(const int32_t* row
     }
   }
 }
+
+// The AVX2 kernel: the AVX-512 one's walk, 8 voxels a step. AVX2 has gathers but no
+// compress, so the lanes that go one way are packed by a permutation looked up by their
+// 8-bit mask. Its partition keeps the right lanes in order, as the AVX-512 one does.
+struct Avx2Tables {
+  alignas(32) int32_t pack[256][8];   // lane indices of the mask's set bits, first
+  alignas(32) int32_t first[9][8];    // -1 in the first n lanes: a store mask of n lanes
+  Avx2Tables() {
+    for (int mask = 0; mask < 256; ++mask) {
+      int k = 0;
+      for (int lane = 0; lane < 8; ++lane) {
+        if (mask & (1 << lane)) pack[mask][k++] = lane;
+      }
+      for (; k < 8; ++k) pack[mask][k] = 0;
+    }
+    for (int n = 0; n <= 8; ++n) {
+      for (int lane = 0; lane < 8; ++lane) first[n][lane] = lane < n ? -1 : 0;
+    }
+  }
+};
+const Avx2Tables& TheAvx2Tables() {
+  static const Avx2Tables tables;
+  return tables;
+}
+
+template <bool kBits>
+struct Avx2Partition {
+  const uint8_t* layout;
+  const Frame* frame;
+  const int32_t* indices;  // the range's
+  Eigen::Vector3i reference;
+  const Avx2Tables* tables;
+
+  __attribute__((target("avx2,popcnt"))) int64_t operator()(const InferenceSplit& nd, const int32_t* sb,
+                                                             const int32_t* si, int64_t begin, int64_t end,
+                                                             int32_t* db, int32_t* di) const {
+    const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1);
+    const __m256i left_bins = _mm256_set1_epi32(static_cast<int32_t>(nd.left_bins));
+    __m256i off[kVoxelFeatureTests];
+    for (int q = 0; q < kVoxelFeatureTests; ++q) {
+      off[q] = _mm256_set1_epi32(ByteGrid::Offset(*frame, nd.d[3 * q], nd.d[3 * q + 1], nd.d[3 * q + 2]));
+    }
+    const int axis = nd.pos[0];
+    const __m256i pos_lo = _mm256_set1_epi32(nd.position ? nd.pos[1] + reference[axis] : 0);
+    const __m256i pos_shift = _mm256_set1_epi32(nd.pos[2]);
+    const __m256i pos_column = _mm256_set1_epi32(axis);
+    const __m256i max_bin = _mm256_set1_epi32(kPositionNumBins - 1);
+    const __m256i seven = _mm256_set1_epi32(7), low_byte = _mm256_set1_epi32(0xFF);
+    const int* layout_words = reinterpret_cast<const int*>(layout);
+    const int* index_words = reinterpret_cast<const int*>(indices);
+    int64_t l = begin, r = end;
+    for (int64_t i = begin; i < end; i += 8) {
+      const int64_t count = end - i;
+      const int n = count >= 8 ? 8 : static_cast<int>(count);
+      const __m256i lane = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables->first[n]));
+      const __m256i vb = _mm256_maskload_epi32(sb + i, lane);
+      const __m256i vi = _mm256_maskload_epi32(si + i, lane);
+      __m256i code = zero;
+      if (nd.position) {
+        const __m256i at = _mm256_add_epi32(_mm256_add_epi32(_mm256_add_epi32(vi, vi), vi), pos_column);
+        const __m256i c = _mm256_mask_i32gather_epi32(zero, index_words, at, lane, 4);
+        code = _mm256_srav_epi32(_mm256_sub_epi32(c, pos_lo), pos_shift);
+        code = _mm256_min_epi32(_mm256_max_epi32(code, zero), max_bin);
+      } else {
+        for (int q = 0; q < kVoxelFeatureTests; ++q) {
+          const __m256i e = _mm256_add_epi32(vb, off[q]);
+          __m256i bit;
+          if (kBits) {
+            // (the gathers read 4 bytes from a byte address: the layouts keep spare bytes)
+            const __m256i g = _mm256_mask_i32gather_epi32(zero, layout_words, _mm256_srai_epi32(e, 3), lane, 1);
+            bit = _mm256_and_si256(_mm256_srlv_epi32(g, _mm256_and_si256(e, seven)), one);
+          } else {
+            const __m256i g = _mm256_mask_i32gather_epi32(zero, layout_words, e, lane, 1);
+            bit = _mm256_min_epu32(_mm256_and_si256(g, low_byte), one);
+          }
+          code = _mm256_or_si256(code, _mm256_slli_epi32(bit, q));
+        }
+      }
+      const __m256i left = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_srlv_epi32(left_bins, code), one), one);
+      const int lanes = (1 << n) - 1;
+      const int goes_left = _mm256_movemask_ps(_mm256_castsi256_ps(left)) & lanes;
+      const int goes_right = lanes & ~goes_left;
+      const int nl = __builtin_popcount(goes_left), nr = __builtin_popcount(goes_right);
+      const __m256i pl = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables->pack[goes_left]));
+      const __m256i pr = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables->pack[goes_right]));
+      const __m256i ml = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables->first[nl]));
+      const __m256i mr = _mm256_load_si256(reinterpret_cast<const __m256i*>(tables->first[nr]));
+      _mm256_maskstore_epi32(db + l, ml, _mm256_permutevar8x32_epi32(vb, pl));
+      _mm256_maskstore_epi32(di + l, ml, _mm256_permutevar8x32_epi32(vi, pl));
+      r -= nr;
+      _mm256_maskstore_epi32(db + r, mr, _mm256_permutevar8x32_epi32(vb, pr));
+      _mm256_maskstore_epi32(di + r, mr, _mm256_permutevar8x32_epi32(vi, pr));
+      l += nl;
+    }
+    return l;
+  }
+};
+
+template <bool kBits>
+void RunRangeAvx2(const uint8_t* layout, const RangeJob& job, int64_t lo, int64_t hi) {
+  const int64_t m = hi - lo;
+  if (m <= 0) return;
+  WalkBuffers<int32_t>& w = ThreadWalkBuffers<int32_t>(m, job.T);
+  const Frame& frame = *job.frame;
+  const int32_t* indices = job.indices + 3 * lo;
+  auto base_of = [&](int64_t i) {
+    const int32_t* v = indices + 3 * i;
+    return frame.Index(v[0], v[1], v[2]);
+  };
+  WalkTrees<int32_t>(job.splits, job.roots, job.T, m, w, base_of,
+                     Avx2Partition<kBits>{layout, &frame, indices, job.reference, &TheAvx2Tables()});
+  AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
+}
+
 #pragma GCC diagnostic pop
 
 template <bool kBits>
@@ -491,13 +607,63 @@ void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int6
 
 }  // namespace
 
-bool VectorKernelAvailable() {
+namespace {
+
+bool CpuHasAvx2() {
 #if VOXMOCAP_HAVE_AVX512_KERNEL
-  static const bool available = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("popcnt");
-  return available;
+  static const bool has = __builtin_cpu_supports("popcnt") && __builtin_cpu_supports("avx2");
+  return has;
 #else
   return false;
 #endif
+}
+
+bool CpuHasAvx512() {
+#if VOXMOCAP_HAVE_AVX512_KERNEL
+  static const bool has = __builtin_cpu_supports("popcnt") && __builtin_cpu_supports("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
+
+// What vector_isa = kBest runs (false: the scalar kernel). The AVX2 kernel is no default:
+// its 8-lane gathers lose to the scalar kernel's loads (tools/bench_forest.py measures
+// both), so a CPU without AVX-512 runs the scalar kernel unless VOXMOCAP_FOREST_KERNEL
+// asks for AVX2. Read once.
+bool DefaultIsa(VectorIsa* isa) {
+  static const std::pair<bool, VectorIsa> chosen = [] {
+    const char* cap = std::getenv("VOXMOCAP_FOREST_KERNEL");
+    const std::string c = cap ? cap : "";
+    if (c == "scalar") return std::make_pair(false, VectorIsa::kAvx2);
+    if (c == "avx2") return std::make_pair(CpuHasAvx2(), VectorIsa::kAvx2);
+    return std::make_pair(CpuHasAvx512(), VectorIsa::kAvx512);
+  }();
+  *isa = chosen.second;
+  return chosen.first;
+}
+
+// The kernel a call runs: none (false), or the requested ISA or the best below it the CPU
+// has.
+bool ChooseVectorIsa(const PredictOptions& o, VectorIsa* isa) {
+  if (!o.vector_kernel) return false;
+  if (o.vector_isa == VectorIsa::kBest) return DefaultIsa(isa);
+  if (o.vector_isa == VectorIsa::kAvx512 && CpuHasAvx512()) {
+    *isa = VectorIsa::kAvx512;
+    return true;
+  }
+  *isa = VectorIsa::kAvx2;
+  return CpuHasAvx2();
+}
+
+}  // namespace
+
+bool VectorKernelAvailable() { return CpuHasAvx2() || CpuHasAvx512(); }
+
+const char* BestVectorKernelName() {
+  VectorIsa isa = VectorIsa::kBest;
+  if (!DefaultIsa(&isa)) return "scalar";
+  return isa == VectorIsa::kAvx512 ? "avx512" : "avx2";
 }
 
 VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
@@ -602,7 +768,8 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   VOXMOCAP_CHECK(layout == GridLayout::kBitPacked || layout == GridLayout::kPaddedBytes ||
                      layout == GridLayout::kDirect || layout == GridLayout::kAuto,
                  "predict: unknown grid layout " << static_cast<int>(layout));
-  const bool vector = options.vector_kernel && VectorKernelAvailable() && n < (int64_t{1} << 29);
+  VectorIsa isa = VectorIsa::kBest;
+  const bool vector = ChooseVectorIsa(options, &isa) && n < (int64_t{1} << 29);
   if (layout == GridLayout::kAuto) layout = vector ? GridLayout::kBitPacked : GridLayout::kPaddedBytes;
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
@@ -625,10 +792,16 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   // (vector: the kernel's position gathers index the indices with int32, 3 * n + 2.)
   if (vector) {
     Share(n, threads, [&](int64_t lo, int64_t hi) {
-      if (bits) {
-        RunRangeAvx512<true>(copy, job, lo, hi);
+      if (isa == VectorIsa::kAvx512) {
+        if (bits) {
+          RunRangeAvx512<true>(copy, job, lo, hi);
+        } else {
+          RunRangeAvx512<false>(copy, job, lo, hi);
+        }
+      } else if (bits) {
+        RunRangeAvx2<true>(copy, job, lo, hi);
       } else {
-        RunRangeAvx512<false>(copy, job, lo, hi);
+        RunRangeAvx2<false>(copy, job, lo, hi);
       }
     });
     return;

@@ -6,10 +6,13 @@
 // the definition). The trees are walked node by node: all of a core's voxels start at the
 // root, and each split partitions the voxels that reached it between its children
 // (predict.cc says why). A split's probe offsets in the layout are worked out when the walk
-// reaches it, so nothing is compiled per call. Two kernels partition: a scalar one (any
-// layout) and an AVX-512 one (16 voxels a step, gathers and compress; the padded layouts),
-// chosen at run time where the CPU has it; the default there is the bit-packed copy with
-// the vector kernel (tools/bench_forest.py measures every combination). The bounds-checked
+// reaches it, so nothing is compiled per call. Three kernels partition: a scalar one (any
+// layout), an AVX2 one (8 voxels a step, gathers and a permutation table) and an AVX-512
+// one (16 a step, gathers and compress), the vector ones for the padded layouts, chosen at
+// run time by what the CPU has: the default is the bit-packed copy with the AVX-512 kernel
+// where the CPU has it, else padded bytes with the scalar kernel (the AVX2 kernel is slower
+// than that, so it runs only when asked for; tools/bench_forest.py measures every
+// combination). The bounds-checked
 // view (no copy, scalar) is for frames too large for 32-bit offsets. The copy and the
 // walk's buffers live in per-thread buffers reused between calls. What was tried and not
 // kept is in docs/decisions.md.
@@ -33,16 +36,31 @@ enum class GridLayout : int {
   kAuto = 3,
 };
 
+// The instruction sets of the vector kernels, best last.
+enum class VectorIsa : int {
+  kBest = 0,    // the default of this CPU (BestVectorKernelName)
+  kAvx2 = 1,    // 8 voxels a step; a permutation table stands in for AVX-512's compress
+  kAvx512 = 2,  // 16 voxels a step
+};
+
 struct PredictOptions {
   int num_threads = 0;  // 0 = every core; does not change the result
   GridLayout layout = GridLayout::kAuto;
-  // The AVX-512 kernel for the padded layouts where the CPU has it (VectorKernelAvailable);
-  // false, or a CPU without it: the scalar kernel. Neither changes the result.
+  // A vector kernel for the padded layouts where the CPU has the one asked for (or one
+  // below it); false, or a CPU without it: the scalar kernel. No kernel changes the result.
   bool vector_kernel = true;
+  // Which vector kernel; one the CPU lacks falls back to the best below it it has.
+  VectorIsa vector_isa = VectorIsa::kBest;
 };
 
-// Whether this CPU runs the AVX-512 inference kernel.
+// Whether this CPU runs a vector inference kernel (AVX2 or AVX-512).
 bool VectorKernelAvailable();
+
+// The kernel that vector_isa = kBest runs: "avx512" where the CPU has it, else "scalar"
+// (the AVX2 kernel loses to the scalar one: it runs only when asked for). The environment
+// variable VOXMOCAP_FOREST_KERNEL = avx2 or scalar sets it instead, so that a machine with
+// AVX-512 can measure what others run. Read once, at the first call.
+const char* BestVectorKernelName();
 
 // One split node as the predictor stores it, independent of any grid: its five probes'
 // (dx, dy, dz), or for a position test (axis, lo, shift); the left set; its two children.

@@ -13,10 +13,12 @@ namespace voxmocap::forest {
 inline std::vector<PredictOptions> EveryPredictOption() {
   std::vector<PredictOptions> all;
   for (GridLayout layout : {GridLayout::kBitPacked, GridLayout::kPaddedBytes, GridLayout::kDirect, GridLayout::kAuto}) {
-    // The vector kernel exists for the padded layouts; without AVX-512 it is the scalar one.
-    for (bool vector_kernel : {false, true}) {
-      if (vector_kernel && layout == GridLayout::kDirect) continue;
-      for (int threads : {1, 2}) all.push_back({threads, layout, vector_kernel});
+    // The vector kernels exist for the padded layouts; one the CPU lacks falls back to the
+    // next it has (the scalar kernel at the end).
+    for (int threads : {1, 2}) all.push_back({threads, layout, false});
+    if (layout == GridLayout::kDirect) continue;
+    for (VectorIsa isa : {VectorIsa::kAvx2, VectorIsa::kAvx512, VectorIsa::kBest}) {
+      for (int threads : {1, 2}) all.push_back({threads, layout, true, isa});
     }
   }
   return all;
@@ -24,7 +26,9 @@ inline std::vector<PredictOptions> EveryPredictOption() {
 
 inline std::string Describe(const PredictOptions& o) {
   std::ostringstream s;
-  s << "layout " << static_cast<int>(o.layout) << (o.vector_kernel ? ", vector" : ", scalar") << " kernel"
+  static const char* const kIsa[] = {"best", "AVX2", "AVX-512"};
+  s << "layout " << static_cast<int>(o.layout)
+    << (o.vector_kernel ? std::string(", vector kernel ") + kIsa[static_cast<int>(o.vector_isa)] : ", scalar kernel")
     << (o.vector_kernel && !VectorKernelAvailable() ? " (not on this CPU: scalar)" : "") << ", " << o.num_threads
     << " threads";
   return s.str();
