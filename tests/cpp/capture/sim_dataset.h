@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "test_dirs.h"
 #include "voxmocap/core/rig.h"
 #include "voxmocap/io/png_io.h"
 
@@ -25,12 +26,7 @@ struct SimDataset {
   std::vector<std::vector<int64_t>> timestamps_us;       // [sensor][frame]
 };
 
-inline std::string FreshDir(const std::string& name) {
-  const std::string path = ::testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
-  std::system(("rm -rf '" + path + "'").c_str());
-  ::mkdir(path.c_str(), 0755);
-  return path;
-}
+using voxmocap::testing::FreshDir;
 
 // Sensors xtion1..N at 640x480; frame f of sensor s is stamped f * 33333 + 1000 * s + 5000 us
 // (a few milliseconds between sensors, as unsynchronised devices have).

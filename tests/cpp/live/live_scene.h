@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "test_dirs.h"
 #include "test_forests.h"
 #include "test_scenes.h"
 #include "voxmocap/forest/model_io.h"
@@ -19,12 +20,7 @@
 
 namespace voxmocap::live::testing {
 
-inline std::string FreshDir(const std::string& name) {
-  const std::string path = ::testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
-  std::system(("rm -rf '" + path + "'").c_str());
-  ::mkdir(path.c_str(), 0755);
-  return path;
-}
+using voxmocap::testing::FreshDir;
 
 struct LiveScene {
   std::string path;  // the dataset folder
