@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Coverage-guided fuzzing of the C++ loaders (libFuzzer, clang, ASan + UBSan): the model
-# file, rig.json and the PNG depth/label loader, each for SECONDS a target (default 600),
+# file, rig.json, the PNG depth/label loader and the .oni check and repair of recordings,
+# each for SECONDS a target (default 600),
 # from seed corpora written from the engine's own output (tools/fuzz_seeds.py, which needs
 # voxmocap._core: tools/setup.sh). The corpora grow under $FUZZ_BUILD/corpus between runs; a
 # crash, a hang (> 10 s), a leak or an allocation over the limits is saved under
@@ -8,13 +9,13 @@
 # loaders are fuzzed by tests/python/test_fuzz_loaders.py (hypothesis; part of the pytest
 # suite), VOXMOCAP_FUZZ_EXAMPLES=N for longer runs.
 #
-#   bash tools/fuzz.sh [seconds a target] [target ...]     (targets: model rig png)
+#   bash tools/fuzz.sh [seconds a target] [target ...]     (targets: model rig png oni)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_A_TARGET=${1:-600}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model rig png)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model rig png oni)
 BUILD=${FUZZ_BUILD:-build/fuzz}
 
 CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DBUILD_TESTING=OFF -DVOXMOCAP_BUILD_PYTHON=OFF \
@@ -32,6 +33,7 @@ for target in "${TARGETS[@]}"; do
   mkdir -p "$corpus"
   max_len=16384
   [ "$target" = png ] && max_len=65536
+  [ "$target" = oni ] && max_len=65536
   log="$BUILD/logs/$target.log"
   set +e
   TMPDIR="$BUILD" "$BUILD/tests/fuzz/fuzz_$target" -max_total_time="$SECONDS_A_TARGET" -print_final_stats=1 \
@@ -46,5 +48,5 @@ for target in "${TARGETS[@]}"; do
     tail -40 "$log"
   fi
 done
-rm -f "$BUILD"/voxmocap-fuzz-png-*.png
+rm -f "$BUILD"/voxmocap-fuzz-png-*.png "$BUILD"/voxmocap-fuzz-oni-*.oni
 exit $status

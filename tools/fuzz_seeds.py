@@ -1,9 +1,11 @@
 """Writes the seed corpora of the libFuzzer targets (tests/fuzz) from the engine's own output:
 trained models (voxel, with position tests and subset splits, depth-pixel; the payload after
 the 24-byte header, as fuzz_model.cc takes it), rigs, intrinsics, and depth and label images
-rendered from an analytic scene. Uses voxmocap._core (tools/setup.sh installs it).
+rendered from an analytic scene, and .oni recordings of those images made by OpenNI2's own
+recorder through the simulated Xtion driver (where it is installed: tools/setup.sh). Uses
+voxmocap._core (tools/setup.sh installs it).
 
-    python tools/fuzz_seeds.py CORPUS_ROOT      (writes CORPUS_ROOT/{model,rig,png}/)
+    python tools/fuzz_seeds.py CORPUS_ROOT      (writes CORPUS_ROOT/{model,rig,png,oni}/)
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +36,7 @@ def sensor_json(name: str, angle: float, **extra) -> dict:
 
 
 def main(root: Path) -> None:
-    for d in ("model", "rig", "png"):
+    for d in ("model", "rig", "png", "oni"):
         (root / d).mkdir(parents=True, exist_ok=True)
     rig_dict = {"format_version": 1, "sensors": [
         sensor_json("cam0", 0.3), sensor_json("cam1", 2.4, distortion=[0.05, -0.1, 0.001, -0.002, 0.01]),
@@ -70,7 +73,37 @@ def main(root: Path) -> None:
                                                _core.PixelFeatureConfig(), None)
     for name, model in models.items():
         (root / "model" / f"{name}.bin").write_bytes(bytes(model.to_bytes())[24:])
+    write_oni_seeds(root / "oni", rig_dict["sensors"][0], depth)
     print(f"fuzz seeds written under {root}")
+
+
+def write_oni_seeds(out: Path, sensor: dict, depth: np.ndarray) -> None:
+    """Recordings of 1 and 3 frames of `depth` (shifted a little a frame) by one sensor."""
+    if not hasattr(_core, "open_devices"):
+        print("no OpenNI2 in this build: no .oni seeds (the fuzzer starts from nothing)")
+        return
+    from voxmocap.capture.simulated import record_dataset
+
+    for frames in (1, 3):
+        with tempfile.TemporaryDirectory(prefix="voxmocap-fuzz-seeds-") as tmp:
+            ds = Path(tmp) / "dataset"
+            (ds / "seq" / "depth" / sensor["name"]).mkdir(parents=True)
+            (ds / "rig.json").write_text(json.dumps({"format_version": 1, "sensors": [sensor]}))
+            rows = ["frame,sensor,timestamp_us"]
+            for f in range(frames):
+                image = np.ascontiguousarray(np.roll(depth, f, axis=1))
+                _core.write_png16(str(ds / "seq" / "depth" / sensor["name"] / f"{f:06d}.png"), image)
+                rows.append(f"{f},{sensor['name']},{f * 33333}")
+            (ds / "seq" / "timestamps.csv").write_text("\n".join(rows) + "\n")
+            (ds / "dataset.json").write_text(json.dumps({
+                "format": "voxmocap-dataset", "format_version": 1, "sensors": [sensor["name"]], "frame_rate_hz": 30.0,
+                "sequences": [{"name": "seq", "num_frames": frames}]}))
+            try:
+                record_dataset(ds, Path(tmp) / "take")
+            except (RuntimeError, ValueError) as e:
+                print(f"no .oni seeds: the simulated driver did not record ({e})")
+                return
+            (out / f"frames{frames}.oni").write_bytes((Path(tmp) / "take" / f"{sensor['name']}.oni").read_bytes())
 
 
 if __name__ == "__main__":

@@ -15,10 +15,27 @@ target_link_libraries(voxmocap_loaders
 target_include_directories(voxmocap_loaders PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(voxmocap_loaders PRIVATE -O2)
 
+# The recording checks (.oni) live in the sensor layer, which needs OpenNI2.
+if(VOXMOCAP_HAVE_OPENNI2)
+  file(GLOB VOXMOCAP_CAPTURE_LOADER_SOURCES CONFIGURE_DEPENDS ${root}/capture/*.cc)
+  add_library(voxmocap_capture_loaders STATIC ${VOXMOCAP_CAPTURE_LOADER_SOURCES})
+  target_link_libraries(voxmocap_capture_loaders PUBLIC voxmocap_loaders ${OPENNI2_LIBRARY} Threads::Threads
+                        PRIVATE nlohmann_json::nlohmann_json)
+  target_include_directories(voxmocap_capture_loaders PUBLIC ${OPENNI2_INCLUDE_DIR})
+  target_compile_options(voxmocap_capture_loaders PRIVATE -O2)
+endif()
+
 file(GLOB VOXMOCAP_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cc)
 foreach(source ${VOXMOCAP_FUZZ_SOURCES})
   get_filename_component(name ${source} NAME_WE)
+  if(name STREQUAL "fuzz_oni" AND NOT VOXMOCAP_HAVE_OPENNI2)
+    continue()
+  endif()
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE voxmocap_loaders)
+  if(name STREQUAL "fuzz_oni")
+    target_link_libraries(${name} PRIVATE voxmocap_capture_loaders)
+  else()
+    target_link_libraries(${name} PRIVATE voxmocap_loaders)
+  endif()
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
