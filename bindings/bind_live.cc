@@ -1,5 +1,7 @@
 // voxmocap._core.run_capture: the live capture loop of voxmocap-capture (live/), run from
 // Python with the GIL released; Ctrl-C and SIGTERM handlers of Python stop it cleanly.
+#include <atomic>
+#include <mutex>
 #include <optional>
 
 #include <pybind11/functional.h>
@@ -40,7 +42,8 @@ void BindLive(py::module_& m) {
       [](const std::string& model, const std::string& rig, const std::string& source, const std::string& sequence,
          const std::string& background, const std::string& record, const std::string& out, const std::string& udp,
          double seconds, int64_t max_frame_sets, bool realtime, double voxel_size_m, int threads,
-         int status_interval_ms, std::optional<py::function> on_status, std::optional<py::function> on_log) {
+         int status_interval_ms, std::optional<py::function> on_status, std::optional<py::function> on_log,
+         std::optional<py::function> on_line) {
         live::CaptureSessionOptions o;
         o.model_path = model;
         o.rig_path = rig;
@@ -59,8 +62,26 @@ void BindLive(py::module_& m) {
 
         // Called on this thread with the GIL released: Python's signal handlers run here
         // (KeyboardInterrupt from Ctrl-C, or a SIGTERM handler that raises), and end the loop.
-        bool interrupted = false;
+        // on_line runs on the loop's writer thread, the other callbacks on this one.
+        std::atomic<bool> interrupted{false};
+        std::mutex error_mutex;
         std::optional<py::error_already_set> callback_error;
+        auto keep_error = [&](py::error_already_set& e) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (!callback_error) callback_error = std::move(e);
+          interrupted = true;
+        };
+        if (on_line) {
+          o.loop.on_line = [&](const std::string& line) {
+            if (interrupted) return;
+            py::gil_scoped_acquire gil;
+            try {
+              (*on_line)(line);
+            } catch (py::error_already_set& e) {
+              keep_error(e);
+            }
+          };
+        }
         auto stop = [&]() {
           if (interrupted) return true;
           py::gil_scoped_acquire gil;
@@ -68,7 +89,7 @@ void BindLive(py::module_& m) {
             PyErr_Clear();
             interrupted = true;
           }
-          return interrupted;
+          return interrupted.load();
         };
         auto log = [&](const std::string& line) {
           if (!on_log) return;
@@ -76,8 +97,7 @@ void BindLive(py::module_& m) {
           try {
             (*on_log)(line);
           } catch (py::error_already_set& e) {
-            if (!callback_error) callback_error = std::move(e);
-            interrupted = true;
+            keep_error(e);
           }
         };
         auto status = [&](const live::LiveStatus& s) {
@@ -86,8 +106,7 @@ void BindLive(py::module_& m) {
           try {
             (*on_status)(StatusDict(s));
           } catch (py::error_already_set& e) {
-            if (!callback_error) callback_error = std::move(e);
-            interrupted = true;
+            keep_error(e);
           }
         };
         std::string summary;
@@ -98,17 +117,19 @@ void BindLive(py::module_& m) {
         }
         if (callback_error) throw std::move(*callback_error);
         py::dict d = py::module_::import("json").attr("loads")(summary);
-        if (interrupted) d["stop_reason"] = "stop requested";
+        if (interrupted.load()) d["stop_reason"] = "stop requested";
         return d;
       },
       "model"_a, "rig"_a = "", "source"_a = "devices", "sequence"_a = "", "background"_a = "", "record"_a = "",
       "out"_a = "", "udp"_a = "", "seconds"_a = 0.0, "max_frame_sets"_a = 0, "realtime"_a = true,
       "voxel_size_m"_a = 0.0, "threads"_a = 0, "status_interval_ms"_a = 1000, "on_status"_a = py::none(),
-      "on_log"_a = py::none(),
+      "on_log"_a = py::none(), "on_line"_a = py::none(),
       "Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from "
       "'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or "
       "`udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, "
-      "on_log(str) with the set-up messages. Ctrl-C stops it cleanly. Returns the summary (the --summary-json "
+      "on_log(str) with the set-up messages, on_line(str) with each skeleton line (from another thread; it "
+      "counts as an output, so a viewer alone needs neither file nor UDP). A callback that raises stops the "
+      "capture and its exception is raised here. Ctrl-C stops it cleanly. Returns the summary (the --summary-json "
       "object). ValueError/RuntimeError before capture for a bad model, rig, source or output.");
 }
 

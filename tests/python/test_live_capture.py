@@ -174,3 +174,40 @@ def test_the_python_tracker_reads_the_settings_the_engine_reads(scene):
     tracker = SkeletonTracker(ds.rig, ds.backgrounds(), model)
     assert tracker.canonical_heading and tracker.heading_sign == c.heading_sign
     assert tracker.mean_shift.target_radius_m == c.mean_shift.target_radius_m
+
+
+def test_python_capture_shows_its_skeletons_in_rerun(scene, tmp_path):
+    pytest.importorskip("rerun")
+    from voxmocap.viewer import read_recording
+
+    out, rrd = tmp_path / "py.jsonl", tmp_path / "live.rrd"
+    run = subprocess.run([shutil.which("voxmocap") or "voxmocap", "capture", "--model", str(scene["model"]),
+                          "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(out),
+                          "--save-rrd", str(rrd)], capture_output=True, text=True, timeout=180)
+    assert run.returncode == 0, run.stderr
+    lines = [json.loads(t) for t in out.read_text().splitlines()]
+    assert len(lines) == FRAMES
+    seen = read_recording(rrd)
+    persons = {p["id"] for line in lines for p in line["persons"]}
+    assert persons, "the stand-in person is found in some frame sets"
+    for pid in persons:
+        shown = [line for line in lines if any(p["id"] == pid for p in line["persons"])]
+        assert seen[f"/world/skeleton/p{pid}"]["rows"] == len(shown)
+        assert seen[f"/world/skeleton/p{pid}/bones"]["rows"] == len(shown)
+    assert seen["/world/status"]["rows"] == FRAMES
+    for sensor in Dataset(scene["ds"]).rig.sensors:
+        assert seen[f"/world/sensors/{sensor.name}"]["static"]
+    assert "frame" in seen["/world/status"]["timelines"]
+
+
+def test_a_line_callback_that_raises_stops_capture_with_its_error(scene, tmp_path):
+    seen = []
+
+    def on_line(text):
+        seen.append(json.loads(text))
+        if len(seen) == 3:
+            raise ValueError("the viewer went away")
+
+    with pytest.raises(ValueError, match="the viewer went away"):
+        _core.run_capture(str(scene["model"]), source=str(scene["ds"]), realtime=False, on_line=on_line)
+    assert 3 <= len(seen) < FRAMES and [line["frame"] for line in seen[:3]] == [0, 1, 2]

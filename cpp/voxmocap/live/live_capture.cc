@@ -343,6 +343,10 @@ void LiveCapture::State::WriterLoop() {
         WarnLocked(udp->address() + ": sending again");
       }
     }
+    if (options.on_line) {
+      any_output = delivered = true;
+      options.on_line(pending.line);
+    }
     const double latency_ms = 1e-3 * static_cast<double>(source.NowUs() - pending.last_arrival_us);
     std::lock_guard<std::mutex> stats(stats_mutex);
     if (delivered || !any_output) {

@@ -45,6 +45,9 @@ struct LiveCaptureOptions {
   int status_interval_ms = 1000;
   std::string out_path;      // JSON Lines file, "-" for standard output, empty for none
   std::string udp;           // host:port, empty for none
+  // Called on the writer thread with each line after the file and UDP have it (a viewer);
+  // counts as an output. Must not throw.
+  std::function<void(const std::string& line)> on_line;
 
   void Validate() const;     // std::invalid_argument naming the field
 };

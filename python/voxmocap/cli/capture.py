@@ -35,6 +35,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--threads", type=int, default=0, help="the forest's threads (default: every core)")
     p.add_argument("--status-interval", type=int, default=1000, help="ms between status lines")
     p.add_argument("--summary-json", help="write the run's summary as JSON")
+    view = p.add_mutually_exclusive_group()
+    view.add_argument("--rerun", action="store_true",
+                      help="show the skeletons live in a rerun viewer (pip 'voxmocap[viewer]')")
+    view.add_argument("--save-rrd", metavar="FILE.rrd", help="write what --rerun would show into a .rrd file")
     p.set_defaults(func=run)
 
 
@@ -60,6 +64,11 @@ def run(args: argparse.Namespace) -> int:
     def on_log(line: str) -> None:
         print(line, file=sys.stderr)
 
+    viewer = None
+    if args.rerun or args.save_rrd:
+        from voxmocap.viewer.live import LiveSkeletonView
+
+        viewer = LiveSkeletonView(_viewer_rig(args), save=args.save_rrd)
     # SIGTERM stops it as Ctrl-C does: the loop sees the interrupt, closes its files, returns.
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
@@ -68,9 +77,12 @@ def run(args: argparse.Namespace) -> int:
                                     seconds=args.seconds, max_frame_sets=args.frames,
                                     realtime=not args.as_fast_as_possible, voxel_size_m=args.voxel_size,
                                     threads=args.threads, status_interval_ms=args.status_interval,
-                                    on_status=on_status, on_log=on_log)
+                                    on_status=on_status, on_log=on_log,
+                                    on_line=viewer.line if viewer is not None else None)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if viewer is not None:
+            viewer.close()
     if tty and not args.quiet:
         print(file=sys.stderr)
     print(format_summary(summary), file=sys.stderr)
@@ -78,6 +90,18 @@ def run(args: argparse.Namespace) -> int:
         with open(args.summary_json, "w", encoding="utf-8") as f:
             json.dump(summary, f, indent=2)
     return 1 if summary["stop_reason"] == "outputs failed" else 0
+
+
+def _viewer_rig(args: argparse.Namespace):
+    """The rig whose sensors the viewer draws: --rig, else the source folder's own, else none."""
+    from pathlib import Path
+
+    from voxmocap import _core
+
+    for path in (args.rig, str(Path(args.source) / "rig.json") if args.source != "devices" else ""):
+        if path and Path(path).is_file():
+            return _core.Rig.load(path)
+    return None
 
 
 def format_summary(s: dict) -> str:

@@ -61,9 +61,9 @@ class ViewStats:
 
 
 class RigLogger:
-    """Logs frames of one rig into a rerun recording stream."""
+    """Logs frames of one rig (None: skeletons only) into a rerun recording stream."""
 
-    def __init__(self, rec, rig: _core.Rig, point_stride: int = 4):
+    def __init__(self, rec, rig: _core.Rig | None, point_stride: int = 4):
         self.rr = _rerun()
         self.rec = rec
         self.rig = rig
@@ -72,7 +72,7 @@ class RigLogger:
         self._shown: set[str] = set()
         self._shown_before: set[str] = set()
         self._log("world", self.rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        for i, s in enumerate(rig.sensors):
+        for i, s in enumerate(rig.sensors if rig is not None else []):  # no rig: no sensors drawn
             m = np.asarray(s.world_from_camera)
             k = s.intrinsics
             self._log(f"world/sensors/{s.name}", self.rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3]),
