@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 
+#include "voxmocap/capture/oni_writer.h"
 #include "voxmocap/capture/recording.h"
 #include "voxmocap/core/check.h"
 
@@ -37,50 +38,6 @@ std::string ReadSerial(openni::Device& device) {
   if (device.getProperty(ONI_DEVICE_PROPERTY_SERIAL_NUMBER, serial, &size) != openni::STATUS_OK) return "";
   serial[sizeof(serial) - 1] = '\0';
   return serial;
-}
-
-constexpr size_t kMaxCandidates = 8;
-
-// A hash of every 97th pixel: enough to tell consecutive depth frames apart, cheap enough
-// to take of every frame.
-uint64_t SampleHash(const uint16_t* pixels, size_t count) {
-  uint64_t h = 1469598103934665603ull;
-  for (size_t i = 0; i < count; i += 97) {
-    h ^= pixels[i];
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
-// The device timestamp of an .oni file's first frame, found by matching the file's first
-// frames (by SampleHash) with `read` (device timestamp, hash) of frames a reader saw: the
-// recorder stores each frame's time minus its first frame's. -1 when none matches.
-int64_t FirstDeviceTimestamp(const std::string& path, const std::vector<std::pair<int64_t, uint64_t>>& read) {
-  openni::Device device;
-  if (path.empty() || read.empty() || device.open(path.c_str()) != openni::STATUS_OK) return -1;
-  int64_t first = -1;
-  device.setProperty(ONI_DEVICE_PROPERTY_PLAYBACK_SPEED, -1.0f);
-  openni::VideoStream stream;
-  if (stream.create(device, openni::SENSOR_DEPTH) == openni::STATUS_OK && stream.start() == openni::STATUS_OK) {
-    openni::VideoStream* streams[] = {&stream};
-    for (size_t tries = 0; tries < kMaxCandidates && first < 0; ++tries) {
-      int ready = -1;
-      openni::VideoFrameRef frame;
-      if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, 2000) != openni::STATUS_OK ||
-          stream.readFrame(&frame) != openni::STATUS_OK || !frame.isValid()) {
-        break;
-      }
-      const uint64_t hash =
-          SampleHash(static_cast<const uint16_t*>(frame.getData()), frame.getDataSize() / sizeof(uint16_t));
-      for (const auto& r : read) {
-        if (r.second == hash) first = r.first - static_cast<int64_t>(frame.getTimestamp());
-      }
-    }
-    stream.stop();
-    stream.destroy();
-  }
-  device.close();
-  return first;
 }
 
 // Streams paced by their reads (a file player, a device in manual pacing) send one frame a
@@ -150,43 +107,51 @@ class OpenNIReader : public SensorReader {
       *error = "sensor '" + rig_sensor_.name + "' has no open stream";
       return false;
     }
-    // The frame read last may be the first one recorded (if it was still on its way);
-    // the ones read next are candidates too. Stop finds which by content.
-    candidates_.clear();
-    if (last_read_.first >= 0) candidates_.push_back(last_read_);
-    recorder_ = std::make_unique<openni::Recorder>();
-    if (recorder_->create(path.c_str()) != openni::STATUS_OK ||
-        recorder_->attach(stream_, /*allowLossyCompression=*/false) != openni::STATUS_OK ||
-        recorder_->start() != openni::STATUS_OK) {
-      *error = "cannot record '" + rig_sensor_.name + "' to '" + path + "': " + OpenNIError();
-      recorder_->destroy();
-      recorder_.reset();
+    if (writer_) {
+      *error = "sensor '" + rig_sensor_.name + "' is already recording";
       return false;
     }
-    recording_path_ = path;
+    OniDepthStream s;
+    s.width = rig_sensor_.intrinsics.width;
+    s.height = rig_sensor_.intrinsics.height;
+    const int fps = stream_.getVideoMode().getFps();
+    s.fps = fps > 0 ? fps : static_cast<int>(std::lround(options_.sync.frame_rate_hz));
+    const int max_depth = stream_.getMaxPixelValue();
+    s.max_depth = max_depth > 0 && max_depth <= 0xFFFF ? max_depth : 0xFFFF;
+    s.horizontal_fov_rad = stream_.getHorizontalFieldOfView();
+    s.vertical_fov_rad = stream_.getVerticalFieldOfView();
+    s.mirrored = stream_.isPropertySupported(ONI_STREAM_PROPERTY_MIRRORING) && stream_.getMirroringEnabled();
+    try {
+      // From the next frame read on, Run() hands each frame to the writer.
+      writer_ = std::make_shared<QueuedOniWriter>(path, s);
+    } catch (const std::exception& e) {
+      *error = "cannot record '" + rig_sensor_.name + "' to '" + path + "': " + e.what();
+      return false;
+    }
     return true;
   }
 
   int64_t StopRecording() override {
-    std::vector<std::pair<int64_t, uint64_t>> candidates;
-    std::string path;
+    std::shared_ptr<QueuedOniWriter> writer;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!recorder_) return -1;
-      recorder_->stop();
-      recorder_->destroy();
-      recorder_.reset();
-      candidates.swap(candidates_);
-      path.swap(recording_path_);
+      writer.swap(writer_);
     }
-    return FirstDeviceTimestamp(path, candidates);
+    if (!writer) return -1;
+    const QueuedOniWriter::Result r = writer->Close();
+    if (!r.error.empty() || r.dropped > 0) {
+      std::cerr << "capture: sensor '" << rig_sensor_.name << "': " << r.frames << " frames recorded, " << r.dropped
+                << " left out" << (r.error.empty() ? "" : ": " + r.error) << "\n";
+    }
+    return r.first_timestamp_us;
   }
+
  private:
   bool Open(std::string* error);
   void Teardown();
   bool Reopen(Source& source);
 
-  // A file's times start at 0 (OpenNI2's recorder); this puts them back on the device's clock.
+  // A recording's times start at 0 (its first frame); this puts them back on the device's clock.
   const int64_t file_timestamp_offset_us_;
   // The frames a file holds (counted by InspectOniFile: OpenNI2's player does not say), so
   // that its end is known when its last frame is read.
@@ -201,12 +166,9 @@ class OpenNIReader : public SensorReader {
   mutable std::mutex mutex_;
   openni::Device device_;
   openni::VideoStream stream_;
-  std::unique_ptr<openni::Recorder> recorder_;
-  std::string recording_path_;
-  // (device timestamp, SampleHash) of the frame read last and of the first frames read
-  // while recording.
-  std::pair<int64_t, uint64_t> last_read_{-1, 0};
-  std::vector<std::pair<int64_t, uint64_t>> candidates_;
+  // While recording: the sensor's .oni file, written on a thread of its own (the reader
+  // only copies each frame into its queue). It outlives reconnections of the device.
+  std::shared_ptr<QueuedOniWriter> writer_;
   UnplugWatch unplug_;
   int num_frames_ = 0;  // files (and non-looping simulated devices) say how many they hold
   bool paced_by_read_ = false;  // one frame per read: the reader may wait, nothing is lost
@@ -286,11 +248,6 @@ bool OpenNIReader::Open(std::string* error) {
 
 void OpenNIReader::Teardown() {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (recorder_) {
-    recorder_->stop();
-    recorder_->destroy();
-    recorder_.reset();
-  }
   if (stream_.isValid()) {
     stream_.stop();
     stream_.destroy();
@@ -436,10 +393,15 @@ void OpenNIReader::Run(Source& source) {
       out.height = height;
       out.depth_mm.resize(static_cast<size_t>(width) * height);
       std::memcpy(out.depth_mm.data(), frame.getData(), expected_bytes);
+      std::shared_ptr<QueuedOniWriter> writer;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        last_read_ = {out.device_timestamp_us, SampleHash(out.depth_mm.data(), out.depth_mm.size())};
-        if (recorder_ && candidates_.size() < kMaxCandidates) candidates_.push_back(last_read_);
+        writer = writer_;
+      }
+      // Recorded before it is delivered: a frame the consumer has is in the file's queue.
+      std::string problem;
+      if (writer && !writer->Push(out.device_timestamp_us, out.depth_mm.data(), &problem) && !problem.empty()) {
+        source.ReportError(sensor_, problem);
       }
       if (!source.Deliver(std::move(out))) return;
       // Time spent waiting for room in the queue is not the device's silence.

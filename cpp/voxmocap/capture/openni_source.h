@@ -44,7 +44,7 @@ std::unique_ptr<Source> OpenDevices(const Rig& rig, const SourceOptions& options
 
 // Opens one .oni file a rig sensor (paths in rig order) through OpenNI2's file player,
 // at options.playback_speed, repeat off. The source finishes at the files' ends.
-// OpenNI2's recorder stores times from 0; first_timestamps_us (one a file, or empty for 0)
+// Recordings store times from their first frame (0); first_timestamps_us (one a file, or empty for 0)
 // puts each file's frames back on its device's clock.
 std::unique_ptr<Source> OpenOniFiles(const Rig& rig, const std::vector<std::string>& paths,
                                      const SourceOptions& options = {},

@@ -1,4 +1,4 @@
-// Recordings: one .oni file a sensor (OpenNI2's own recorder and format) in a folder with
+// Recordings: one .oni file a sensor (OpenNI2's format, written by OniWriter) in a folder with
 // rig.json and recording.json (rig sensors, device serials, start time, frame counts).
 //
 //   recording.json  {"format": "voxmocap-recording", "format_version": 1, "complete": true,
@@ -26,7 +26,7 @@ struct RecordingSensor {
   std::string serial;
   int64_t frames = 0;
   // The device timestamp of the file's first frame (the file's times start at 0); -1 when
-  // it could not be told.
+  // the file holds no frame (or the source was closed before the recording).
   int64_t first_timestamp_us = -1;
 };
 
@@ -61,9 +61,9 @@ OniFileCheck InspectOniFile(const std::string& path);
 OniFileCheck CheckOniFile(const std::string& path);
 
 // Writes to `out` the sound prefix of the .oni file at `path` (its whole frames), closed as
-// OpenNI2's recorder closes a file: an end record, and the header's node count (written
-// only when a recording stops; a cut file keeps 0 there, and OpenNI2's player would then
-// index past its node table). Returns the frames written; std::runtime_error naming the
+// a finished recording is closed: an end record, and the header's node count (OpenNI2's
+// recorder writes it only when a recording stops; its cut files keep 0 there, and
+// OpenNI2's player would then index past its node table). Returns the frames written; std::runtime_error naming the
 // file when no whole frame precedes the damage.
 int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out);
 
@@ -71,7 +71,8 @@ int64_t WriteOniSoundPrefix(const std::string& path, const std::string& out);
 class Recording {
  public:
   // Creates `folder` (which must not hold a recording yet), writes rig.json and
-  // recording.json, and attaches an OpenNI2 recorder to each sensor's stream.
+  // recording.json, and starts an .oni writer for each sensor: every frame its reader reads
+  // from then on is recorded.
   Recording(Source& source, const std::string& folder);
   ~Recording();
   Recording(const Recording&) = delete;

@@ -69,8 +69,8 @@ class SensorReader {
     *error = "this source cannot record";
     return false;
   }
-  // Closes the file; returns the device timestamp of its first frame (OpenNI2's recorder
-  // stores times from 0), or -1 when it cannot tell.
+  // Closes the file; returns the device timestamp of its first frame (the file stores times
+  // from 0), or -1 when it holds none.
   virtual int64_t StopRecording() { return -1; }
 };
 

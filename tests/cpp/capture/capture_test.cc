@@ -329,12 +329,9 @@ void RecordAndPlayBack(bool check_depth) {
 // file is skipped however the readers' threads interleave).
 TEST(Recording, RecordedOniFilesPlayBackEveryFrameWithItsTimestamp) { RecordAndPlayBack(/*check_depth=*/false); }
 
-// Disabled until recordings are written without OpenNI2's depth compressor: it keeps its
-// value table in a function-level static array (XnStreamCompressDepth16ZWithEmbTable), so
-// two recorders of one process compressing at once overwrite each other's table and the
-// frame written is wrong from the first pixel the other changed (seen here in most runs;
-// playback itself is exact, see the test above). Run it with --gtest_also_run_disabled_tests.
-TEST(Recording, DISABLED_RecordedOniFilesPlayBackBitForBit) { RecordAndPlayBack(/*check_depth=*/true); }
+// The same, with every pixel of every frame: three sensors' files written at once, each
+// by its own writer, play back exactly what the readers read.
+TEST(Recording, RecordedOniFilesPlayBackBitForBit) { RecordAndPlayBack(/*check_depth=*/true); }
 
 TEST(Recording, ATruncatedOrDamagedOniIsRefusedWithWhatItHolds) {
   const SimDataset d = WriteSimDataset("damaged", 1, 8);
