@@ -201,7 +201,10 @@ bool OpenNIReader::Open(std::string* error) {
     paced_by_read_ = device_.getProperty(ONI_DEVICE_PROPERTY_PLAYBACK_SPEED, &speed) == openni::STATUS_OK && speed < 0;
   }
   if (is_file_ && device_.getPlaybackControl() != nullptr) {
-    device_.getPlaybackControl()->setRepeatEnabled(false);
+    // With repeat off OpenNI2's player spins at the end of a file over its stream list
+    // unlocked, and a stream destroyed then can crash it; with repeat on it waits to be
+    // asked again. The frame count (file_frames_) says where the file ends.
+    device_.getPlaybackControl()->setRepeatEnabled(file_frames_ > 0);
   }
   if (stream_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK) {
     *error = what + ": cannot create the depth stream: " + OpenNIError();
@@ -374,6 +377,11 @@ void OpenNIReader::Run(Source& source) {
     if (!read) continue;
     silent = false;
     last_frame = now;
+    if (is_file_ && last_index > 0 && frame.getFrameIndex() <= last_index) {
+      // The player repeats the file (see Open): its end went by unread.
+      source.MarkFinished(sensor_, "end of file (" + std::to_string(last_index) + " frames read)");
+      return;
+    }
     if (last_index > 0 && frame.getFrameIndex() > last_index + 1) {
       source.CountGaps(sensor_, frame.getFrameIndex() - last_index - 1);
     }

@@ -1,14 +1,7 @@
 """A dataset folder played into .oni files through the simulated Xtion driver (the
-counterpart of `voxmocap import`): the driver's devices play the dataset, OpenNI2's own
-recorder writes them, as it would write real sensors.
-
-Each sensor is recorded in a pass of its own. OpenNI2's depth compressor (16z with embedded
-tables, XnStreamCompressDepth16ZWithEmbTable in OpenNI2's XnStreamCompression.cpp) keeps its
-value table in a function-level static array shared by every recorder of the process; two
-recorders compressing at once (one a sensor, each on its own thread) overwrite each other's
-table, and the frame written is wrong from the first pixel the other one changed. One
-recorder at a time writes every frame exactly; live recording of several devices cannot
-avoid the overlap and so is not bit for bit (docs: README, Sensors)."""
+counterpart of `voxmocap import`): the driver's devices play the dataset, and the sensor
+layer records them as it records real sensors (one .oni a sensor, written by its own
+writer: cpp/voxmocap/capture/oni_writer.h), all sensors in one pass."""
 
 from __future__ import annotations
 
@@ -90,7 +83,7 @@ def _background_view(dataset: Dataset):
 def record_dataset(dataset: str | Path, out: str | Path, *, sequence: str = "",
                    background: bool = False) -> RecordResult:
     """Plays `sequence` ('' = the first) of `dataset`, or with background=True its background
-    frames, through the simulated driver into the recording folder `out`, one sensor a pass.
+    frames, through the simulated driver into the recording folder `out`.
     The recording's rig.json is the dataset's."""
     require_capture()
     ds = Dataset(dataset)
@@ -101,32 +94,17 @@ def record_dataset(dataset: str | Path, out: str | Path, *, sequence: str = "",
         raise ValueError(f"{ds.path}: no sequence '{sequence}' (has {ds.sequence_names})")
     sequence = BACKGROUND if background else (sequence or ds.sequence_names[0])
     out.mkdir(parents=True, exist_ok=True)
-    start, start_unix_us = time.monotonic(), int(time.time() * 1e6)
-    sensors, frame_sets, counters, events, started = [], 0, [], [], None
+    start = time.monotonic()
     with contextlib.ExitStack() as stack:
         folder = stack.enter_context(_background_view(ds)) if background else ds.path
-        for sensor in bound_to_simulated(ds.rig).sensors:
-            one = _core.Rig([sensor])
-            pass_folder = out / f".pass-{sensor.name}"
-            if pass_folder.exists():
-                shutil.rmtree(pass_folder)
-            with simulated_devices(folder, sequence, sensors=[sensor.name]):
-                # Paused: the recorder is attached before the first frame is asked for.
-                options = _core.SourceOptions(playback_speed=-1.0, paused=True)
-                with _core.open_devices(one, options) as source:
-                    result = record_source(source, pass_folder)
-            # recording.json, not stop()'s summary: it holds the first frame's device time too.
-            entry = json.loads((pass_folder / "recording.json").read_text())["sensors"][0]
-            (pass_folder / entry["file"]).replace(out / entry["file"])
-            shutil.rmtree(pass_folder)
-            sensors.append(entry)
-            started = started or result.info["start_time_utc"]
-            frame_sets = max(frame_sets, result.frame_sets)
-            counters += result.counters
-            events += result.events
+        with simulated_devices(folder, sequence):
+            # Paused: the writers are attached before the first frame is asked for.
+            options = _core.SourceOptions(playback_speed=-1.0, paused=True)
+            with _core.open_devices(bound_to_simulated(ds.rig), options) as source:
+                result = record_source(source, out)
+    # recording.json, not stop()'s summary: it holds the first frames' device times too.
+    info = json.loads((out / "recording.json").read_text())
     ds.rig.save(str(out / "rig.json"))
-    info = {"format": "voxmocap-recording", "format_version": 1, "complete": True, "start_time_utc": started,
-            "start_unix_us": start_unix_us, "frame_rate_hz": ds.frame_rate_hz, "sensors": sensors,
-            "played_from": {"dataset": str(ds.path), "sequence": sequence}}
+    info.update({"frame_rate_hz": ds.frame_rate_hz, "played_from": {"dataset": str(ds.path), "sequence": sequence}})
     write_json_atomic(out / "recording.json", info)
-    return RecordResult(out, info, frame_sets, time.monotonic() - start, "end", counters, events)
+    return RecordResult(out, info, result.frame_sets, time.monotonic() - start, "end", result.counters, result.events)

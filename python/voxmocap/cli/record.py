@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
     p.add_argument("--seconds", type=float, help="stop after this long (default: until Ctrl-C, SIGTERM or the "
                                                  "devices end)")
     p.add_argument("--play-dataset", metavar="DATASET",
-                   help="record this dataset folder through the simulated Xtion driver, one sensor a pass")
+                   help="record this dataset folder through the simulated Xtion driver")
     p.add_argument("--sequence", default="", help="with --play-dataset: the sequence (default: the first)")
     p.add_argument("--background", action="store_true",
                    help="with --play-dataset: record the dataset's background frames instead of a sequence")
