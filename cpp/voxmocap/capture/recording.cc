@@ -45,6 +45,15 @@ constexpr size_t kMaxNodeIdOffset = 20;
 
 bool KnownRecordType(uint32_t type) { return type >= 0x02 && type <= 0x0E; }
 
+// The fields a record of this type carries at least, after its header: a frame its
+// timestamp (8 bytes) and frame id (4); a node-added record, among others, its frame count,
+// first and last timestamps and seek table position (28, which the repair rewrites).
+size_t MinimumFieldBytes(uint32_t type) {
+  if (type == kRecordNewData) return 12;
+  if (type == kRecordNodeAdded) return 28;
+  return 0;
+}
+
 // Record headers carry a 64-bit undo position from file version 1.0.1.0 on.
 size_t RecordHeaderBytes(const std::string& b) {
   const uint8_t major = static_cast<uint8_t>(b[4]), minor = static_cast<uint8_t>(b[5]);
@@ -104,7 +113,7 @@ OniFileCheck Walk(const std::string& bytes, int64_t* end_of_frames, uint32_t* ma
     }
     const uint32_t magic = U32(bytes, pos), type = U32(bytes, pos + 4);
     const uint32_t fields = U32(bytes, pos + 12), payload = U32(bytes, pos + 16);
-    if (magic != kRecordMagic || !KnownRecordType(type) || fields < header) {
+    if (magic != kRecordMagic || !KnownRecordType(type) || fields < header + MinimumFieldBytes(type)) {
       c.problem = "damaged record at byte " + std::to_string(pos);
       break;
     }

@@ -333,6 +333,33 @@ TEST(Recording, RecordedOniFilesPlayBackEveryFrameWithItsTimestamp) { RecordAndP
 // by its own writer, play back exactly what the readers read.
 TEST(Recording, RecordedOniFilesPlayBackBitForBit) { RecordAndPlayBack(/*check_depth=*/true); }
 
+// A frame record whose fields end before its timestamp (found by fuzz_oni: the repair read
+// the timestamp past the end of the file's bytes) is damage, refused by the check.
+TEST(Recording, AFrameRecordTooShortForItsTimestampIsDamage) {
+  auto u32 = [](std::string& b, uint32_t v) { b.append(reinterpret_cast<const char*>(&v), 4); };
+  std::string bytes("NI10", 4);
+  bytes += std::string("\x01\x00\x01\x00", 4);  // version 1.0.1.0: 28-byte record headers
+  bytes += std::string(16, '\0');                   // max timestamp, max node id
+  for (uint32_t fields : {28u, 36u}) {              // no room for timestamp and frame id, then 8 of 12 bytes
+    std::string b = bytes;
+    u32(b, 0x0052494E);  // "NIR"
+    u32(b, 0x0A);        // new data
+    u32(b, 1);           // node
+    u32(b, fields);
+    u32(b, 0);           // payload
+    b += std::string(8, '\0');                     // undo position
+    b += std::string(fields - 28, '\0');
+    const std::string folder = testing::FreshDir("short_frame");
+    const std::string path = folder + "/short.oni";
+    std::ofstream(path, std::ios::binary) << b;
+    const OniFileCheck c = InspectOniFile(path);
+    EXPECT_FALSE(c.sound) << fields;
+    EXPECT_EQ(c.frames, 0) << fields;
+    EXPECT_NE(c.problem.find("damaged record at byte 24"), std::string::npos) << c.problem;
+    EXPECT_THROW(WriteOniSoundPrefix(path, folder + "/fixed.oni"), std::runtime_error) << fields;
+  }
+}
+
 TEST(Recording, ATruncatedOrDamagedOniIsRefusedWithWhatItHolds) {
   const SimDataset d = WriteSimDataset("damaged", 1, 8);
   ConfigureSimDriver(d, "manual");
