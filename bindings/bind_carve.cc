@@ -138,6 +138,21 @@ void BindCarve(py::module_& m) {
       "The carved person turned by -yaw about the vertical through pivot, resampled into a new grid.");
 
   m.def(
+      "pivot_on_half_voxels",
+      [](const Eigen::Vector2d& pivot_m, double voxel_size_m) { return Eigen::Vector2d(PivotOnHalfVoxels(pivot_m, voxel_size_m)); },
+      "pivot_m"_a, "voxel_size_m"_a,
+      "The pivot (2,) moved to the nearest multiple of half a voxel in x and y: about it, half_turn is exact.");
+  m.def(
+      "half_turn",
+      [](const CarveResult& turned, const Eigen::Vector2d& pivot_m) {
+        py::gil_scoped_release release;
+        return HalfTurn(turned, pivot_m);
+      },
+      "turned"_a, "pivot_m"_a,
+      "A carving turned about pivot (on the half-voxel lattice) turned half a circle more about it, by "
+      "mirroring its columns: turn_to_heading with yaw + pi, without resampling.");
+
+  m.def(
       "carve_persons",
       [](const Rig& rig, const py::list& depths, const py::list& labels, int num_persons, double voxel_size_m,
          double padding_m, const CarveConfig& config) {

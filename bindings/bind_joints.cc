@@ -35,6 +35,9 @@ void BindJoints(py::module_& m) {
       .def_readwrite("tolerance_m", &MeanShiftConfig::tolerance_m)
       .def_readwrite("min_weight", &MeanShiftConfig::min_weight)
       .def_readwrite("min_support", &MeanShiftConfig::min_support)
+      .def_readwrite("coarse_cell_m", &MeanShiftConfig::coarse_cell_m,
+                     "windows at least coarse_min_radius_m wide shift over cells pooled into cubes of this (0: never)")
+      .def_readwrite("coarse_min_radius_m", &MeanShiftConfig::coarse_min_radius_m)
       .def("validate", &MeanShiftConfig::Validate);
 
   py::class_<LimbRepairConfig>(m, "LimbRepairConfig",

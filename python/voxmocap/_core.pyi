@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1053,6 +1053,20 @@ class MeanShiftConfig:
     def validate(self) -> None:
         ...
     @property
+    def coarse_cell_m(self) -> float:
+        """
+        windows at least coarse_min_radius_m wide shift over cells pooled into cubes of this (0: never)
+        """
+    @coarse_cell_m.setter
+    def coarse_cell_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def coarse_min_radius_m(self) -> float:
+        ...
+    @coarse_min_radius_m.setter
+    def coarse_min_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def max_iterations(self) -> int:
         ...
     @max_iterations.setter
@@ -1854,6 +1868,10 @@ def grid_around_points(points: typing.Any, voxel_size_m: typing.SupportsFloat | 
     """
     The lattice-aligned grid covering world points (N, 3) float32 plus padding.
     """
+def half_turn(turned: CarveResult, pivot_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> CarveResult:
+    """
+    A carving turned about pivot (on the half-voxel lattice) turned half a circle more about it, by mirroring its columns: turn_to_heading with yaw + pi, without resampling.
+    """
 def inspect_oni_file(path: str) -> dict:
     """
     Walks an .oni file's records: sound or not, whole frames, where it breaks off.
@@ -1889,6 +1907,10 @@ def overlap_mask(rig: Rig, index: typing.SupportsInt | typing.SupportsIndex, dep
 def pipeline_config_of_model(model: bytes, base: PipelineConfig = ...) -> PipelineConfig:
     """
     The settings a model file carries (pipeline/model_settings.h): its voxel size, heading rule, mean shift, limb repairs and joint corrections, on top of `base` (segmentation, carving, threads). model: the file's bytes. ValueError naming the provenance key for a malformed entry.
+    """
+def pivot_on_half_voxels(pivot_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], voxel_size_m: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    The pivot (2,) moved to the nearest multiple of half a voxel in x and y: about it, half_turn is exact.
     """
 def pixel_features(depth_mm: typing.Any, mask: typing.Any, pixels: typing.Any, offsets: typing.Any, background_m: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> numpy.ndarray:
     """

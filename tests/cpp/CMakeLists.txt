@@ -23,6 +23,11 @@ foreach(dir ${VOXMOCAP_TEST_DIRS})
         voxmocap_use_build_openni2(${stage}_test)
       endif()
       target_include_directories(${stage}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+      if(stage STREQUAL "segment")
+        # The free-space margin is checked against OpenCV's own image-wide dilation.
+        target_include_directories(${stage}_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+        target_link_libraries(${stage}_test PRIVATE ${OpenCV_LIBS})
+      endif()
       if(stage STREQUAL "live" OR stage STREQUAL "capture")
         # Sensors at their pace, recorders and players on OpenNI2's threads: what arrives in
         # time is what is tested, so these run alone on the machine.

@@ -274,12 +274,37 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   return result;
 }
 
+int32_t* AppendOccupiedOfColumn(const uint8_t* column, int nz, int ix, int iy, int32_t* out) {
+  int z = 0;
+  for (; z + 8 <= nz; z += 8) {
+    uint64_t word;
+    std::memcpy(&word, column + z, 8);
+    if (word == 0) continue;
+    // Bit 7 of each byte set where the byte is nonzero (no carry crosses a byte).
+    uint64_t set = (word | ((word & 0x7f7f7f7f7f7f7f7fULL) + 0x7f7f7f7f7f7f7f7fULL)) & 0x8080808080808080ULL;
+    while (set != 0) {
+      // Little-endian: byte k of the word is voxel z + k.
+      *out++ = ix;
+      *out++ = iy;
+      *out++ = z + (__builtin_ctzll(set) >> 3);
+      set &= set - 1;
+    }
+  }
+  for (; z < nz; ++z) {
+    if (column[z]) {
+      *out++ = ix;
+      *out++ = iy;
+      *out++ = z;
+    }
+  }
+  return out;
+}
+
 std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, const Eigen::Vector3i& n, int threads) {
   VOXMOCAP_CHECK(n.minCoeff() >= 0 && static_cast<int64_t>(occupancy.size()) == int64_t{n.x()} * n.y() * n.z(),
                  "occupied_indices: " << occupancy.size() << " bytes for a grid of " << n.transpose());
   threads = ResolveThreads(std::max(threads, 0), "occupied_indices: threads");
-  // Count per x slab, then fill each slab's stretch, skipping empty stretches eight bytes
-  // at a time.
+  // Count per x slab, then fill each slab's stretch column by column.
   std::vector<int64_t> slab_start(n.x() + 1, 0);
   const int64_t slab = int64_t{n.y()} * n.z();
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -292,24 +317,9 @@ std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, cons
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int ix = 0; ix < n.x(); ++ix) {
     if (slab_start[ix + 1] == slab_start[ix]) continue;
-    const uint8_t* o = occupancy.data() + ix * slab;
     int32_t* out = indices.data() + 3 * slab_start[ix];
-    int64_t j = 0;
-    while (j < slab) {
-      if (j + 8 <= slab) {
-        uint64_t word;
-        std::memcpy(&word, o + j, 8);
-        if (word == 0) {
-          j += 8;
-          continue;
-        }
-      }
-      if (o[j]) {
-        *out++ = ix;
-        *out++ = static_cast<int32_t>(j / n.z());
-        *out++ = static_cast<int32_t>(j % n.z());
-      }
-      ++j;
+    for (int iy = 0; iy < n.y(); ++iy) {
+      out = AppendOccupiedOfColumn(occupancy.data() + ix * slab + int64_t{iy} * n.z(), n.z(), ix, iy, out);
     }
   }
   return indices;

@@ -72,6 +72,11 @@ struct CarveResult {
 // (ix, iy, iz) triples in linear order, x slabs shared between `threads` cores (0 = all).
 std::vector<int32_t> OccupiedIndices(const std::vector<uint8_t>& occupancy, const Eigen::Vector3i& n, int threads = 0);
 
+// Appends the occupied voxels of one z column (nz bytes at `column`, of grid column ix, iy)
+// as triples at `out`, in z order; returns the end. Eight bytes are tested at once and only
+// the set bytes of a nonzero word are visited, so a mostly empty column costs little.
+int32_t* AppendOccupiedOfColumn(const uint8_t* column, int nz, int ix, int iy, int32_t* out);
+
 // World centres of the occupied voxels as float (x, y, z) triples, in the order of indices:
 // the points that mean shift runs on.
 std::vector<float> OccupiedCentres(const CarveResult& carved);

@@ -1,5 +1,6 @@
 #include "voxmocap/carve/heading.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -7,6 +8,53 @@
 #include "voxmocap/core/check.h"
 
 namespace voxmocap {
+
+namespace {
+
+// Fills out->occupancy and out->indices for out->grid (same voxel size and z extent as
+// `source`): each z column of the output is a copy of the source column that
+// source_of(ix, iy, &sx, &sy) names, empty where that lies outside the source grid. The
+// indices are written from the copied columns, in linear order, instead of by a scan of the
+// whole output grid, most of which is empty.
+template <typename SourceOf>
+void FillColumns(const CarveResult& source, CarveResult* out, const SourceOf& source_of) {
+  const GridSpec& g = source.grid;
+  const Eigen::Vector3i n = out->grid.size_vox;
+  out->occupancy.assign(out->grid.NumVoxels(), 0);
+  std::vector<int64_t> source_column(static_cast<size_t>(n.x()) * n.y(), -1);  // -1: nothing to copy
+  std::vector<int64_t> slab_start(n.x() + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (int ix = 0; ix < n.x(); ++ix) {
+    int64_t count = 0;
+    for (int iy = 0; iy < n.y(); ++iy) {
+      int sx = 0, sy = 0;
+      source_of(ix, iy, &sx, &sy);
+      if (sx < 0 || sy < 0 || sx >= g.size_vox.x() || sy >= g.size_vox.y()) continue;
+      const int64_t from = g.Linear(sx, sy, 0);
+      const uint8_t* column = &source.occupancy[from];
+      const int64_t occupied = std::count_if(column, column + n.z(), [](uint8_t v) { return v != 0; });
+      if (occupied == 0) continue;
+      source_column[static_cast<size_t>(ix) * n.y() + iy] = from;
+      count += occupied;
+    }
+    slab_start[ix + 1] = count;
+  }
+  for (int ix = 0; ix < n.x(); ++ix) slab_start[ix + 1] += slab_start[ix];
+  out->indices.resize(3 * slab_start[n.x()]);
+#pragma omp parallel for schedule(static)
+  for (int ix = 0; ix < n.x(); ++ix) {
+    int32_t* indices = out->indices.data() + 3 * slab_start[ix];
+    for (int iy = 0; iy < n.y(); ++iy) {
+      const int64_t from = source_column[static_cast<size_t>(ix) * n.y() + iy];
+      if (from < 0) continue;
+      uint8_t* to = &out->occupancy[out->grid.Linear(ix, iy, 0)];
+      std::copy(&source.occupancy[from], &source.occupancy[from] + n.z(), to);
+      indices = AppendOccupiedOfColumn(to, n.z(), ix, iy, indices);
+    }
+  }
+}
+
+}  // namespace
 
 Eigen::Vector3d ToTurned(const Eigen::Vector3d& p, const Heading& h) {
   const double c = std::cos(-h.yaw_rad), s = std::sin(-h.yaw_rad);
@@ -114,22 +162,39 @@ CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
                                       static_cast<int>(std::ceil((hi.y() - out.grid.origin_m.y()) / s)),
                                       g.size_vox.z());
   out.grid.Validate();
-  out.occupancy.assign(out.grid.NumVoxels(), 0);
-  const Eigen::Vector3i n = out.grid.size_vox;
-#pragma omp parallel for schedule(static)
-  for (int ix = 0; ix < n.x(); ++ix) {
-    for (int iy = 0; iy < n.y(); ++iy) {
-      // Where this column of the turned grid comes from in the source grid.
-      const Eigen::Vector3d src = FromTurned(out.grid.Centre(ix, iy, 0), h);
-      const int sx = static_cast<int>(std::floor((src.x() - g.origin_m.x()) / s));
-      const int sy = static_cast<int>(std::floor((src.y() - g.origin_m.y()) / s));
-      if (sx < 0 || sy < 0 || sx >= g.size_vox.x() || sy >= g.size_vox.y()) continue;
-      const uint8_t* from = &carved.occupancy[g.Linear(sx, sy, 0)];
-      uint8_t* to = &out.occupancy[out.grid.Linear(ix, iy, 0)];
-      std::copy(from, from + n.z(), to);
-    }
-  }
-  out.indices = OccupiedIndices(out.occupancy, n);
+  FillColumns(carved, &out, [&](int ix, int iy, int* sx, int* sy) {
+    const Eigen::Vector3d src = FromTurned(out.grid.Centre(ix, iy, 0), h);
+    *sx = static_cast<int>(std::floor((src.x() - g.origin_m.x()) / s));
+    *sy = static_cast<int>(std::floor((src.y() - g.origin_m.y()) / s));
+  });
+  return out;
+}
+
+Eigen::Vector2d PivotOnHalfVoxels(const Eigen::Vector2d& pivot_m, double voxel_size_m) {
+  VOXMOCAP_CHECK(pivot_m.allFinite() && std::isfinite(voxel_size_m) && voxel_size_m > 0,
+                 "pivot_on_half_voxels: pivot and voxel size must be finite, the size > 0");
+  const double half = 0.5 * voxel_size_m;
+  return {std::round(pivot_m.x() / half) * half, std::round(pivot_m.y() / half) * half};
+}
+
+CarveResult HalfTurn(const CarveResult& turned, const Eigen::Vector2d& pivot_m) {
+  const GridSpec& g = turned.grid;
+  g.Validate();
+  const double s = g.voxel_size_m;
+  VOXMOCAP_CHECK(pivot_m.allFinite() && (2 * pivot_m / s - (2 * pivot_m / s).array().round().matrix()).cwiseAbs().maxCoeff() < 1e-6,
+                 "half_turn: the pivot (" << pivot_m.transpose() << ") must lie on the half-voxel lattice (PivotOnHalfVoxels)");
+  CarveResult out;
+  out.grid = g;
+  // Voxel (ix, iy) of the result is voxel (nx-1-ix, ny-1-iy) of `turned` mirrored through
+  // the pivot; with 2 * pivot on the lattice the result's origin is on it too.
+  out.grid.origin_m.head<2>() =
+      2 * pivot_m - g.origin_m.head<2>() - g.size_vox.head<2>().cast<double>() * s;
+  for (int a = 0; a < 2; ++a) out.grid.origin_m[a] = std::round(out.grid.origin_m[a] / s) * s;
+  const int nx = g.size_vox.x(), ny = g.size_vox.y();
+  FillColumns(turned, &out, [nx, ny](int ix, int iy, int* sx, int* sy) {
+    *sx = nx - 1 - ix;
+    *sy = ny - 1 - iy;
+  });
   return out;
 }
 

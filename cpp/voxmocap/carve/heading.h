@@ -26,6 +26,15 @@ Heading EstimateHeading(const CarveResult& carved);
 // in the result the shoulder axis runs along x.
 CarveResult TurnToHeading(const CarveResult& carved, const Heading& heading);
 
+// The pivot moved to the nearest point of the half-voxel lattice (multiples of half a voxel
+// in x and y), about which a turned grid's half turn is an exact mirror of its voxels.
+Eigen::Vector2d PivotOnHalfVoxels(const Eigen::Vector2d& pivot_m, double voxel_size_m);
+
+// A carving turned about `pivot_m` (which PivotOnHalfVoxels gives) turned half a circle
+// more about it: the same voxels as TurnToHeading with yaw + pi, found by mirroring the
+// grid's columns instead of resampling it.
+CarveResult HalfTurn(const CarveResult& turned, const Eigen::Vector2d& pivot_m);
+
 // The grid index that the forest's position tests measure from (forest.h, kPositionTest):
 // x and y the centroid of the occupied voxels, rounded (for a turned carving, the pivot it was
 // turned about, up to resampling), z the floor (world z = 0). Training and capture both take

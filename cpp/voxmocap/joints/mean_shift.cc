@@ -4,6 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <unordered_map>
 
 #include "voxmocap/core/check.h"
 
@@ -19,6 +23,10 @@ void MeanShiftConfig::Validate() const {
   VOXMOCAP_CHECK(tolerance_m > 0, "mean_shift.tolerance_m: must be > 0");
   VOXMOCAP_CHECK(min_weight >= 0, "mean_shift.min_weight: must be >= 0");
   VOXMOCAP_CHECK(min_support >= 0, "mean_shift.min_support: must be >= 0");
+  VOXMOCAP_CHECK(std::isfinite(coarse_cell_m) && coarse_cell_m >= 0 && coarse_cell_m <= 1,
+                 "mean_shift.coarse_cell_m: must be in [0, 1] m (0: no pooling), got " << coarse_cell_m);
+  VOXMOCAP_CHECK(std::isfinite(coarse_min_radius_m) && coarse_min_radius_m >= 0,
+                 "mean_shift.coarse_min_radius_m: must be >= 0, got " << coarse_min_radius_m);
 }
 
 namespace {
@@ -45,6 +53,12 @@ struct Cloud {
     y.resize(n);
     z.resize(n);
     w.resize(n);
+  }
+};
+
+struct CubeHash {
+  size_t operator()(const std::array<int64_t, 3>& k) const {
+    return std::hash<int64_t>()(k[0] * 73856093 ^ k[1] * 19349663 ^ k[2] * 83492791);
   }
 };
 
@@ -208,6 +222,57 @@ class Neighbourhood {
   bool built_ = false;
 };
 
+// The lattice cube of a coordinate, as PoolCells computes it.
+int64_t CubeOf(double v, double cell) { return static_cast<int64_t>(std::floor(v / cell)); }
+
+// PoolCells on a gathered cloud. The cubes are looked up in a dense table over the cloud's
+// bounding box (a body's cloud spans a few thousand cubes), or a hash table where that box
+// would be far larger than the cloud (scattered points).
+Cloud PoolCloud(const Cloud& c, double cell) {
+  Cloud out;
+  const size_t n = c.size();
+  if (n == 0) return out;
+  std::vector<int64_t> cx(n), cy(n), cz(n);
+  int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+  for (size_t i = 0; i < n; ++i) {
+    cx[i] = CubeOf(c.x[i], cell);
+    cy[i] = CubeOf(c.y[i], cell);
+    cz[i] = CubeOf(c.z[i], cell);
+    lo[0] = std::min(lo[0], cx[i]), hi[0] = std::max(hi[0], cx[i]);
+    lo[1] = std::min(lo[1], cy[i]), hi[1] = std::max(hi[1], cy[i]);
+    lo[2] = std::min(lo[2], cz[i]), hi[2] = std::max(hi[2], cz[i]);
+  }
+  // Spans as doubles first: scattered points could overflow their product.
+  const double cubes = (double(hi[0] - lo[0]) + 1) * (double(hi[1] - lo[1]) + 1) * (double(hi[2] - lo[2]) + 1);
+  std::vector<double> sx, sy, sz, sw;
+  auto add = [&](int32_t* slot, size_t i) {
+    if (*slot < 0) {
+      *slot = static_cast<int32_t>(sw.size());
+      sx.push_back(0), sy.push_back(0), sz.push_back(0), sw.push_back(0);
+    }
+    sx[*slot] += c.w[i] * c.x[i];
+    sy[*slot] += c.w[i] * c.y[i];
+    sz[*slot] += c.w[i] * c.z[i];
+    sw[*slot] += c.w[i];
+  };
+  if (cubes <= 8.0 * static_cast<double>(n) + 65536) {
+    const int64_t ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
+    std::vector<int32_t> table(static_cast<size_t>(cubes), -1);
+    for (size_t i = 0; i < n; ++i) add(&table[((cx[i] - lo[0]) * ny + (cy[i] - lo[1])) * nz + (cz[i] - lo[2])], i);
+  } else {
+    std::unordered_map<std::array<int64_t, 3>, int32_t, CubeHash> table;
+    for (size_t i = 0; i < n; ++i) add(&table.try_emplace({cx[i], cy[i], cz[i]}, -1).first->second, i);
+  }
+  out.Resize(sw.size());
+  for (size_t k = 0; k < sw.size(); ++k) {
+    out.x[k] = sx[k] / sw[k];
+    out.y[k] = sy[k] / sw[k];
+    out.z[k] = sz[k] / sw[k];
+    out.w[k] = sw[k];
+  }
+  return out;
+}
+
 JointEstimate Run(const Cloud& c, const MeanShiftConfig& cfg) {
   JointEstimate out;
   double total = 0;
@@ -218,15 +283,18 @@ JointEstimate Run(const Cloud& c, const MeanShiftConfig& cfg) {
   }
   if (total <= 0) return out;
   x /= total;  // the weighted barycentre, as in the paper's Figure 5
-  Neighbourhood near(c);
+  const bool pools = cfg.coarse_cell_m > 0 && cfg.start_radius_m >= cfg.coarse_min_radius_m;
+  const Cloud coarse = pools ? PoolCloud(c, cfg.coarse_cell_m) : Cloud{};
+  Neighbourhood near(c), near_coarse(coarse);
   auto converge = [&](Eigen::Vector3d start, double r, double* window_weight) {
+    Neighbourhood& cells = pools && r >= cfg.coarse_min_radius_m ? near_coarse : near;
     for (int it = 0; it < cfg.max_iterations; ++it) {
-      const Step s = Shift(near.Around(start, r), start, r);
+      const Step s = Shift(cells.Around(start, r), start, r);
       const bool done = (s.centre - start).norm() < cfg.tolerance_m;
       start = s.centre;
       if (done) break;
     }
-    *window_weight = Shift(near.Around(start, r), start, r).window_weight;
+    *window_weight = Shift(cells.Around(start, r), start, r).window_weight;
     return start;
   };
   double r = cfg.start_radius_m, weight = 0;
@@ -355,6 +423,31 @@ std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* point
   return joints;
 }
 
+void PoolCells(const float* points, const float* weights, int64_t n, float min_weight, double cell,
+               std::vector<double>* pooled_xyz, std::vector<double>* pooled_weights) {
+  VOXMOCAP_CHECK(n >= 0 && std::isfinite(cell) && cell > 0, "pool_cells: needs n >= 0 and a cell > 0");
+  // Plainly: a map from cube to its slot, slots in the order of their first cell.
+  std::map<std::array<int64_t, 3>, size_t> slot_of;
+  std::vector<std::array<double, 4>> sums;  // w x, w y, w z, w
+  for (int64_t i = 0; i < n; ++i) {
+    if (!(weights[i] >= min_weight && weights[i] > 0)) continue;
+    const double p[3] = {points[3 * i], points[3 * i + 1], points[3 * i + 2]};
+    const std::array<int64_t, 3> cube = {CubeOf(p[0], cell), CubeOf(p[1], cell), CubeOf(p[2], cell)};
+    const auto [it, added] = slot_of.try_emplace(cube, sums.size());
+    if (added) sums.push_back({0, 0, 0, 0});
+    std::array<double, 4>& s = sums[it->second];
+    const double w = weights[i];
+    for (int a = 0; a < 3; ++a) s[a] += w * p[a];
+    s[3] += w;
+  }
+  pooled_xyz->clear();
+  pooled_weights->clear();
+  for (const auto& s : sums) {
+    for (int a = 0; a < 3; ++a) pooled_xyz->push_back(s[a] / s[3]);
+    pooled_weights->push_back(s[3]);
+  }
+}
+
 JointEstimate MeanShiftModeReference(const float* points, const float* weights, int64_t n,
                                      const MeanShiftConfig& cfg) {
   cfg.Validate();
@@ -372,22 +465,33 @@ JointEstimate MeanShiftModeReference(const float* points, const float* weights, 
     }
   if (total <= 0) return out;
   x /= total;
+  // The windows that pool read the pooled cells (all usable) instead.
+  std::vector<double> pooled_xyz, pooled_w;
+  const bool pools = cfg.coarse_cell_m > 0 && cfg.start_radius_m >= cfg.coarse_min_radius_m;
+  if (pools) PoolCells(points, weights, n, cfg.min_weight, cfg.coarse_cell_m, &pooled_xyz, &pooled_w);
+  auto coarse = [&](double r) { return pools && r >= cfg.coarse_min_radius_m; };
+  auto count = [&](double r) { return coarse(r) ? static_cast<int64_t>(pooled_w.size()) : n; };
+  auto use = [&](double r, int64_t i) { return coarse(r) || usable(i); };
+  auto at = [&](double r, int64_t i) {
+    return coarse(r) ? Eigen::Vector3d(pooled_xyz[3 * i], pooled_xyz[3 * i + 1], pooled_xyz[3 * i + 2]) : point(i);
+  };
+  auto weight_of = [&](double r, int64_t i) { return coarse(r) ? pooled_w[i] : double(weights[i]); };
   auto in_window = [&](const Eigen::Vector3d& c, double r) {
     double w = 0;
-    for (int64_t i = 0; i < n; ++i)
-      if (usable(i) && (point(i) - c).squaredNorm() < r * r) w += weights[i];
+    for (int64_t i = 0; i < count(r); ++i)
+      if (use(r, i) && (at(r, i) - c).squaredNorm() < r * r) w += weight_of(r, i);
     return w;
   };
   auto converge = [&](Eigen::Vector3d c, double r) {
     for (int it = 0; it < cfg.max_iterations; ++it) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       double ksum = 0;
-      for (int64_t i = 0; i < n; ++i) {
-        if (!usable(i)) continue;
-        const double d2 = (point(i) - c).squaredNorm();
+      for (int64_t i = 0; i < count(r); ++i) {
+        if (!use(r, i)) continue;
+        const double d2 = (at(r, i) - c).squaredNorm();
         if (d2 >= r * r) continue;
-        const double k = weights[i] * (1.0 - d2 / (r * r));
-        sum += k * point(i);
+        const double k = weight_of(r, i) * (1.0 - d2 / (r * r));
+        sum += k * at(r, i);
         ksum += k;
       }
       const Eigen::Vector3d next = ksum > 0 ? Eigen::Vector3d(sum / ksum) : c;

@@ -33,6 +33,13 @@ struct MeanShiftConfig {
   // A joint whose final window holds less weight than this (in cells, e.g. voxels at full
   // posterior) is reported missing rather than guessed.
   double min_support = 20.0;
+  // Windows at least coarse_min_radius_m wide shift over the cells pooled into cubes of
+  // coarse_cell_m (on the world lattice; each cube's weighted centroid carrying its summed
+  // weight) instead of over every cell: such a window spans thousands of cells whose
+  // pooled first moments give nearly the same mean, at a fraction of the cost. Smaller
+  // windows use the cells themselves. coarse_cell_m = 0: never pooled.
+  double coarse_cell_m = 0.03;
+  double coarse_min_radius_m = 0.12;
 
   void Validate() const;
 };
@@ -93,7 +100,15 @@ std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* point
                                                               const MeanShiftConfig& config = {},
                                                               JointCells* keep = nullptr);
 
-// The plain implementation the fast one is tested against: every cell every iteration.
+// Cells pooled as MeanShiftConfig::coarse_cell_m says: per occupied cube of the world
+// lattice (floor(p / cell_m)), in the order of the cube's first cell, the weighted centroid
+// of its cells (double sums in cell order) and their summed weight. Cells under no weight
+// (usable as mean shift says: weight >= min_weight and > 0) are left out.
+void PoolCells(const float* points_m, const float* weights, int64_t n, float min_weight, double cell_m,
+               std::vector<double>* pooled_xyz, std::vector<double>* pooled_weights);
+
+// The plain implementation the fast one is tested against: every cell every iteration
+// (every pooled cell for the windows that pool).
 JointEstimate MeanShiftModeReference(const float* points_m, const float* weights, int64_t n,
                                      const MeanShiftConfig& config);
 

@@ -32,6 +32,8 @@ MeanShiftConfig MeanShiftOf(const Json& j, MeanShiftConfig c) {
   if (j.contains("tolerance_m")) c.tolerance_m = NumberField(j, "tolerance_m", where);
   if (j.contains("min_weight")) c.min_weight = static_cast<float>(NumberField(j, "min_weight", where));
   if (j.contains("min_support")) c.min_support = NumberField(j, "min_support", where);
+  if (j.contains("coarse_cell_m")) c.coarse_cell_m = NumberField(j, "coarse_cell_m", where);
+  if (j.contains("coarse_min_radius_m")) c.coarse_min_radius_m = NumberField(j, "coarse_min_radius_m", where);
   c.Validate();
   return c;
 }

@@ -1,10 +1,10 @@
 #include "voxmocap/pipeline/skeleton_pipeline.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numeric>
-#include <optional>
 #include <string>
 
 #include "voxmocap/core/check.h"
@@ -171,7 +171,10 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 }
 
 std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult& carved) const {
-  const Heading axis = EstimateHeading(carved);
+  // About a pivot on the half-voxel lattice the second candidate is the first one's columns
+  // mirrored, not a second resampling of the carving.
+  Heading axis = EstimateHeading(carved);
+  axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
@@ -182,28 +185,28 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
     std::vector<float> posteriors;
     double score = 0;
   };
-  std::optional<Candidate> best;
-  for (int half = 0; half < 2; ++half) {
-    Candidate c;
-    c.heading = axis;
-    if (half == 1) c.heading.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
-    c.turned = TurnToHeading(carved, c.heading);
+  std::array<Candidate, 2> candidates;
+  candidates[0].heading = axis;
+  candidates[0].turned = TurnToHeading(carved, axis);
+  candidates[1].heading = axis;
+  candidates[1].heading.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
+  candidates[1].turned = HalfTurn(candidates[0].turned, axis.pivot_m);
+  for (Candidate& c : candidates) {
     const int64_t n = c.turned.NumOccupied();
     for (int64_t v = 0; v < n; v += every) c.sample.insert(c.sample.end(), &c.turned.indices[3 * v], &c.turned.indices[3 * v + 3]);
     const int64_t m = static_cast<int64_t>(c.sample.size() / 3);
-    if (m > 0) {
-      c.posteriors.resize(static_cast<size_t>(m) * kNumParts);
-      const forest::OccupancyView grid = ForestView(c.turned, forest_->uses_position());
-      forest_->Predict(grid, c.sample.data(), m, c.posteriors.data(), nullptr, options);
-      double sum = 0;
-      for (int64_t v = 0; v < m; ++v) {
-        const float* row = &c.posteriors[static_cast<size_t>(v) * kNumParts];
-        sum += *std::max_element(row, row + kNumParts);
-      }
-      c.score = sum / static_cast<double>(m);
+    if (m == 0) continue;
+    c.posteriors.resize(static_cast<size_t>(m) * kNumParts);
+    const forest::OccupancyView grid = ForestView(c.turned, forest_->uses_position());
+    forest_->Predict(grid, c.sample.data(), m, c.posteriors.data(), nullptr, options);
+    double sum = 0;
+    for (int64_t v = 0; v < m; ++v) {
+      const float* row = &c.posteriors[static_cast<size_t>(v) * kNumParts];
+      sum += *std::max_element(row, row + kNumParts);
     }
-    if (!best || c.score > best->score) best = std::move(c);
+    c.score = sum / static_cast<double>(m);
   }
+  Candidate* best = candidates[1].score > candidates[0].score ? &candidates[1] : &candidates[0];
   if (config_.refine_heading && !best->sample.empty()) {
     const int64_t m = static_cast<int64_t>(best->sample.size() / 3);
     // The sampled voxels' centres, as OccupiedCentres writes them (float of GridSpec::Centre).

@@ -16,10 +16,26 @@ namespace {
 void MarkNoSurface(const DepthView& depth, const DepthView& background, int margin_px, std::vector<uint8_t>* labels) {
   const int w = depth.width, h = depth.height;
   cv::Mat person(h, w, CV_8U);
-  for (int i = 0; i < w * h; ++i) person.data[i] = (*labels)[i] != 0 ? 255 : 0;
-  if (margin_px > 0) {
+  int col_lo = w, col_hi = -1, row_lo = h, row_hi = -1;
+  for (int row = 0; row < h; ++row) {
+    for (int col = 0; col < w; ++col) {
+      const bool on = (*labels)[static_cast<size_t>(row) * w + col] != 0;
+      person.data[static_cast<size_t>(row) * w + col] = on ? 255 : 0;
+      if (on) {
+        col_lo = std::min(col_lo, col), col_hi = std::max(col_hi, col);
+        row_lo = std::min(row_lo, row), row_hi = std::max(row_hi, row);
+      }
+    }
+  }
+  if (margin_px > 0 && col_hi >= 0) {
+    // Only the people's box, grown by the margin, can change: the dilation (a wide ellipse,
+    // the costliest step of segmentation over a whole image) runs on that part alone.
+    const cv::Rect box(cv::Point(std::max(0, col_lo - margin_px), std::max(0, row_lo - margin_px)),
+                       cv::Point(std::min(w, col_hi + margin_px + 1), std::min(h, row_hi + margin_px + 1)));
+    cv::Mat region = person(box).clone();
     const int size = 2 * margin_px + 1;
-    cv::dilate(person, person, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
+    cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
+    region.copyTo(person(box));
   }
   for (int i = 0; i < w * h; ++i) {
     if (depth.data[i] == 0 && background.data[i] == 0 && person.data[i] == 0) (*labels)[i] = kNoSurfaceLabel;
@@ -123,6 +139,7 @@ Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depth
     out.widths.push_back(depths[s].width);
     out.heights.push_back(depths[s].height);
   }
+#pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < num_sensors; ++s) {
     out.labels[s].resize(pieces[s].size());
     for (size_t i = 0; i < pieces[s].size(); ++i) {

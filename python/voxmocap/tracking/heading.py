@@ -81,11 +81,14 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refi
     if sample_every < 1:
         raise ValueError(f"turn_by_forest: sample_every must be >= 1, got {sample_every}")
     yaw, pivot = _core.estimate_heading(carved)
-    pivot = np.asarray(pivot, dtype=np.float64)
+    # About a pivot on the half-voxel lattice the second candidate is the first mirrored.
+    pivot = np.asarray(_core.pivot_on_half_voxels(pivot, carved.grid.voxel_size_m), dtype=np.float64)
+    first = _core.turn_to_heading(carved, float(yaw), pivot)
     best = None
     scores = []
-    for candidate in (float(yaw), math.remainder(yaw + math.pi, 2 * math.pi)):
-        turned = _core.turn_to_heading(carved, candidate, pivot)
+    for candidate, turned in ((float(yaw), first), (math.remainder(yaw + math.pi, 2 * math.pi), None)):
+        if turned is None:
+            turned = _core.half_turn(first, pivot)
         sample = np.ascontiguousarray(turned.indices[::sample_every])
         posteriors = model.predict_carved(turned, sample)[0] if len(sample) else np.zeros((0, _core.NUM_PARTS), np.float32)
         score = sign_score(posteriors)

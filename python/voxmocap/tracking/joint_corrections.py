@@ -34,7 +34,7 @@ INLIER_M = 0.15
 FUSED_TARGET_RADIUS_M = 0.15
 
 _MS_FIELDS = ("start_radius_m", "target_radius_m", "shrink", "min_density_ratio", "max_iterations",
-              "tolerance_m", "min_weight", "min_support")
+              "tolerance_m", "min_weight", "min_support", "coarse_cell_m", "coarse_min_radius_m")
 
 
 def _config_from_dict(config, fields: tuple, d: dict):

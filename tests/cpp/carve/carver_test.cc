@@ -385,9 +385,9 @@ TEST(Carve, OccupiedIndicesAreTheNonzeroVoxelsInLinearOrder) {
   uint64_t state = 7;
   auto next = [&state] { return (state = state * 6364136223846793005ULL + 1442695040888963407ULL) >> 33; };
   for (const Eigen::Vector3i n : {Eigen::Vector3i(13, 7, 11), Eigen::Vector3i(5, 1, 3), Eigen::Vector3i(1, 1, 1),
-                                  Eigen::Vector3i(40, 9, 17)}) {
+                                  Eigen::Vector3i(40, 9, 17), Eigen::Vector3i(3, 4, 64)}) {
     std::vector<uint8_t> occ(int64_t{n.x()} * n.y() * n.z(), 0);
-    for (uint8_t& v : occ) v = next() % 5 == 0 ? static_cast<uint8_t>(1 + next() % 3) : 0;
+    for (uint8_t& v : occ) v = next() % 5 == 0 ? static_cast<uint8_t>(1 + next() % 255) : 0;
     for (int y = 0; y < n.y(); ++y)
       for (int z = 0; z < n.z(); ++z) occ[(int64_t{n.x() / 2} * n.y() + y) * n.z() + z] = 0;  // an empty slab
     std::vector<int32_t> expect;

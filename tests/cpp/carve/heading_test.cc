@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <set>
+
 #include <Eigen/Geometry>
 
 #include "voxmocap/render/analytic_scene.h"
@@ -55,6 +58,43 @@ TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
     const Eigen::Vector3d p(0.7, -0.1, 1.0);
     EXPECT_LT((FromTurned(ToTurned(p, h), h) - p).norm(), 1e-12);
   }
+}
+
+// The occupied voxels' centres in whole millimetres, to compare grids with different origins.
+std::set<std::array<long, 3>> CentresMm(const CarveResult& c) {
+  std::set<std::array<long, 3>> out;
+  for (int64_t v = 0; v < c.NumOccupied(); ++v) {
+    const Eigen::Vector3d p = c.grid.Centre(c.indices[3 * v], c.indices[3 * v + 1], c.indices[3 * v + 2]);
+    out.insert({std::lround(1000 * p.x()), std::lround(1000 * p.y()), std::lround(1000 * p.z())});
+  }
+  return out;
+}
+
+// The mirrored half turn is the resampled one: the same voxels where they are, with its
+// indices its occupied voxels in linear order; the pivot must be on the half-voxel lattice.
+TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
+  for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
+    const CarveResult body = Body(yaw);
+    Heading h = EstimateHeading(body);
+    h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+    EXPECT_LE((h.pivot_m - EstimateHeading(body).pivot_m).cwiseAbs().maxCoeff(), 0.0025 + 1e-12);
+    const CarveResult turned = TurnToHeading(body, h);
+    const CarveResult mirrored = HalfTurn(turned, h.pivot_m);
+    Heading opposite = h;
+    opposite.yaw_rad = std::remainder(h.yaw_rad + M_PI, 2 * M_PI);
+    const CarveResult resampled = TurnToHeading(body, opposite);
+    EXPECT_EQ(CentresMm(mirrored), CentresMm(resampled)) << yaw;
+    EXPECT_EQ(mirrored.NumOccupied(), turned.NumOccupied());
+    std::vector<int32_t> occupied;
+    const Eigen::Vector3i n = mirrored.grid.size_vox;
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z)
+          if (mirrored.occupancy[mirrored.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
+    EXPECT_EQ(mirrored.indices, occupied) << yaw;
+  }
+  const CarveResult body = Body(0.3);
+  EXPECT_THROW(HalfTurn(body, Eigen::Vector2d(0.1234, 0.0)), std::invalid_argument);
 }
 
 TEST(CanonicalPose, EmptyPersonStaysEmpty) {

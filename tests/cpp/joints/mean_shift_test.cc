@@ -61,6 +61,58 @@ TEST(MeanShift, FastEqualsReference) {
   }
 }
 
+// With pooling the fast version still equals the reference to the bit (the same cubes in
+// the same order, the same sums), for windows that pool, windows that do not, and a cloud
+// scattered so widely that the cubes are hashed rather than tabled.
+TEST(MeanShift, FastEqualsReferenceWhenWindowsPool) {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 6; ++trial) {
+    Cloud c;
+    c.Add({0, 0, 1}, 0.05, 1500, 0.7f, rng);
+    c.Add({0.2 + 0.05 * trial, 0.1, 1.2}, 0.03, 800, 0.4f, rng);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (auto& w : c.weights) w *= u(rng);
+    if (trial == 5) c.Add({40, -30, 20}, 0.01, 3, 0.05f, rng);  // far away, light: hashed cubes
+    MeanShiftConfig cfg;
+    cfg.coarse_cell_m = trial % 2 == 0 ? 0.02 : 0.03;
+    cfg.coarse_min_radius_m = trial < 3 ? 0.12 : 0.0;  // pooled down to the target, or not below 0.12
+    const JointEstimate a = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), cfg);
+    const JointEstimate b = MeanShiftModeReference(c.points.data(), c.weights.data(), c.size(), cfg);
+    ASSERT_TRUE(a.found && b.found) << trial;
+    EXPECT_EQ(a.position_m, b.position_m) << trial;
+    EXPECT_EQ(a.support, b.support) << trial;
+    EXPECT_EQ(a.radius_m, b.radius_m) << trial;
+    // And lands within a few millimetres of the mode of the cells themselves.
+    MeanShiftConfig plain = cfg;
+    plain.coarse_cell_m = 0;
+    const JointEstimate p = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), plain);
+    EXPECT_LT((a.position_m - p.position_m).norm(), 0.005) << trial;
+  }
+}
+
+// Pooled cells: per cube of the lattice its weighted centroid and summed weight, in the order
+// of first appearance, unusable cells left out; the total weight and first moment kept.
+TEST(MeanShift, PoolCellsKeepsEachCubesWeightAndCentroid) {
+  const std::vector<float> points = {0.001f, 0.001f, 0.001f,  0.015f, 0.002f, 0.003f,  0.025f, 0.0f, 0.0f,
+                                     0.011f, 0.019f, 0.0f,    -0.001f, 0.0f, 0.0f,     0.012f, 0.012f, 0.012f};
+  const std::vector<float> weights = {1.0f, 0.5f, 2.0f, 0.01f, 1.0f, 0.0f};
+  std::vector<double> xyz, w;
+  PoolCells(points.data(), weights.data(), 6, 0.05f, 0.02, &xyz, &w);
+  // Cubes: (0,0,0) holds cells 0 and 1; (1,0,0) cell 2; cell 3 is under min_weight; (-1,0,0) cell 4; cell 5 weighs 0.
+  ASSERT_EQ(w.size(), 3u);
+  EXPECT_DOUBLE_EQ(w[0], 1.5);
+  EXPECT_NEAR(xyz[0], (1.0 * 0.001 + 0.5 * 0.015) / 1.5, 1e-9);
+  EXPECT_NEAR(xyz[2], (1.0 * 0.001 + 0.5 * 0.003) / 1.5, 1e-9);
+  EXPECT_DOUBLE_EQ(w[1], 2.0);
+  EXPECT_NEAR(xyz[3], 0.025, 1e-9);
+  EXPECT_DOUBLE_EQ(w[2], 1.0);
+  EXPECT_NEAR(xyz[6], -0.001, 1e-9);
+  EXPECT_THROW(PoolCells(points.data(), weights.data(), 6, 0.05f, 0.0, &xyz, &w), std::invalid_argument);
+  MeanShiftConfig bad;
+  bad.coarse_cell_m = -0.01;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(MeanShift, StepsBackOnAHollowCloud) {
   // Points on a sphere shell (in antipodal pairs, so the centre is an exact fixed point):
   // shrinking the window into the empty inside lowers the density, so the window stops

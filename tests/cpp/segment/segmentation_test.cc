@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <random>
 
 #include "test_scenes.h"
@@ -172,6 +174,29 @@ TEST(Segmentation, FarFreeSpaceIsMarkedButHolesNextToAPersonAreNot) {
   EXPECT_EQ(seg.labels[0][250 * 640 + 275], 0);  // within the margin
   EXPECT_EQ(seg.labels[0][250 * 640 + 100], kNoSurfaceLabel);
   EXPECT_EQ(seg.labels[0][250 * 640 + 300], 1);
+}
+
+// Free space is marked farther than the margin from every person pixel, all round the
+// person (the margin's ellipse, measured here against an image-wide dilation), also where
+// the person touches the image's edge.
+TEST(Segmentation, FreeSpaceKeepsTheMarginAllRoundThePerson) {
+  const Rig rig = RingRig(1, 2.5, 1.2, {0, 0, 1.0}, -M_PI / 2);
+  std::vector<uint16_t> bg(640 * 480, 0), depth(640 * 480, 0);
+  for (int row = 0; row < 300; ++row)
+    for (int col = 300 + row / 10; col < 380; ++col) depth[row * 640 + col] = 2500;
+  const Segmentation seg = SegmentFrameSet(rig, {{depth.data(), 640, 480}}, {{bg.data(), 640, 480}});
+  ASSERT_EQ(seg.persons.size(), 1u);
+  const int margin = SegmentConfig{}.no_surface_margin_px;
+  cv::Mat person(480, 640, CV_8U);
+  for (int i = 0; i < 640 * 480; ++i) person.data[i] = seg.labels[0][i] == 1 ? 255 : 0;
+  cv::dilate(person, person, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin + 1, 2 * margin + 1}));
+  int near = 0;
+  for (int i = 0; i < 640 * 480; ++i) {
+    if (seg.labels[0][i] == 1) continue;
+    ASSERT_EQ(seg.labels[0][i], person.data[i] ? 0 : kNoSurfaceLabel) << "pixel " << i % 640 << ", " << i / 640;
+    near += person.data[i] != 0;
+  }
+  EXPECT_GT(near, 1000);  // the margin's band is there
 }
 
 TEST(Segmentation, RejectsMismatchedInput) {
