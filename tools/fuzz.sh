@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Coverage-guided fuzzing of the C++ loaders (libFuzzer, clang, ASan + UBSan): the model
-# file, rig.json, the PNG depth/label loader and the .oni check and repair of recordings,
+# file, rig.json, the PNG depth/label loader, the .oni check and repair of recordings and
+# their recording.json,
 # each for SECONDS a target (default 600),
 # from seed corpora written from the engine's own output (tools/fuzz_seeds.py, which needs
 # voxmocap._core: tools/setup.sh). The corpora grow under $FUZZ_BUILD/corpus between runs; a
@@ -9,13 +10,13 @@
 # loaders are fuzzed by tests/python/test_fuzz_loaders.py (hypothesis; part of the pytest
 # suite), VOXMOCAP_FUZZ_EXAMPLES=N for longer runs.
 #
-#   bash tools/fuzz.sh [seconds a target] [target ...]     (targets: model rig png oni)
+#   bash tools/fuzz.sh [seconds a target] [target ...]     (targets: model rig png oni recording)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_A_TARGET=${1:-600}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model rig png oni)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(model rig png oni recording)
 BUILD=${FUZZ_BUILD:-build/fuzz}
 
 CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DBUILD_TESTING=OFF -DVOXMOCAP_BUILD_PYTHON=OFF \
@@ -48,5 +49,5 @@ for target in "${TARGETS[@]}"; do
     tail -40 "$log"
   fi
 done
-rm -f "$BUILD"/voxmocap-fuzz-png-*.png "$BUILD"/voxmocap-fuzz-oni-*.oni
+rm -rf "$BUILD"/voxmocap-fuzz-png-*.png "$BUILD"/voxmocap-fuzz-oni-*.oni "$BUILD"/voxmocap-fuzz-recording-*
 exit $status

@@ -1,11 +1,11 @@
 """Writes the seed corpora of the libFuzzer targets (tests/fuzz) from the engine's own output:
 trained models (voxel, with position tests and subset splits, depth-pixel; the payload after
 the 24-byte header, as fuzz_model.cc takes it), rigs, intrinsics, and depth and label images
-rendered from an analytic scene, and .oni recordings of those images made by OpenNI2's own
-recorder through the simulated Xtion driver (where it is installed: tools/setup.sh). Uses
+rendered from an analytic scene, .oni recordings of those images made through the simulated
+Xtion driver (where it is installed: tools/setup.sh), and recording.json files. Uses
 voxmocap._core (tools/setup.sh installs it).
 
-    python tools/fuzz_seeds.py CORPUS_ROOT      (writes CORPUS_ROOT/{model,rig,png,oni}/)
+    python tools/fuzz_seeds.py CORPUS_ROOT      (writes CORPUS_ROOT/{model,rig,png,oni,recording}/)
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def sensor_json(name: str, angle: float, **extra) -> dict:
 
 
 def main(root: Path) -> None:
-    for d in ("model", "rig", "png", "oni"):
+    for d in ("model", "rig", "png", "oni", "recording"):
         (root / d).mkdir(parents=True, exist_ok=True)
     rig_dict = {"format_version": 1, "sensors": [
         sensor_json("cam0", 0.3), sensor_json("cam1", 2.4, distortion=[0.05, -0.1, 0.001, -0.002, 0.01]),
@@ -74,7 +74,23 @@ def main(root: Path) -> None:
     for name, model in models.items():
         (root / "model" / f"{name}.bin").write_bytes(bytes(model.to_bytes())[24:])
     write_oni_seeds(root / "oni", rig_dict["sensors"][0], depth)
+    write_recording_seeds(root / "recording")
     print(f"fuzz seeds written under {root}")
+
+
+def write_recording_seeds(out: Path) -> None:
+    """recording.json of a one-sensor rig (fuzz_recording.cc's xtion1): a complete take, one cut
+    off with a file that holds no frame, and one without first timestamps."""
+    sensor = {"name": "xtion1", "file": "xtion1.oni", "uri": "sim://xtion1", "serial": "xtion1", "frames": 30,
+              "first_timestamp_us": 1234567}
+    take = {"format": "voxmocap-recording", "format_version": 1, "complete": True,
+            "start_time_utc": "2026-12-17T12:00:00Z", "start_unix_us": 1797000000000000, "frame_rate_hz": 30.0,
+            "sensors": [sensor]}
+    (out / "complete.json").write_text(json.dumps(take, indent=2))
+    cut = dict(take, complete=False, sensors=[dict(sensor, frames=0, first_timestamp_us=-1)])
+    (out / "cut_off.json").write_text(json.dumps(cut, indent=2))
+    bare = dict(take, sensors=[{k: v for k, v in sensor.items() if k != "first_timestamp_us"}])
+    (out / "no_first_timestamp.json").write_text(json.dumps(bare))
 
 
 def write_oni_seeds(out: Path, sensor: dict, depth: np.ndarray) -> None:

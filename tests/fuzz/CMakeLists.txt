@@ -15,7 +15,7 @@ target_link_libraries(voxmocap_loaders
 target_include_directories(voxmocap_loaders PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(voxmocap_loaders PRIVATE -O2)
 
-# The recording checks (.oni) live in the sensor layer, which needs OpenNI2.
+# The recording checks (.oni, recording.json) live in the sensor layer, which needs OpenNI2.
 if(VOXMOCAP_HAVE_OPENNI2)
   file(GLOB VOXMOCAP_CAPTURE_LOADER_SOURCES CONFIGURE_DEPENDS ${root}/capture/*.cc)
   add_library(voxmocap_capture_loaders STATIC ${VOXMOCAP_CAPTURE_LOADER_SOURCES})
@@ -28,11 +28,11 @@ endif()
 file(GLOB VOXMOCAP_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cc)
 foreach(source ${VOXMOCAP_FUZZ_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  if(name STREQUAL "fuzz_oni" AND NOT VOXMOCAP_HAVE_OPENNI2)
+  if((name STREQUAL "fuzz_oni" OR name STREQUAL "fuzz_recording") AND NOT VOXMOCAP_HAVE_OPENNI2)
     continue()
   endif()
   add_executable(${name} ${source})
-  if(name STREQUAL "fuzz_oni")
+  if(name STREQUAL "fuzz_oni" OR name STREQUAL "fuzz_recording")
     target_link_libraries(${name} PRIVATE voxmocap_capture_loaders)
   else()
     target_link_libraries(${name} PRIVATE voxmocap_loaders)

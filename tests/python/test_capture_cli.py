@@ -245,3 +245,19 @@ def test_a_bit_flipped_oni_never_crashes_the_import(take, dataset, tmp_path, whe
     kept = 3 if where == "record header" else 6
     present = sorted(p.name for p in (tmp_path / "ds" / "seq" / "depth" / "xtion3").iterdir())
     assert present == [f"{f:06d}.png" for f in range(kept)]
+
+
+@pytest.mark.parametrize("recover", [False, True])
+def test_a_recording_json_naming_a_file_outside_its_folder_is_refused(take, tmp_path, recover):
+    # A file name that leads out of the recording: the check, the playback and --recover's
+    # repair (which writes the named file into a copy) would follow it out of their folders.
+    outside = tmp_path / "outside.oni"
+    (take / "xtion2.oni").rename(outside)
+    meta = json.loads((take / "recording.json").read_text())
+    meta["sensors"][1]["file"] = "../outside.oni"
+    (take / "recording.json").write_text(json.dumps(meta))
+    before = outside.read_bytes()
+    result = run_import(take, "--out", tmp_path / "ds", *(["--recover"] if recover else []))
+    assert result.returncode == 2, result.stderr
+    assert "sensors[1].file" in result.stderr and "plain name" in result.stderr, result.stderr
+    assert not (tmp_path / "ds").exists() and outside.read_bytes() == before

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -26,6 +27,17 @@ namespace {
 
 constexpr char kFormat[] = "voxmocap-recording";
 constexpr int kFormatVersion = 1;
+// Beyond these a field is a broken file, not a recording.
+constexpr double kMaxFrameRateHz = 1000.0;
+constexpr int64_t kMaxCount = int64_t{1} << 40;
+
+// An integer field that must lie in [lo, hi] (unsigned values past int64 included, which
+// get<int64_t>() would wrap to negatives).
+int64_t BoundedInteger(const Json& value, int64_t lo, int64_t hi, const std::string& where) {
+  VOXMOCAP_CHECK(value.is_number_integer(), where << ": expected an integer, got " << value.dump());
+  VOXMOCAP_CHECK(json_util::InRange(value, lo, hi), where << ": " << value.dump() << " is out of range [" << lo << ", " << hi << "]");
+  return value.get<int64_t>();
+}
 
 // The .oni layout as OpenNI2's file player reads it (Source/Drivers/OniFile/DataRecords.h):
 // a 24-byte file header ("NI10", version, max timestamp, max node id), then records, each
@@ -235,10 +247,10 @@ RecordingInfo RecordingInfo::Load(const std::string& folder) {
   VOXMOCAP_CHECK(complete.is_boolean(), path << ".complete: expected true or false");
   info.complete = complete.get<bool>();
   info.start_time_utc = json_util::String(j, "start_time_utc", path);
-  const Json& start = json_util::Require(j, "start_unix_us", path);
-  VOXMOCAP_CHECK(start.is_number_integer(), path << ".start_unix_us: expected an integer");
-  info.start_unix_us = start.get<int64_t>();
+  info.start_unix_us = BoundedInteger(json_util::Require(j, "start_unix_us", path), 0, INT64_MAX, path + ".start_unix_us");
   info.frame_rate_hz = json_util::FiniteNumber(j, "frame_rate_hz", path);
+  VOXMOCAP_CHECK(info.frame_rate_hz > 0 && info.frame_rate_hz <= kMaxFrameRateHz,
+                 path << ".frame_rate_hz: must be in (0, " << kMaxFrameRateHz << "], got " << info.frame_rate_hz);
   const Json& sensors = json_util::Require(j, "sensors", path);
   VOXMOCAP_CHECK(sensors.is_array(), path << ".sensors: expected an array");
   for (size_t i = 0; i < sensors.size(); ++i) {
@@ -246,15 +258,15 @@ RecordingInfo RecordingInfo::Load(const std::string& folder) {
     RecordingSensor s;
     s.name = json_util::String(sensors[i], "name", where);
     s.file = json_util::String(sensors[i], "file", where);
+    // The file is opened, checked and repaired inside the folder: a name, never a path.
+    CheckPathComponent(s.file, where + ".file");
     s.uri = json_util::String(sensors[i], "uri", where);
     s.serial = json_util::String(sensors[i], "serial", where);
-    const Json& frames = json_util::Require(sensors[i], "frames", where);
-    VOXMOCAP_CHECK(frames.is_number_integer(), where << ".frames: expected an integer");
-    s.frames = frames.get<int64_t>();
+    s.frames = BoundedInteger(json_util::Require(sensors[i], "frames", where), 0, kMaxCount, where + ".frames");
     if (sensors[i].contains("first_timestamp_us")) {
-      VOXMOCAP_CHECK(sensors[i]["first_timestamp_us"].is_number_integer(),
-                     where << ".first_timestamp_us: expected an integer");
-      s.first_timestamp_us = sensors[i]["first_timestamp_us"].get<int64_t>();
+      // -1: the file holds no frame.
+      s.first_timestamp_us =
+          BoundedInteger(sensors[i]["first_timestamp_us"], -1, INT64_MAX, where + ".first_timestamp_us");
     }
     VOXMOCAP_CHECK(s.name == (i < info.rig.sensors.size() ? info.rig.sensors[i].name : std::string()),
                    where << ".name: '" << s.name << "' is not rig sensor " << i);

@@ -44,11 +44,27 @@ class ImportResult:
     messages: list[str] = field(default_factory=list)
 
 
+def read_recording_meta(recording: Path) -> dict:
+    """recording.json, its sensors' files checked to be plain names inside the folder (they are
+    read, checked and repaired there); ValueError naming the file otherwise."""
+    where = recording / "recording.json"
+    try:
+        meta = json.loads(where.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{where}: not a recording.json ({e})") from None
+    sensors = meta.get("sensors") if isinstance(meta, dict) else None
+    if not isinstance(sensors, list) or not all(isinstance(s, dict) and "file" in s for s in sensors):
+        raise ValueError(f"{where}: expected an object whose 'sensors' list names each sensor's file")
+    for i, sensor in enumerate(sensors):
+        check_plain_name(sensor["file"], f"{where}: sensors[{i}].file")
+    return meta
+
+
 def damaged_files(recording: Path) -> dict[str, dict]:
     """The recording's .oni files that InspectOniFile does not find sound, with its report."""
-    meta = json.loads((recording / "recording.json").read_text())
+    meta = read_recording_meta(recording)
     out = {}
-    for sensor in meta.get("sensors", []):
+    for sensor in meta["sensors"]:
         path = recording / sensor["file"]
         if not path.is_file():
             out[sensor["file"]] = {"sound": False, "frames": 0, "problem": "missing", "sound_bytes": 0, "file_bytes": 0}
@@ -150,7 +166,7 @@ def import_recording(recording: str | Path, out: str | Path, *, joints: str | Pa
             result.messages += [f"{recording / n}: {c['problem']}; imported its {c['frames']} whole frames"
                                 for n, c in damaged.items()]
             recording = stack.enter_context(_repaired(recording, damaged))
-        meta = json.loads((recording / "recording.json").read_text())
+        meta = read_recording_meta(recording)
         if not meta.get("complete", False):
             result.messages.append(f"{recording}/recording.json: the recording was cut off (not complete)")
         with _core.open_recording(str(recording), _PLAYBACK) as source:

@@ -360,6 +360,53 @@ TEST(Recording, AFrameRecordTooShortForItsTimestampIsDamage) {
   }
 }
 
+// recording.json names files inside its folder and counts that make sense: a path as a
+// file name (which playback, the check and --recover's repair would follow out of the
+// folder), negative or wrapped counts and an impossible frame rate are refused, naming the
+// field.
+TEST(Recording, ARecordingJsonWithAPathOrANonsenseCountIsRefused) {
+  const std::string folder = testing::FreshDir("recording_json");
+  Rig rig;
+  Sensor sensor;
+  sensor.name = "xtion1";
+  sensor.intrinsics = Intrinsics::XtionDefault();
+  rig.sensors.push_back(sensor);
+  rig.Save(folder + "/rig.json");
+  RecordingInfo good;
+  good.rig = rig;
+  good.complete = true;
+  good.start_time_utc = "2026-12-17T12:00:00Z";
+  good.start_unix_us = 1797000000000000;
+  good.sensors.push_back({"xtion1", "xtion1.oni", "sim://xtion1", "xtion1", 10, 123456});
+  good.Save(folder);
+  const RecordingInfo back = RecordingInfo::Load(folder);
+  EXPECT_EQ(back.sensors[0].file, "xtion1.oni");
+  EXPECT_EQ(back.sensors[0].frames, 10);
+  EXPECT_EQ(back.start_unix_us, good.start_unix_us);
+  std::ifstream in(folder + "/recording.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto refused = [&](const std::string& from, const std::string& to, const std::string& field) {
+    std::string bad = text;
+    const size_t at = bad.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    bad.replace(at, from.size(), to);
+    { std::ofstream(folder + "/recording.json", std::ios::trunc) << bad; }
+    try {
+      RecordingInfo::Load(folder);
+      ADD_FAILURE() << "accepted " << to;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  refused("\"xtion1.oni\"", "\"../outside.oni\"", "sensors[0].file");
+  refused("\"xtion1.oni\"", "\"/etc/passwd\"", "sensors[0].file");
+  refused("\"frames\": 10", "\"frames\": -3", "sensors[0].frames");
+  refused("\"frames\": 10", "\"frames\": 18446744073709551615", "sensors[0].frames");
+  refused("\"first_timestamp_us\": 123456", "\"first_timestamp_us\": -7", "first_timestamp_us");
+  refused("\"frame_rate_hz\": 30.0", "\"frame_rate_hz\": 0.0", "frame_rate_hz");
+  refused("\"start_unix_us\": 1797000000000000", "\"start_unix_us\": 18446744073709551615", "start_unix_us");
+}
+
 TEST(Recording, ATruncatedOrDamagedOniIsRefusedWithWhatItHolds) {
   const SimDataset d = WriteSimDataset("damaged", 1, 8);
   ConfigureSimDriver(d, "manual");
