@@ -42,12 +42,6 @@ struct Cloud {
     z.push_back(p[2]);
     w.push_back(weight);
   }
-  void Set(size_t i, const float* p, double weight) {
-    x[i] = p[0];
-    y[i] = p[1];
-    z[i] = p[2];
-    w[i] = weight;
-  }
   void Resize(size_t n) {
     x.resize(n);
     y.resize(n);
@@ -73,64 +67,52 @@ Cloud Gather(const float* points, const float* weights, int64_t n, float min_wei
   return c;
 }
 
-// Which posterior columns feed each joint: column[s][j] is the s-th part of joint j (in part
-// order), -1 past its last one.
+// The posterior columns that feed a joint, in column order (which is part order), and the
+// joint each feeds.
 struct JointColumns {
-  int slots = 0;
-  std::array<std::array<int, kNumJoints>, kNumParts> column;
+  int count = 0;
+  std::array<int, kNumParts> column{}, joint{};
 };
 
 // The joints a cell feeds (a bit each) and its weight for each. A joint's weight is the sum of
-// its parts' posteriors added in part order from 0 (a missing slot adds +0, which changes no
-// non-negative sum), so it is the same float as a per-joint sum. Bits rather than a branch a
-// joint, which would mispredict.
+// its parts' posteriors added in part order from 0, so it is the same float as a per-joint
+// sum. Bits rather than a branch a joint, which would mispredict.
 uint32_t CellFeeds(const float* row, const JointColumns& feeds_from, float min_weight,
                    std::array<float, kNumJoints>* w) {
   w->fill(0.0f);
-  for (int s = 0; s < feeds_from.slots; ++s) {
-    for (int j = 0; j < kNumJoints; ++j) {
-      const int c = feeds_from.column[s][j];
-      (*w)[j] += c >= 0 ? row[c] : 0.0f;
-    }
-  }
+  for (int t = 0; t < feeds_from.count; ++t) (*w)[feeds_from.joint[t]] += row[feeds_from.column[t]];
   uint32_t feeds = 0;
   for (int j = 0; j < kNumJoints; ++j) feeds |= static_cast<uint32_t>(Usable((*w)[j], min_weight)) << j;
   return feeds;
 }
 
-// Every joint's cloud, in cell order, from one read of the cells per pass: the cores count
-// their share of the cells, then write it where the counts say, so each cloud is allocated
-// once and its order does not depend on the number of cores.
+// Every joint's cloud, in cell order, from one read of the cells: each core gathers its
+// stretch of the cells into clouds of its own, appended in stretch order, so the clouds'
+// order does not depend on the number of cores.
 std::array<Cloud, kNumJoints> GatherJoints(const float* points, const float* posteriors, int64_t n, int columns,
                                            const JointColumns& feeds_from, float min_weight) {
   const int chunks = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(omp_get_max_threads(), n / 8192)));
-  std::vector<std::array<size_t, kNumJoints>> start(chunks + 1);
+  std::vector<std::array<Cloud, kNumJoints>> gathered(chunks);
 #pragma omp parallel for num_threads(chunks) schedule(static, 1)
   for (int k = 0; k < chunks; ++k) {
     std::array<float, kNumJoints> w;
-    std::array<size_t, kNumJoints>& count = start[k + 1];
-    count.fill(0);
-    for (int64_t i = n * k / chunks; i < n * (k + 1) / chunks; ++i) {
-      const uint32_t feeds = CellFeeds(posteriors + i * columns, feeds_from, min_weight, &w);
-      for (int j = 0; j < kNumJoints; ++j) count[j] += (feeds >> j) & 1u;
-    }
-  }
-  start[0].fill(0);
-  for (int k = 0; k < chunks; ++k) {
-    for (int j = 0; j < kNumJoints; ++j) start[k + 1][j] += start[k][j];
-  }
-  std::array<Cloud, kNumJoints> clouds;
-  for (int j = 0; j < kNumJoints; ++j) clouds[j].Resize(start[chunks][j]);
-#pragma omp parallel for num_threads(chunks) schedule(static, 1)
-  for (int k = 0; k < chunks; ++k) {
-    std::array<float, kNumJoints> w;
-    std::array<size_t, kNumJoints> next = start[k];
+    std::array<Cloud, kNumJoints>& clouds = gathered[k];
     for (int64_t i = n * k / chunks; i < n * (k + 1) / chunks; ++i) {
       for (uint32_t feeds = CellFeeds(posteriors + i * columns, feeds_from, min_weight, &w); feeds != 0;
            feeds &= feeds - 1) {
         const int j = __builtin_ctz(feeds);
-        clouds[j].Set(next[j]++, points + 3 * i, w[j]);
+        clouds[j].Add(points + 3 * i, w[j]);
       }
+    }
+  }
+  std::array<Cloud, kNumJoints> clouds = std::move(gathered[0]);
+  for (int k = 1; k < chunks; ++k) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Cloud& more = gathered[k][j];
+      clouds[j].x.insert(clouds[j].x.end(), more.x.begin(), more.x.end());
+      clouds[j].y.insert(clouds[j].y.end(), more.y.begin(), more.y.end());
+      clouds[j].z.insert(clouds[j].z.end(), more.z.begin(), more.z.end());
+      clouds[j].w.insert(clouds[j].w.end(), more.w.begin(), more.w.end());
     }
   }
   return clouds;
@@ -395,16 +377,16 @@ JointCells GatherJointCells(const float* points, const float* posteriors, int64_
                             const MeanShiftConfig& cfg) {
   cfg.Validate();
   VOXMOCAP_CHECK(n >= 0, "estimate_joints: negative cell count");
+  VOXMOCAP_CHECK(parts.size() <= static_cast<size_t>(kNumParts),
+                 "estimate_joints: " << parts.size() << " parts, the table has " << kNumParts);
   JointColumns feeds_from;
-  for (auto& slot : feeds_from.column) slot.fill(-1);
-  std::array<int, kNumJoints> used{};
   for (size_t c = 0; c < parts.size(); ++c) {
     VOXMOCAP_CHECK(parts[c] >= 0 && parts[c] < kNumParts && (c == 0 || parts[c] > parts[c - 1]),
                    "estimate_joints: parts must be increasing part ids below " << kNumParts);
     const int joint = kBodyParts[parts[c]].feeds_joint;
     if (joint < 0) continue;
-    feeds_from.column[used[joint]++][joint] = static_cast<int>(c);
-    feeds_from.slots = std::max(feeds_from.slots, used[joint]);
+    feeds_from.column[feeds_from.count] = static_cast<int>(c);
+    feeds_from.joint[feeds_from.count++] = joint;
   }
   JointCells cells;
   cells.clouds_ = std::make_unique<JointCells::Clouds>();
