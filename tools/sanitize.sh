@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The C++ tests under AddressSanitizer + UndefinedBehaviorSanitizer (GCC): any report fails
 # the run. VOXMOCAP_TEST_REDUCED=1 gives the slowest tests sizes chosen for the sanitizer
-# (tests/cpp/test_sizes.h), so that the stage takes minutes, not an hour.
+# (tests/cpp/test_sizes.h), so that the stage takes minutes, not an hour, and
+# VOXMOCAP_TEST_TIME_SCALE stretches the real-time tests' pacing to the instrumented build's
+# speed.
 #
 #   bash tools/sanitize.sh
 set -euo pipefail
@@ -10,11 +12,15 @@ BUILD=${SANITIZE_BUILD:-build/asan}
 start=$(date +%s)
 cmake -S . -B "$BUILD" -G Ninja -DBUILD_TESTING=ON -DVOXMOCAP_BUILD_PYTHON=OFF -DCMAKE_BUILD_TYPE=Release \
   -DVOXMOCAP_SANITIZE=address,undefined
-cmake --build "$BUILD"
+cmake --build "$BUILD" --parallel 2
 built=$(date +%s)
-export ASAN_OPTIONS=detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:abort_on_error=1
+ASAN=detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export VOXMOCAP_TEST_REDUCED=1
-ctest --test-dir "$BUILD" --output-on-failure -j2 --timeout 900
+# The real-time tests (sensors at their pace, the live loop) run 4 times slower in wall-clock
+# time, with every timeout 4 times longer: the instrumented pipeline is several times slower
+# than the optimised one (tests/cpp/test_sizes.h).
+export VOXMOCAP_TEST_TIME_SCALE=4
+ASAN_OPTIONS=$ASAN ctest --test-dir "$BUILD" --output-on-failure -j2 --timeout 900
 end=$(date +%s)
 echo "sanitize: clean (build $((built - start)) s, tests $((end - built)) s)"

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "live_scene.h"
+#include "test_sizes.h"
 #include "voxmocap/live/capture_session.h"
 #include "voxmocap/live/line_outputs.h"
 #include "voxmocap/live/skeleton_line.h"
@@ -220,18 +221,23 @@ TEST(LiveCapture, ABadModelIsRefusedBeforeAnySensorIsOpened) {
 TEST(LiveCapture, ASimulatedSensorLostAndBackLeavesFlaggedLinesAndTheOthersWhole) {
   // At the sensors' pace, looping the scene: the frames xtion2 would have sent while
   // unplugged are never sent. (Devices read one frame a read, as fast as possible, resume
-  // where they stopped, and a loss costs nothing.)
-  testing::ConfigureSimDriver(Scene(), "realtime",
-                              R"({"xtion2": {"disconnect_after_frames": 4, "reconnect_after_ms": 1000}})", true);
+  // where they stopped, and a loss costs nothing.) Under a test time scale the sensors run
+  // that much slower and every wall-clock setting is that much longer (test_sizes.h).
+  using voxmocap::testing::ScaledMs;
+  const double scale = voxmocap::testing::TestTimeScale();
+  testing::ConfigureSimDriver(
+      Scene(), "realtime",
+      R"({"xtion2": {"disconnect_after_frames": 4, "reconnect_after_ms": )" + std::to_string(ScaledMs(1000)) + "}}",
+      true, 1.0 / scale);
   CaptureSessionOptions o = DatasetOptions(Scene().path + "/lost.jsonl");
   o.realtime = true;
   o.rig_path = Scene().path + "/rig.json";
   o.source = "devices";
   o.background = Scene().path;  // the dataset's empty room
-  o.loop.seconds = 4;
+  o.loop.seconds = 4 * scale;
   o.threads = 1;  // a core left to the sensors' threads: late frames would blur what is tested
-  o.source_options.lost_timeout_ms = 200;
-  o.source_options.reconnect_interval_ms = 50;
+  o.source_options.lost_timeout_ms = ScaledMs(200);
+  o.source_options.reconnect_interval_ms = ScaledMs(50);
   CaptureSession session(o, nullptr, nullptr);
   const LiveSummary s = session.Run(nullptr, nullptr);
   EXPECT_EQ(s.stop_reason, "time limit");

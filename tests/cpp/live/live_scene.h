@@ -89,12 +89,14 @@ inline std::vector<std::string> ReadLines(const std::string& path) {
 }
 
 // Points the simulated Xtion driver at the scene; read when OpenNI2 next initialises.
+// speed: the realtime pacing's speed (1: the timestamps' pace).
 inline void ConfigureSimDriver(const LiveScene& d, const std::string& pacing, const std::string& faults = "{}",
-                               bool loop = false) {
+                               bool loop = false, double speed = 1.0) {
   const std::string path = d.path + "/simxtion.json";
   std::ofstream out(path);
   out << "{\"dataset\": \"" << d.path << "\", \"sequence\": \"seq\", \"pacing\": \"" << pacing
-      << "\", \"loop\": " << (loop ? "true" : "false") << ", \"faults\": " << faults << "}\n";
+      << "\", \"loop\": " << (loop ? "true" : "false") << ", \"speed\": " << speed << ", \"faults\": " << faults
+      << "}\n";
   out.close();
   ::setenv("VOXMOCAP_SIMXTION_CONFIG", path.c_str(), 1);
 }
