@@ -3,7 +3,7 @@
 # the run. VOXMOCAP_TEST_REDUCED=1 gives the slowest tests sizes chosen for the sanitizer
 # (tests/cpp/test_sizes.h), so that the stage takes minutes, not an hour, and
 # VOXMOCAP_TEST_TIME_SCALE stretches the real-time tests' pacing to the instrumented build's
-# speed.
+# speed. Leaks of OpenNI2's own drivers are suppressed (tools/lsan_openni2.supp), nothing else.
 #
 #   bash tools/sanitize.sh
 set -euo pipefail
@@ -21,6 +21,11 @@ export VOXMOCAP_TEST_REDUCED=1
 # time, with every timeout 4 times longer: the instrumented pipeline is several times slower
 # than the optimised one (tests/cpp/test_sizes.h).
 export VOXMOCAP_TEST_TIME_SCALE=4
-ASAN_OPTIONS=$ASAN ctest --test-dir "$BUILD" --output-on-failure -j2 --timeout 900
+ASAN_OPTIONS=$ASAN ctest --test-dir "$BUILD" --output-on-failure -j2 --timeout 900 -LE openni2
+# The OpenNI2 tests with full malloc stacks, so that the leaks of OpenNI2's own drivers can be
+# told from ours and suppressed (tools/lsan_openni2.supp says which and why); only these,
+# because full stacks make every allocation several times dearer.
+ASAN_OPTIONS=$ASAN:fast_unwind_on_malloc=0 LSAN_OPTIONS=suppressions=$PWD/tools/lsan_openni2.supp \
+  ctest --test-dir "$BUILD" --output-on-failure --timeout 900 -L openni2
 end=$(date +%s)
 echo "sanitize: clean (build $((built - start)) s, tests $((end - built)) s)"

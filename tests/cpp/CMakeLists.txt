@@ -25,8 +25,9 @@ foreach(dir ${VOXMOCAP_TEST_DIRS})
       target_include_directories(${stage}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
       if(stage STREQUAL "live" OR stage STREQUAL "capture")
         # Sensors at their pace, recorders and players on OpenNI2's threads: what arrives in
-        # time is what is tested, so these run alone on the machine.
-        gtest_discover_tests(${stage}_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+        # time is what is tested, so these run alone on the machine. Label openni2: the
+        # sanitizer run gives them the leak settings of tools/lsan_openni2.supp.
+        gtest_discover_tests(${stage}_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE LABELS openni2)
       else()
         gtest_discover_tests(${stage}_test DISCOVERY_TIMEOUT 60)
       endif()
