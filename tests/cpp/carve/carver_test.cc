@@ -32,15 +32,15 @@ std::vector<Case> Cases() {
   };
 }
 
-GridSpec GridAround(const Solid& s, double pad = 0.25) {
+GridSpec GridAround(const Solid& s, double pad = 0.25, double voxel_m = 0.01) {
   // A generous box around every test object.
   Eigen::Vector3d c = s.point;
   if (s.kind == Solid::Kind::kCylinder) c = 0.5 * (s.point + s.vector);
   const Eigen::Vector3d half = Eigen::Vector3d(0.35, 0.35, s.kind == Solid::Kind::kCylinder ? 0.7 : 0.45);
   GridSpec g;
-  g.voxel_size_m = 0.01;
-  g.origin_m = ((c - half - Eigen::Vector3d::Constant(pad)) / 0.01).array().floor() * 0.01;
-  g.size_vox = ((2 * (half + Eigen::Vector3d::Constant(pad))) / 0.01).array().ceil().cast<int>();
+  g.voxel_size_m = voxel_m;
+  g.origin_m = ((c - half - Eigen::Vector3d::Constant(pad)) / voxel_m).array().floor() * voxel_m;
+  g.size_vox = ((2 * (half + Eigen::Vector3d::Constant(pad))) / voxel_m).array().ceil().cast<int>();
   return g;
 }
 
@@ -119,9 +119,12 @@ TEST_P(CarveGeometry, ContainsTheSolidAndStaysWithinThePredictedHull) {
   for (const Solid& s : c.objects) scene.solids.push_back(s);
   const auto frames = RenderScene(rig, scene);
   const CarveConfig config;
+  // Reduced: 2 cm voxels over the same box (an eighth of the voxels); every solid, sensor
+  // count and check stays.
+  const double voxel_m = testing::ReducedTestSizes() ? 0.02 : 0.01;
   for (const Solid& object : c.objects) {
     const int person = object.object_id;
-    const GridSpec grid = GridAround(object);
+    const GridSpec grid = GridAround(object, 0.25, voxel_m);
     const CarveResult fast = Carve(rig, frames.Images(rig), person, grid, config);
     const CarveResult ref = CarveReference(rig, frames.Images(rig), person, grid, config);
     ASSERT_EQ(fast.occupancy, ref.occupancy) << c.name << ": fast and reference carvers disagree";

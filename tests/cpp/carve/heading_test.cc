@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include "test_sizes.h"
 #include "voxmocap/render/analytic_scene.h"
 
 namespace voxmocap {
@@ -34,8 +35,13 @@ CarveResult Body(double yaw) {
   return out;
 }
 
+// Reduced: a turn the other way and one past a right angle (front told from back).
+std::vector<double> Yaws(std::vector<double> full, std::vector<double> reduced) {
+  return testing::ReducedTestSizes() ? reduced : full;
+}
+
 TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
-  for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
+  for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
     const CarveResult body = Body(yaw);
     const Heading h = EstimateHeading(body);
     // The full heading, front told from back by the feet.
@@ -67,7 +73,7 @@ TEST(CanonicalPose, EmptyPersonStaysEmpty) {
 // The forest's position reference: the pivot a body was turned about (its centroid
 // across) and the floor, whichever way the body faces and wherever its grid starts.
 TEST(CanonicalPose, PositionReferenceIsThePivotAcrossAndTheFloorUp) {
-  for (double yaw : {0.0, 1.2, 2.5}) {
+  for (double yaw : Yaws({0.0, 1.2, 2.5}, {2.5})) {
     CarveResult body = Body(yaw);
     const Heading h = EstimateHeading(body);
     const CarveResult turned = TurnToHeading(body, h);
