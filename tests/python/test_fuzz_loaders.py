@@ -1,5 +1,6 @@
-"""Property-based fuzzing of the Python loaders (hypothesis): rig.json, BVH, DeepMimic JSON
-and dataset folders (dataset.json, joints.csv, timestamps.csv, PNGs). Inputs are mutations of
+"""Property-based fuzzing of the Python loaders (hypothesis): rig.json, BVH, DeepMimic JSON,
+dataset folders (dataset.json, joints.csv, timestamps.csv, PNGs) and skeleton streams (the
+JSON Lines that capture writes and export reads). Inputs are mutations of
 real files (the shared motion capture when present, else the built-in samples; a dataset the
 writer produced); every input must load or fail with the loader's own error (a ValueError
 subclass naming the file), never another exception, a hang or a runaway allocation.
@@ -25,6 +26,8 @@ from hypothesis import strategies as st  # noqa: E402
 
 from shared_data import MOCAP  # noqa: E402
 from voxmocap import _core  # noqa: E402
+from voxmocap.export.stream import (StreamError, frame_to_line, parse_skeleton_stream,  # noqa: E402
+                                    person_from_arrays, SkeletonFrame)
 from voxmocap.io.bvh import BvhError, parse_bvh  # noqa: E402
 from voxmocap.io.dataset import Dataset, DatasetError, DatasetWriter, SequenceWriter  # noqa: E402
 from voxmocap.io.deepmimic import HUMANOID3D_JOINTS, DeepMimicError, parse_deepmimic  # noqa: E402
@@ -325,3 +328,47 @@ def test_fuzz_dataset(dataset_seed):
 
     _read_everything(dataset_seed)
     run()
+
+
+# --- skeleton streams (JSON Lines) ---------------------------------------------------------
+
+def _stream_seed() -> list[dict]:
+    """Three lines as capture writes them: two people with a missing joint, one lost sensor."""
+    rng = np.random.default_rng(5)
+    frames = []
+    for f in range(3):
+        joints = rng.uniform(-1, 2, (NUM_JOINTS, 3))
+        joints[f + 2] = np.nan
+        persons = [person_from_arrays(1, joints, rng.uniform(0, 1, NUM_JOINTS)),
+                   person_from_arrays(2, joints + 1.0, rng.uniform(0, 1, NUM_JOINTS))]
+        frames.append(json.loads(frame_to_line(SkeletonFrame(33333 * f, f, persons, ["a", "b"] if f else ["a"]))))
+    return frames
+
+
+STREAM = _stream_seed()
+
+
+@FUZZ
+@given(st.lists(json_mutation(STREAM[0]), min_size=0, max_size=2), st.integers(0, 200), st.booleans())
+def test_fuzz_skeleton_stream(mutated, cut, raw_cut):
+    _count("skeleton stream")
+    lines = [json.dumps(x) for x in STREAM[1:]] + [json.dumps(x, allow_nan=True) for x in mutated]
+    text = "\n".join(lines) + "\n"
+    if raw_cut:
+        text = text[: max(0, len(text) - cut)]  # a file cut short, anywhere
+    try:
+        stream = parse_skeleton_stream(text, "fuzz.jsonl")
+    except StreamError as e:
+        assert "fuzz.jsonl: line " in str(e), e
+        return
+    # What was read writes back and reads again the same (to the written precision).
+    again = parse_skeleton_stream("".join(frame_to_line(f) for f in stream.frames), "again.jsonl")
+    assert not again.truncated and len(again.frames) == len(stream.frames)
+    for a, b in zip(stream.frames, again.frames):
+        assert (a.timestamp_us, a.frame, a.sensors, a.sequence) == (b.timestamp_us, b.frame, b.sensors, b.sequence)
+        assert [p.id for p in a.persons] == [p.id for p in b.persons]
+        for p, q in zip(a.persons, b.persons):
+            assert np.array_equal(np.isnan(p.joints_m), np.isnan(q.joints_m))
+            np.testing.assert_allclose(p.joints_m, q.joints_m, atol=1e-6, equal_nan=True)
+            np.testing.assert_allclose(p.confidence, q.confidence, atol=1e-4)
+            assert np.all((p.confidence >= 0) & (p.confidence <= 1))
