@@ -46,7 +46,7 @@ class LiveSkeletonView:
         line = json.loads(text)
         self.log.set_frame(int(line.get("frame", self.stats.frames)), int(line.get("timestamp_us", 0)))
         missing = line.get("missing_sensors") or []
-        self.log._log("world/status", self.rr.TextLog("missing: " + ", ".join(missing) if missing else "every sensor"))
+        self.log.text("world/status", "missing: " + ", ".join(missing) if missing else "every sensor")
         for person in line.get("persons", []):
             self.log.skeleton(f"world/skeleton/p{int(person.get('id', 0))}", joints_of_person(person), ESTIMATE_RGB)
 

@@ -121,6 +121,10 @@ class RigLogger:
                   self.rr.Boxes3D(centers=centres_m, half_sizes=[0.5 * voxel_size_m] * 3, colors=colours,
                                   fill_mode=self.rr.components.FillMode.Solid))
 
+    def text(self, path: str, message: str) -> None:
+        """A line of text at path on this frame (a status: the sensors missing, a warning)."""
+        self._log(path, self.rr.TextLog(message))
+
     def skeleton(self, path: str, joints_m: np.ndarray, rgb) -> None:
         ok = np.isfinite(joints_m).all(axis=1)
         self._log(path, self.rr.Points3D(joints_m[ok], colors=rgb, radii=0.025,
