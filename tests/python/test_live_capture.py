@@ -197,7 +197,57 @@ def test_python_capture_shows_its_skeletons_in_rerun(scene, tmp_path):
     assert seen["/world/status"]["rows"] == FRAMES
     for sensor in Dataset(scene["ds"]).rig.sensors:
         assert seen[f"/world/sensors/{sensor.name}"]["static"]
+        # Each frame set's depth, as a cloud of every 4th pixel's point.
+        depth = seen[f"/world/depth/{sensor.name}"]
+        assert depth["rows"] == FRAMES and 100 < depth["instances"]["Points3D:positions"]
     assert "frame" in seen["/world/status"]["timelines"]
+    # Each person's carved voxels, one box a voxel coloured by its part, where it was found.
+    for pid in persons:
+        shown = [line for line in lines if any(p["id"] == pid for p in line["persons"])]
+        voxels = seen[f"/world/voxels/p{pid}"]
+        assert voxels["rows"] == len(shown)
+        assert voxels["instances"]["Boxes3D:centers"] == voxels["instances"]["Boxes3D:colors"] > 100 * len(shown)
+    # Fewer details a frame set: depths and voxels of every 4th, skeletons of each.
+    sparse = tmp_path / "sparse.rrd"
+    run = subprocess.run([shutil.which("voxmocap") or "voxmocap", "capture", "--model", str(scene["model"]),
+                          "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(tmp_path / "s.jsonl"),
+                          "--save-rrd", str(sparse), "--view-every", "4"], capture_output=True, text=True, timeout=180)
+    assert run.returncode == 0, run.stderr
+    thin = read_recording(sparse)
+    sensor = Dataset(scene["ds"]).rig.sensors[0].name
+    assert thin[f"/world/depth/{sensor}"]["rows"] == (FRAMES + 3) // 4
+    assert thin["/world/status"]["rows"] == FRAMES
+
+
+def test_frame_sets_reach_a_callback_with_their_depths_and_voxels(scene):
+    seen = []
+
+    def on_frame_set(frame, timestamp_us, depths, persons):
+        seen.append((frame, timestamp_us, [d is not None for d in depths], persons))
+        if len(seen) == 4:
+            raise ValueError("enough")
+
+    with pytest.raises(ValueError, match="enough"):
+        _core.run_capture(str(scene["model"]), source=str(scene["ds"]), realtime=False, on_frame_set=on_frame_set,
+                          keep_voxels=True)
+    ds = Dataset(scene["ds"])
+    assert [f for f, *_ in seen] == [0, 1, 2, 3]
+    for frame, timestamp_us, present, persons in seen:
+        assert all(present) and len(present) == len(ds.rig.sensors)
+        for p in persons:
+            n = len(p["voxel_centres_m"])
+            assert n > 100 and p["voxel_parts"].shape == (n,) and p["voxel_parts"].max() < _core.NUM_PARTS
+            assert p["voxel_size_m"] == pytest.approx(0.01)
+            # The voxels lie around the found joints, in world coordinates.
+            found = p["joints_m"][p["found"]]
+            centre = p["voxel_centres_m"].mean(axis=0)
+            assert np.linalg.norm(found.mean(axis=0)[:2] - centre[:2]) < 0.3
+    assert any(persons for *_, persons in seen), "the stand-in person is found"
+    # Without keep_voxels the voxels are not handed over.
+    plain = []
+    _core.run_capture(str(scene["model"]), source=str(scene["ds"]), realtime=False, max_frame_sets=2,
+                      on_frame_set=lambda *a: plain.append(a[3]))
+    assert plain and all(p["voxel_centres_m"] is None for persons in plain for p in persons)
 
 
 def test_a_line_callback_that_raises_stops_capture_with_its_error(scene, tmp_path):

@@ -88,6 +88,7 @@ CaptureSession::CaptureSession(CaptureSessionOptions options, const std::functio
   const forest::Forest model = forest::LoadForest(o.model_path);
   PipelineConfig base;
   base.num_threads = o.threads;
+  base.keep_voxels = o.keep_voxels;
   PipelineConfig config;
   try {
     config = PipelineConfigOfModel(model, base);

@@ -32,6 +32,9 @@ struct CaptureSessionOptions {
   bool realtime = true;        // false: as fast as possible, every frame set processed
   double voxel_size_m = 0;     // the grid to carve; 0: the model's (anything else must equal it)
   int threads = 0;             // the forest's; 0: every core
+  // Keep each person's turned voxels and every part's posteriors in the results handed to
+  // loop.on_frame_set (a viewer colouring voxels by part); the forest then scores every part.
+  bool keep_voxels = false;
   capture::SourceOptions source_options;  // its playback speed and blocking are set here
   LiveCaptureOptions loop;     // its pacing fields are set from `realtime` and the source
 };

@@ -280,6 +280,7 @@ void LiveCapture::State::PipelineLoop() {
       AddStages(result.timings, &stage_sum_total);
       AddStages(result.timings, &stage_sum_interval);
     }
+    if (options.on_frame_set) options.on_frame_set({set.index, set.timestamp_us, &views, &present, &result});
     PendingLine pending{SkeletonLine(header, result.skeletons), last_arrival};
     {
       std::unique_lock<std::mutex> lock(lines_mutex);

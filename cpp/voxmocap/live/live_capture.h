@@ -29,6 +29,18 @@
 
 namespace voxmocap::live {
 
+// A processed frame set as the pipeline thread hands it to a viewer: its depths (views into
+// the frame set, valid during the call; null data where a sensor is missing), which sensors
+// were present, and the pipeline's result (each person's turned voxels and posteriors when
+// the session keeps them).
+struct LiveFrameSet {
+  int64_t frame = 0;
+  int64_t timestamp_us = 0;
+  const std::vector<DepthView>* depths = nullptr;
+  const std::vector<bool>* present = nullptr;
+  const PipelineResult* result = nullptr;
+};
+
 struct LiveCaptureOptions {
   // Frame sets kept waiting for the pipeline; a newer set then pushes out the oldest.
   int frame_set_queue = 2;
@@ -48,6 +60,9 @@ struct LiveCaptureOptions {
   // Called on the writer thread with each line after the file and UDP have it (a viewer);
   // counts as an output. Must not throw.
   std::function<void(const std::string& line)> on_line;
+  // Called on the pipeline thread with each frame set it processed, before its line is
+  // queued (a viewer of depths and voxels: the pipeline waits for it). Must not throw.
+  std::function<void(const LiveFrameSet& frame_set)> on_frame_set;
 
   void Validate() const;     // std::invalid_argument naming the field
 };

@@ -39,6 +39,10 @@ def add_parser(subparsers) -> None:
     view.add_argument("--rerun", action="store_true",
                       help="show the skeletons live in a rerun viewer (pip 'voxmocap[viewer]')")
     view.add_argument("--save-rrd", metavar="FILE.rrd", help="write what --rerun would show into a .rrd file")
+    p.add_argument("--view-every", type=int, default=1, metavar="N",
+                   help="with --rerun or --save-rrd: draw the depth clouds and voxels of every Nth frame set "
+                        "(skeletons: every one); the viewer runs on the pipeline's thread, so a larger N keeps "
+                        "capture faster")
     p.set_defaults(func=run)
 
 
@@ -68,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if args.rerun or args.save_rrd:
         from voxmocap.viewer.live import LiveSkeletonView
 
-        viewer = LiveSkeletonView(_viewer_rig(args), save=args.save_rrd)
+        viewer = LiveSkeletonView(_viewer_rig(args), save=args.save_rrd, detail_every=args.view_every)
     # SIGTERM stops it as Ctrl-C does: the loop sees the interrupt, closes its files, returns.
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
@@ -78,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
                                     realtime=not args.as_fast_as_possible, voxel_size_m=args.voxel_size,
                                     threads=args.threads, status_interval_ms=args.status_interval,
                                     on_status=on_status, on_log=on_log,
-                                    on_line=viewer.line if viewer is not None else None)
+                                    on_frame_set=viewer.frame_set if viewer is not None else None,
+                                    keep_voxels=viewer is not None)
     finally:
         signal.signal(signal.SIGTERM, previous)
         if viewer is not None:

@@ -109,6 +109,8 @@ class RigLogger:
     def depths(self, depths: list[np.ndarray]) -> None:
         step = self.point_stride
         for i, (s, d) in enumerate(zip(self.rig.sensors, depths)):
+            if d is None:  # a sensor missing from the frame set
+                continue
             sub = np.zeros_like(d)
             sub[::step, ::step] = d[::step, ::step]
             points = _core.back_project(s, np.ascontiguousarray(sub))
@@ -120,6 +122,11 @@ class RigLogger:
         self._log(f"world/voxels/p{person_id}",
                   self.rr.Boxes3D(centers=centres_m, half_sizes=[0.5 * voxel_size_m] * 3, colors=colours,
                                   fill_mode=self.rr.components.FillMode.Solid))
+
+    def keep(self, prefix: str) -> None:
+        """What the last frame showed under prefix stays shown on this one (not cleared),
+        for content drawn only every few frames."""
+        self._shown |= {p for p in self._shown_before if p.startswith(prefix)}
 
     def text(self, path: str, message: str) -> None:
         """A line of text at path on this frame (a status: the sensors missing, a warning)."""
