@@ -182,3 +182,26 @@ def test_cli_simulate_calibration_session(tmp_path):
     assert ds.sequence_names == ["calib0000"] and len(ds.sequences()[0]) == 2
     assert ds.provenance["calibration"]["radius_m"] == pytest.approx(0.15)
     assert load_rig(tmp_path / "s" / TRUE_RIG_FILE).sensors[1].time_offset_us != 0
+
+
+def test_the_route_through_oni_recordings_calibrates_as_the_dataset_does(three_sensors, three_sensors_calibrated,
+                                                                        tmp_path, capsys):
+    # record (the simulated Xtions playing the session's empty room, then its take) -> calibrate
+    # the recording: the same rig as calibrating the session's dataset, since the recorded
+    # frames and their times are the dataset's.
+    pytest.importorskip("voxmocap._core").open_devices
+    from voxmocap.cli import main
+
+    assert main(["record", "--play-dataset", str(three_sensors), "--background", "--out", str(tmp_path / "empty")]) == 0
+    assert main(["record", "--play-dataset", str(three_sensors), "--out", str(tmp_path / "take")]) == 0
+    capsys.readouterr()
+    assert main(["calibrate", str(tmp_path / "take"), "--out", str(tmp_path / "rig.json")]) == 2
+    assert "needs --background" in capsys.readouterr().err
+    assert main(["calibrate", str(tmp_path / "take"), "--background", str(tmp_path / "empty"),
+                 "--out", str(tmp_path / "rig.json")]) == 0
+    from_recording = load_rig(tmp_path / "rig.json")
+    from_dataset = load_rig(three_sensors_calibrated[1] / "rig.json")
+    for a, b in zip(from_recording.sensors, from_dataset.sensors):
+        assert a.name == b.name and a.time_offset_us == b.time_offset_us
+        np.testing.assert_allclose(a.world_from_camera, b.world_from_camera, atol=1e-9)
+    assert main(["calibrate", str(three_sensors), "--background", "3", "--out", str(tmp_path / "x.json")]) == 2
