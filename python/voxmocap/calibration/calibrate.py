@@ -339,6 +339,35 @@ def _rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
     return math.degrees(math.acos(min(1.0, max(-1.0, c))))
 
 
+def world_alignment(calibrated, true) -> np.ndarray:
+    """(4, 4) the yaw about Z and the horizontal shift that best map the calibrated cameras'
+    positions onto the true ones (least squares): a calibration fixes its own world frame
+    (Z up from the floor, x along the reference's view), which differs from another rig's by
+    just such a motion."""
+    names = [s.name for s in true.sensors]
+    cal = {s.name: s for s in calibrated.sensors}
+    tru = {s.name: s for s in true.sensors}
+    if set(cal) != set(tru):
+        raise ValueError(f"world_alignment: sensors differ ({sorted(cal)} against {sorted(tru)})")
+    c_xy = np.array([np.array(cal[n].world_from_camera)[:2, 3] for n in names])
+    t_xy = np.array([np.array(tru[n].world_from_camera)[:2, 3] for n in names])
+    r2, shift = _yaw_shift_alignment(c_xy, t_xy)
+    align = np.eye(4)
+    align[:2, :2], align[:2, 3] = r2, shift
+    return align
+
+
+def in_world_of(calibrated, true):
+    """The calibrated rig with its cameras moved by world_alignment into the true rig's world
+    frame (poses relative to each other, heights and time offsets unchanged): what to evaluate a
+    dataset rendered through the true rig with."""
+    from voxmocap import _core
+
+    align = world_alignment(calibrated, true)
+    return _core.Rig([_core.Sensor(s.name, s.intrinsics, align @ np.array(s.world_from_camera), s.time_offset_us)
+                      for s in calibrated.sensors])
+
+
 def compare_rigs(calibrated, true, reference: str | None = None) -> dict:
     """Errors of a calibrated rig against the true one, per sensor:
     - relative to the reference (no choice of world frame enters): rotation (deg) and
@@ -355,11 +384,7 @@ def compare_rigs(calibrated, true, reference: str | None = None) -> dict:
         raise ValueError(f"compare_rigs: sensors differ ({sorted(cal)} against {sorted(tru)})")
     c_ref = np.array(cal[ref_name].world_from_camera)
     t_ref = np.array(tru[ref_name].world_from_camera)
-    c_xy = np.array([np.array(cal[n].world_from_camera)[:2, 3] for n in names])
-    t_xy = np.array([np.array(tru[n].world_from_camera)[:2, 3] for n in names])
-    r2, shift = _yaw_shift_alignment(c_xy, t_xy)
-    align = np.eye(4)
-    align[:2, :2], align[:2, 3] = r2, shift
+    align = world_alignment(calibrated, true)
     out = {"reference": ref_name, "sensors": []}
     for n in names:
         c = np.array(cal[n].world_from_camera)
