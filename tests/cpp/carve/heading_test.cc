@@ -38,6 +38,17 @@ CarveResult Body(double yaw) {
   return out;
 }
 
+// The occupied voxels of a carving by a plain scan of its occupancy, in linear order.
+std::vector<int32_t> OccupiedInLinearOrder(const CarveResult& c) {
+  std::vector<int32_t> occupied;
+  const Eigen::Vector3i n = c.grid.size_vox;
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z)
+        if (c.occupancy[c.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
+  return occupied;
+}
+
 // Reduced: a turn the other way and one past a right angle (front told from back).
 std::vector<double> Yaws(std::vector<double> full, std::vector<double> reduced) {
   return testing::ReducedTestSizes() ? reduced : full;
@@ -52,13 +63,7 @@ TEST(CanonicalPose, HeadingIsTheShoulderAxisAndTurningAlignsItWithX) {
     const CarveResult turned = TurnToHeading(body, h);
     EXPECT_NEAR(double(turned.NumOccupied()) / body.NumOccupied(), 1.0, 0.03);
     // Its indices are its occupied voxels, in linear order.
-    std::vector<int32_t> occupied;
-    const Eigen::Vector3i n = turned.grid.size_vox;
-    for (int x = 0; x < n.x(); ++x)
-      for (int y = 0; y < n.y(); ++y)
-        for (int z = 0; z < n.z(); ++z)
-          if (turned.occupancy[turned.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
-    EXPECT_EQ(turned.indices, occupied) << yaw;
+    EXPECT_EQ(turned.indices, OccupiedInLinearOrder(turned)) << yaw;
     EXPECT_NEAR(std::remainder(EstimateHeading(turned).yaw_rad, 2 * M_PI), 0.0, 0.03) << yaw;
     // A point and its round trip through the turned frame.
     const Eigen::Vector3d p(0.7, -0.1, 1.0);
@@ -79,7 +84,7 @@ std::set<std::array<long, 3>> CentresMm(const CarveResult& c) {
 // The mirrored half turn is the resampled one: the same voxels where they are, with its
 // indices its occupied voxels in linear order; the pivot must be on the half-voxel lattice.
 TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
-  for (double yaw : {0.0, 0.4, 1.2, -0.9, 2.5}) {
+  for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
     const CarveResult body = Body(yaw);
     Heading h = EstimateHeading(body);
     h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
@@ -91,13 +96,7 @@ TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
     const CarveResult resampled = TurnToHeading(body, opposite);
     EXPECT_EQ(CentresMm(mirrored), CentresMm(resampled)) << yaw;
     EXPECT_EQ(mirrored.NumOccupied(), turned.NumOccupied());
-    std::vector<int32_t> occupied;
-    const Eigen::Vector3i n = mirrored.grid.size_vox;
-    for (int x = 0; x < n.x(); ++x)
-      for (int y = 0; y < n.y(); ++y)
-        for (int z = 0; z < n.z(); ++z)
-          if (mirrored.occupancy[mirrored.grid.Linear(x, y, z)]) occupied.insert(occupied.end(), {x, y, z});
-    EXPECT_EQ(mirrored.indices, occupied) << yaw;
+    EXPECT_EQ(mirrored.indices, OccupiedInLinearOrder(mirrored)) << yaw;
   }
   const CarveResult body = Body(0.3);
   EXPECT_THROW(HalfTurn(body, Eigen::Vector2d(0.1234, 0.0)), std::invalid_argument);
