@@ -56,5 +56,9 @@ if(VOXMOCAP_HAVE_OPENNI2)
   # pip (scikit-build-core) puts it among the package's scripts, on PATH beside `voxmocap`.
   if(DEFINED SKBUILD_SCRIPTS_DIR)
     install(TARGETS voxmocap_capture_app RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+    # --rerun and --save hand the command to this interpreter's `voxmocap capture`.
+    if(Python_EXECUTABLE)
+      target_compile_definitions(voxmocap_capture_app PRIVATE VOXMOCAP_PYTHON_EXECUTABLE="${Python_EXECUTABLE}")
+    endif()
   endif()
 endif()

@@ -3,6 +3,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "voxmocap/live/capture_session.h"
 #include "voxmocap/live/summary_json.h"
@@ -33,6 +35,7 @@ constexpr char kUsage[] =
     "                        [--out SKELETONS.jsonl|-] [--udp HOST:PORT] [--seconds N] [--frames N]\n"
     "                        [--realtime | --as-fast-as-possible] [--voxel-size M] [--threads N]\n"
     "                        [--status-interval MS] [--quiet] [--summary-json FILE]\n"
+    "                        [--rerun | --save FILE.rrd] [--view-every N]\n"
     "\n"
     "Turns synchronised depth frame sets into skeletons: one JSON line a frame set (timestamp, sensors\n"
     "present, every person's 13 joints in world metres with a confidence).\n"
@@ -60,6 +63,13 @@ constexpr char kUsage[] =
     "  --status-interval MS   the status line's period (default 1000)\n"
     "  --quiet                no status line (the summary is still printed)\n"
     "  --summary-json FILE    write the run's summary as JSON\n"
+    "  --rerun                show depth clouds, voxels by part and skeletons live in a rerun viewer\n"
+    "  --save FILE.rrd        write what --rerun would show into a .rrd file (headless)\n"
+    "  --view-every N         with --rerun or --save: depth clouds and voxels of every Nth frame set\n"
+    "                         (skeletons: every one)\n"
+    "  The viewer is rerun's Python SDK (pip 'voxmocap[viewer]'): with --rerun or --save this program\n"
+    "  hands the whole command to 'python -m voxmocap capture', which runs the same capture loop\n"
+    "  (VOXMOCAP_PYTHON names the interpreter; default: the one voxmocap was installed with).\n"
     "\n"
     "Ctrl-C or SIGTERM stops cleanly: every file is closed whole and the exit status is 0.\n";
 
@@ -82,6 +92,35 @@ long ParseInteger(const std::string& flag, const std::string& text) {
   return v;
 }
 
+// The interpreter that runs `voxmocap capture` for the viewer: VOXMOCAP_PYTHON, else the one
+// the package was built for (pip's build defines it), else python3 on PATH.
+std::string ViewerPython() {
+  if (const char* env = std::getenv("VOXMOCAP_PYTHON"); env != nullptr && *env != '\0') return env;
+#ifdef VOXMOCAP_PYTHON_EXECUTABLE
+  if (access(VOXMOCAP_PYTHON_EXECUTABLE, X_OK) == 0) return VOXMOCAP_PYTHON_EXECUTABLE;
+#endif
+  return "python3";
+}
+
+// rerun has no C++ SDK in Debian, and its Python SDK already draws this loop's frame sets
+// (voxmocap.viewer.live): the viewer runs there, in `voxmocap capture`, which takes the same
+// options and drives the same C++ capture session through the bindings.
+[[noreturn]] void RunWithViewer(int argc, char** argv) {
+  const std::string python = ViewerPython();
+  std::vector<std::string> args = {python, "-m", "voxmocap", "capture"};
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  std::vector<char*> c_args;
+  for (std::string& a : args) c_args.push_back(a.data());
+  c_args.push_back(nullptr);
+  execvp(python.c_str(), c_args.data());
+  std::fprintf(stderr,
+               "voxmocap-capture: error: --rerun and --save run the viewer through Python, and '%s' could "
+               "not be started (%s); install the package (pip install 'voxmocap[viewer]') or set "
+               "VOXMOCAP_PYTHON to its interpreter\n",
+               python.c_str(), std::strerror(errno));
+  std::exit(1);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -94,6 +133,7 @@ int main(int argc, char** argv) {
   CaptureSessionOptions o;
   bool quiet = false, realtime_given = false, fast_given = false, out_given = false;
   std::string summary_json;
+  bool viewer = false, rerun_given = false, save_given = false, view_every_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -138,12 +178,23 @@ int main(int argc, char** argv) {
       quiet = true;
     } else if (a == "--summary-json") {
       summary_json = value();
+    } else if (a == "--rerun") {
+      viewer = rerun_given = true;
+    } else if (a == "--save" || a == "--save-rrd") {
+      if (value().empty()) UsageError(a + " needs a file name");
+      viewer = save_given = true;
+    } else if (a == "--view-every") {
+      if (ParseInteger(a, value()) < 1) UsageError("--view-every must be at least 1");
+      view_every_given = true;
     } else {
       UsageError("unknown argument '" + a + "'");
     }
   }
   if (o.model_path.empty()) UsageError("--model is required");
   if (realtime_given && fast_given) UsageError("--realtime and --as-fast-as-possible exclude each other");
+  if (rerun_given && save_given) UsageError("--rerun and --save exclude each other");
+  if (view_every_given && !viewer) UsageError("--view-every needs --rerun or --save");
+  if (viewer) RunWithViewer(argc, argv);
   o.realtime = !fast_given;
   if (!out_given && o.loop.udp.empty()) o.loop.out_path = "skeletons.jsonl";
 

@@ -219,6 +219,43 @@ def test_python_capture_shows_its_skeletons_in_rerun(scene, tmp_path):
     assert thin["/world/status"]["rows"] == FRAMES
 
 
+def test_the_executable_shows_its_skeletons_through_the_python_viewer(scene, tmp_path):
+    """voxmocap-capture --save hands the command to `voxmocap capture`, the same loop with
+    rerun's SDK: the same lines as without a viewer, and the .rrd holds what they say."""
+    pytest.importorskip("rerun")
+    from voxmocap.viewer import read_recording
+
+    out, rrd = tmp_path / "exe.jsonl", tmp_path / "exe.rrd"
+    run = subprocess.run([EXECUTABLE, "--model", str(scene["model"]), "--source", str(scene["ds"]),
+                          "--as-fast-as-possible", "--out", str(out), "--save", str(rrd), "--view-every", "3",
+                          "--quiet"], capture_output=True, text=True, timeout=180)
+    assert run.returncode == 0, run.stderr
+    lines = [json.loads(t) for t in out.read_text().splitlines()]
+    assert len(lines) == FRAMES
+    seen = read_recording(rrd)
+    sensor = Dataset(scene["ds"]).rig.sensors[0].name
+    assert seen[f"/world/depth/{sensor}"]["rows"] == (FRAMES + 2) // 3
+    assert seen["/world/status"]["rows"] == FRAMES
+    for pid in {p["id"] for line in lines for p in line["persons"]}:
+        shown = sum(any(p["id"] == pid for p in line["persons"]) for line in lines)
+        assert seen[f"/world/skeleton/p{pid}"]["rows"] == shown
+
+
+def test_the_executable_says_why_it_cannot_start_the_viewer(scene, tmp_path):
+    env = dict(os.environ, VOXMOCAP_PYTHON=str(tmp_path / "no-such-python"))
+    run = subprocess.run([EXECUTABLE, "--model", str(scene["model"]), "--source", str(scene["ds"]),
+                          "--save", str(tmp_path / "x.rrd")], capture_output=True, text=True, timeout=60, env=env)
+    assert run.returncode == 1
+    assert "no-such-python" in run.stderr and "VOXMOCAP_PYTHON" in run.stderr
+    assert not (tmp_path / "x.rrd").exists()
+    for bad, says in ((["--view-every", "2"], "needs --rerun or --save"),
+                      (["--rerun", "--save", "y.rrd"], "exclude each other"),
+                      (["--save", "y.rrd", "--view-every", "0"], "at least 1")):
+        run = subprocess.run([EXECUTABLE, "--model", str(scene["model"]), *bad], capture_output=True, text=True,
+                             timeout=60, env=env)
+        assert run.returncode == 2 and says in run.stderr
+
+
 def test_frame_sets_reach_a_callback_with_their_depths_and_voxels(scene):
     seen = []
 

@@ -38,8 +38,8 @@ def add_parser(subparsers) -> None:
     view = p.add_mutually_exclusive_group()
     view.add_argument("--rerun", action="store_true",
                       help="show the skeletons live in a rerun viewer (pip 'voxmocap[viewer]')")
-    view.add_argument("--save-rrd", metavar="FILE.rrd", help="write what --rerun would show into a .rrd file")
-    p.add_argument("--view-every", type=int, default=1, metavar="N",
+    view.add_argument("--save-rrd", "--save", metavar="FILE.rrd", help="write what --rerun would show into a .rrd file")
+    p.add_argument("--view-every", type=int, default=None, metavar="N",
                    help="with --rerun or --save-rrd: draw the depth clouds and voxels of every Nth frame set "
                         "(skeletons: every one); the viewer runs on the pipeline's thread, so a larger N keeps "
                         "capture faster")
@@ -55,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
 
     if not hasattr(_core, "run_capture"):
         raise RuntimeError("this build of voxmocap has no capture (OpenNI2 was not found when it was built)")
+    if args.view_every is not None and not (args.rerun or args.save_rrd):
+        raise ValueError("--view-every needs --rerun or --save-rrd")
+    if args.view_every is not None and args.view_every < 1:
+        raise ValueError("--view-every must be at least 1")
     out = args.out if args.out is not None else ("" if args.udp else "skeletons.jsonl")
     tty = sys.stderr.isatty()
 
@@ -72,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     if args.rerun or args.save_rrd:
         from voxmocap.viewer.live import LiveSkeletonView
 
-        viewer = LiveSkeletonView(_viewer_rig(args), save=args.save_rrd, detail_every=args.view_every)
+        viewer = LiveSkeletonView(_viewer_rig(args), save=args.save_rrd, detail_every=args.view_every or 1)
     # SIGTERM stops it as Ctrl-C does: the loop sees the interrupt, closes its files, returns.
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
