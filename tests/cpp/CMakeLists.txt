@@ -12,6 +12,11 @@ foreach(dir ${VOXMOCAP_TEST_DIRS})
     endif()
     if(sources)
       add_executable(${stage}_test ${sources})
+      if(VOXMOCAP_SANITIZE)
+        # At the sanitizer's -O1, as the engine: the instrumented test files compile in a
+        # fraction of the time they take at -O3.
+        target_compile_options(${stage}_test PRIVATE -O1)
+      endif()
       target_link_libraries(${stage}_test PRIVATE voxmocap_core GTest::gtest_main)
       # A stage with a target of its own (one that links an extra library).
       if(TARGET voxmocap_${stage})
