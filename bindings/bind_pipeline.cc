@@ -9,6 +9,7 @@
 #include "voxmocap/forest/model_io.h"
 #include "voxmocap/pipeline/model_settings.h"
 #include "voxmocap/pipeline/skeleton_pipeline.h"
+#include "voxmocap/pipeline/voxel_blocks.h"
 
 namespace voxmocap::bindings {
 
@@ -109,6 +110,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
                      "Keep each person's grid and full posteriors (diagnostics).")
       .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")
+      .def_readwrite("classify_block_vox", &PipelineConfig::classify_block_vox,
+                     "(x, y, z) voxels of a block of which the forest classifies one (group_into_blocks); "
+                     "(1, 1, 1): every voxel.")
       .def("validate", &PipelineConfig::Validate);
 
   py::class_<PersonSkeleton>(m, "PersonSkeleton", "One person's skeleton from the pipeline.")
@@ -167,6 +171,23 @@ void BindPipeline(py::module_& m) {
           "The people's skeletons, in the segmentation's order (views into this result, not copies).")
       .def_property_readonly("timings_ms", [](const PipelineResult& r) { return TimingsDict(r.timings); },
                              "Milliseconds of segment, carve, turn, classify, joints (summed over people) and total.");
+
+  m.def(
+      "group_into_blocks",
+      [](const CarveResult& carved, const std::array<int, 3>& block_vox) {
+        VoxelBlocks b;
+        {
+          py::gil_scoped_release release;
+          b = GroupIntoBlocks(carved, block_vox);
+        }
+        const py::ssize_t m = b.NumBlocks(), n = static_cast<py::ssize_t>(b.block_of.size());
+        return py::make_tuple(ArrayFromVector(std::move(b.representatives), {m, 3}),
+                              ArrayFromVector(std::move(b.block_of), {n}));
+      },
+      "carved"_a, "block_vox"_a,
+      "The blocks the pipeline classifies a carving by (pipeline/voxel_blocks.h): (representatives (M, 3) int32, "
+      "block_of (N,) int32), the one voxel of each block the forest classifies and, for each occupied voxel, its "
+      "block's row. ValueError for a side outside [1, 8].");
 
   m.def(
       "pipeline_config_of_model",

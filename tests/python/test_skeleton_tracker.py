@@ -147,3 +147,30 @@ def test_a_default_pipeline_config_corrects_no_joint():
     assert c.heading_sign == "feet" and c.sign_sample_every == 8
     with pytest.raises(ValueError, match="heading_sign"):
         c.heading_sign = "nose"
+
+
+def test_blocks_share_their_representatives_posteriors(rig3, two_people_frame_set, models):
+    """The pipeline classifies one voxel of each 2 x 2 x 1 block; predict_carved(block_vox=)
+    does the same from Python, and (1, 1, 1) classifies every voxel."""
+    fs = two_people_frame_set
+    assert list(_core.PipelineConfig().classify_block_vox) == [2, 2, 1]
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models[False], keep_voxels=True)
+    carved = tracker.process(fs["depths"]).skeletons[0].carved
+    representatives, block_of = _core.group_into_blocks(carved, [2, 2, 1])
+    n = carved.num_occupied
+    assert block_of.shape == (n,) and n / 4 <= len(representatives) < n
+    assert np.array_equal(representatives[block_of] // [2, 2, 1], carved.indices // [2, 2, 1])
+    model = models[False]
+    every, _ = model.predict_carved(carved)
+    shared, _ = model.predict_carved(carved, block_vox=(2, 2, 1))
+    own, _ = model.predict_carved(carved, indices=representatives)
+    assert np.array_equal(shared, own[block_of])
+    assert np.array_equal(model.predict_carved(carved, block_vox=(1, 1, 1))[0], every)
+    with pytest.raises(ValueError, match="block_vox"):
+        model.predict_carved(carved, indices=carved.indices, block_vox=(2, 2, 1))
+    with pytest.raises(ValueError, match=r"\[1, 8\]"):
+        _core.group_into_blocks(carved, [0, 2, 1])
+    c = _core.PipelineConfig()
+    c.classify_block_vox = [2, 9, 1]
+    with pytest.raises(ValueError, match="classify_block_vox"):
+        c.validate()

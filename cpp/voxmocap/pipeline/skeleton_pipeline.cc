@@ -1,4 +1,5 @@
 #include "voxmocap/pipeline/skeleton_pipeline.h"
+#include "voxmocap/pipeline/voxel_blocks.h"
 
 #include <algorithm>
 #include <array>
@@ -93,6 +94,9 @@ void PipelineConfig::Validate() const {
                    "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
+  for (int side : classify_block_vox) {
+    VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
+  }
 }
 
 SkeletonPipeline::SkeletonPipeline(Rig rig, std::vector<std::vector<uint16_t>> backgrounds_mm,
@@ -262,12 +266,21 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
   std::vector<float> posteriors;
+  const int k = config_.keep_voxels ? kNumParts : joint_parts_.num_classes();
+  const std::array<int, 3>& block_vox = config_.classify_block_vox;
+  const VoxelBlocks blocks = GroupIntoBlocks(carved, block_vox);
+  const int64_t m = blocks.NumBlocks();
+  std::vector<float> rows(static_cast<size_t>(m) * k);
   if (config_.keep_voxels) {
-    posteriors.resize(static_cast<size_t>(n) * kNumParts);
-    forest_->Predict(grid, carved.indices.data(), n, posteriors.data(), nullptr, options);
+    forest_->Predict(grid, blocks.representatives.data(), m, rows.data(), nullptr, options);
   } else {
-    posteriors.resize(static_cast<size_t>(n) * joint_parts_.num_classes());
-    forest_->Predict(grid, carved.indices.data(), n, joint_parts_, posteriors.data(), options);
+    forest_->Predict(grid, blocks.representatives.data(), m, joint_parts_, rows.data(), options);
+  }
+  if (block_vox == std::array<int, 3>{1, 1, 1}) {
+    posteriors = std::move(rows);
+  } else {
+    posteriors.resize(static_cast<size_t>(n) * k);
+    SpreadBlockRows(blocks, rows.data(), k, posteriors.data());
   }
   timings->classify_ms += MillisecondsSince(t);
 

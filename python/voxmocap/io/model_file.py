@@ -84,10 +84,19 @@ class ForestModel:
                                   position_reference=position_reference)
 
     def predict_carved(self, carved: "_core.CarveResult", indices: np.ndarray | None = None,
-                       num_threads: int = 0) -> tuple[np.ndarray, np.ndarray]:
+                       num_threads: int = 0, block_vox=(1, 1, 1)) -> tuple[np.ndarray, np.ndarray]:
         """predict on a carving: its voxels (or `indices` of its grid), with its position
-        reference when the model tests positions."""
+        reference when the model tests positions. block_vox (with every voxel only): one
+        voxel of each block of that many voxels is classified and the block's voxels take
+        its posteriors, as the pipeline does (PipelineConfig.classify_block_vox)."""
         ref = _core.position_reference(carved) if self.uses_position else None
+        if tuple(block_vox) != (1, 1, 1):
+            if indices is not None:
+                raise ValueError("predict_carved: block_vox classifies every voxel of the carving, not given indices")
+            representatives, block_of = _core.group_into_blocks(carved, list(block_vox))
+            posteriors, labels = self.predict(carved.occupancy, representatives, num_threads=num_threads,
+                                              position_reference=ref)
+            return posteriors[block_of], labels[block_of]
         return self.predict(carved.occupancy, carved.indices if indices is None else indices,
                             num_threads=num_threads, position_reference=ref)
 

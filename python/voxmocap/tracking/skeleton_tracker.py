@@ -102,7 +102,7 @@ class SkeletonTracker:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m
             t1 = time.perf_counter()
-            posteriors, _ = self.model.predict_carved(carved)
+            posteriors, _ = self.model.predict_carved(carved, block_vox=self._settings.classify_block_vox)
             t2 = time.perf_counter()
             joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift, self.limb_repair)
             positions = joints["positions_m"]

@@ -1,5 +1,6 @@
 // The one-call pipeline against the stages composed one by one, on a small rendered scene.
 #include "voxmocap/pipeline/skeleton_pipeline.h"
+#include "voxmocap/pipeline/voxel_blocks.h"
 #include "voxmocap/pipeline/model_settings.h"
 
 #include <gtest/gtest.h>
@@ -71,8 +72,12 @@ PipelineResult Composed(const Scene& scene, const VoxelForestPredictor& forest, 
       grid = TurnToHeading(grid, s.heading);
     }
     const int64_t n = grid.NumOccupied();
+    const VoxelBlocks blocks = GroupIntoBlocks(grid, c.classify_block_vox);
+    std::vector<float> rows(static_cast<size_t>(blocks.NumBlocks()) * kNumParts);
+    forest.Predict({grid.occupancy.data(), grid.grid.size_vox}, blocks.representatives.data(), blocks.NumBlocks(),
+                   rows.data(), nullptr);
     std::vector<float> post(static_cast<size_t>(n) * kNumParts);
-    forest.Predict({grid.occupancy.data(), grid.grid.size_vox}, grid.indices.data(), n, post.data(), nullptr);
+    SpreadBlockRows(blocks, rows.data(), kNumParts, post.data());
     const std::vector<float> centres = OccupiedCentres(grid);
     s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
     RepairLimbJoints(centres.data(), post.data(), n, c.mean_shift, c.limb_repair, &s.joints);
@@ -121,6 +126,8 @@ TEST(SkeletonPipeline, OneCallEqualsComposingTheStages) {
       PipelineConfig c;
       c.canonical_heading = canonical;
       c.keep_voxels = keep;
+      // Every voxel classified as well as the default blocks.
+      if (!canonical && keep) c.classify_block_vox = {1, 1, 1};
       const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
       const PipelineResult got = pipeline.Process(scene.Views(scene.depths));
       SCOPED_TRACE(::testing::Message() << "canonical " << canonical << ", keep_voxels " << keep);
