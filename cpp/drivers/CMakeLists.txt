@@ -30,8 +30,15 @@ set_target_properties(voxmocap_simxtion PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(voxmocap_simxtion PRIVATE ${OPENNI2_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/simxtion
   ${PROJECT_SOURCE_DIR}/cpp ${OpenCV_INCLUDE_DIRS})
+# --no-undefined: a missing engine file fails the link, not OpenNI2's load. Not under clang's
+# ThreadSanitizer, whose runtime only executables link: the driver takes it from the test.
+if(VOXMOCAP_SANITIZE MATCHES "thread")
+  set(_simxtion_no_undefined "")
+else()
+  set(_simxtion_no_undefined -Wl,--no-undefined)
+endif()
 target_link_libraries(voxmocap_simxtion PRIVATE Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  Threads::Threads -Wl,-Bsymbolic -Wl,--no-undefined)  # a missing engine file fails the link, not OpenNI2's load
+  Threads::Threads -Wl,-Bsymbolic ${_simxtion_no_undefined})
 target_compile_options(voxmocap_simxtion PRIVATE -Wall -Wextra -O2)
 add_custom_command(TARGET voxmocap_simxtion POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E create_symlink libVoxmocapSimXtion.so.0
