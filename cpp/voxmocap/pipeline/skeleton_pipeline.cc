@@ -265,18 +265,22 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   const int64_t n = carved.NumOccupied();
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
-  std::vector<float> posteriors;
+  // The forest's rows: one a block, or one a voxel when every voxel is classified (no
+  // grouping, no spreading).
+  const bool every_voxel = config_.classify_block_vox == std::array<int, 3>{1, 1, 1};
+  VoxelBlocks blocks;
+  if (!every_voxel) blocks = GroupIntoBlocks(carved, config_.classify_block_vox);
+  const int32_t* classified = every_voxel ? carved.indices.data() : blocks.representatives.data();
+  const int64_t m = every_voxel ? n : blocks.NumBlocks();
   const int k = config_.keep_voxels ? kNumParts : joint_parts_.num_classes();
-  const std::array<int, 3>& block_vox = config_.classify_block_vox;
-  const VoxelBlocks blocks = GroupIntoBlocks(carved, block_vox);
-  const int64_t m = blocks.NumBlocks();
   std::vector<float> rows(static_cast<size_t>(m) * k);
   if (config_.keep_voxels) {
-    forest_->Predict(grid, blocks.representatives.data(), m, rows.data(), nullptr, options);
+    forest_->Predict(grid, classified, m, rows.data(), nullptr, options);
   } else {
-    forest_->Predict(grid, blocks.representatives.data(), m, joint_parts_, rows.data(), options);
+    forest_->Predict(grid, classified, m, joint_parts_, rows.data(), options);
   }
-  if (block_vox == std::array<int, 3>{1, 1, 1}) {
+  std::vector<float> posteriors;
+  if (every_voxel) {
     posteriors = std::move(rows);
   } else {
     posteriors.resize(static_cast<size_t>(n) * k);
