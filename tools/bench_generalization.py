@@ -20,7 +20,8 @@ subject facing, side-on or with its back to the rig's first sensor) as JSON and 
     python tools/bench_generalization.py --out bench-gen             # the demo's training sizes
 
 Everything is seeded (--seed). --train-randomise-sensor trains with the sensor model drawn
-per sequence (SimulateConfig.randomise_sensor) to measure domain randomisation.
+per sequence (SimulateConfig.randomise_sensor) to measure domain randomisation;
+--train-mixed-poses SHARE mixes upper and lower bodies across clips (mixed_pose_share).
 """
 
 from __future__ import annotations
@@ -233,6 +234,8 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=1, help="simulation processes")
     parser.add_argument("--train-randomise-sensor", action="store_true",
                         help="train with the sensor model drawn per sequence (domain randomisation)")
+    parser.add_argument("--train-mixed-poses", type=float, default=0.0, metavar="SHARE",
+                        help="train with this share of motion sequences mixed across clips (mixed_pose_share)")
     parser.add_argument("--sequences-per-kind", type=int, help="unseen sequences per motion kind and rig")
     parser.add_argument("--frames", type=int, help="frames per test sequence")
     args = parser.parse_args(argv)
@@ -257,6 +260,7 @@ def main(argv=None) -> int:
     frames = args.frames or (8 if args.quick else 20)
     train_cfg.workers = studio_cfg.workers = args.workers
     train_cfg.randomise_sensor = bool(args.train_randomise_sensor)
+    train_cfg.mixed_pose_share = args.train_mixed_poses
 
     if args.model:
         model_path = Path(args.model)
@@ -306,6 +310,7 @@ def main(argv=None) -> int:
                "unseen_motions": {k: [Path(f).relative_to(mocap).as_posix() for f in v] for k, v in unseen.items()},
                "training": None if args.model else {"sequences": train_cfg.sequences, "frames": train_cfg.frames,
                                                      "randomise_sensor": train_cfg.randomise_sensor,
+                                                     "mixed_pose_share": train_cfg.mixed_pose_share,
                                                      "forest": dataclasses.asdict(forest_cfg)},
                "sequences_per_kind_and_rig": seq_per_kind, "frames_per_sequence": frames, "seed": args.seed,
                "seconds": round(time.perf_counter() - start, 1)}

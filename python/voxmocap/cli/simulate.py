@@ -14,12 +14,17 @@ def add_parser(sub) -> None:
     p.add_argument("--frame-stride", type=int, dest="frame_stride")
     p.add_argument("--sensors", type=int)
     p.add_argument("--rig", help="rig.json to use instead of a ring")
+    p.add_argument("--random-rig", action="store_true",
+                   help="place the --sensors Xtions as a lab might (uneven angles, 2.3-3.2 m, 0.6-2.6 m high; "
+                        "drawn from --seed) instead of a ring")
     p.add_argument("--motions", nargs="+", help="BVH/DeepMimic files or folders, 'builtin' or 'random'")
     p.add_argument("--seed", type=int)
     p.add_argument("--workers", type=int)
     p.add_argument("--no-noise", action="store_true", help="switch the sensor model off")
     p.add_argument("--randomise-sensor", action="store_true",
                    help="draw the sensor model's parameters per sequence (domain randomisation)")
+    p.add_argument("--mixed-poses", type=float, dest="mixed_pose_share", metavar="SHARE",
+                   help="share of the motion sequences whose trunk, arms and head come from another clip")
     p.add_argument("--bone-map", dest="bone_map",
                    help="JSON {landmark: joint name} for BVH skeletons the mapping cannot place "
                         "(keys: pelvis, neck, head, l_hip, l_knee, l_ankle, l_shoulder, l_elbow, l_wrist, "
@@ -35,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
     from voxmocap.studio.simulate import SimulateConfig, simulate
 
     config = SimulateConfig.load(args.config) if args.config else SimulateConfig()
-    for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride", "calibration_target"):
+    for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride", "calibration_target",
+                "mixed_pose_share"):
         value = getattr(args, key)
         if value is not None:
             setattr(config, key, value)
@@ -43,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         config.motions = args.motions
     if args.rig:
         config.rig = args.rig
+    if args.random_rig:
+        config.random_rig = True
     if args.no_noise:
         config.noise = False
     if args.bone_map:

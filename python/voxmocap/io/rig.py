@@ -114,3 +114,34 @@ def ring_rig(
             target += rng.uniform(-jitter_m, jitter_m, 3)
         sensors.append(Sensor(f"xtion{i + 1}", k, look_at(eye, target)))
     return Rig(sensors)
+
+
+# The span of placements random_rig draws from: what labs do with tripods and wall or ceiling
+# mounts around a 2-3 m capture area.
+RANDOM_RIG_SPAN = {"radius_m": (2.3, 3.2), "height_m": (0.6, 2.6), "target_height_m": (0.85, 1.05),
+                   "target_offset_m": 0.15, "min_separation_deg": 50.0}
+
+
+def random_rig(num_sensors: int, seed: int, intrinsics: Intrinsics | None = None) -> Rig:
+    """A rig as a lab might place it: ``num_sensors`` sensors around the capture area at
+    uneven angles (at least 50 degrees apart), distances 2.3-3.2 m and heights 0.6-2.6 m (floor
+    tripods to ceiling mounts), each looking at a point near the middle of the body.
+
+    Training over such rigs teaches the forest what carving looks like from sensors placed
+    otherwise than its ring (fewer of them, higher, lower), which a single rig cannot."""
+    if not 1 <= num_sensors <= 6:
+        raise ValueError(f"random_rig: num_sensors must be in 1..6, got {num_sensors}")
+    span = RANDOM_RIG_SPAN
+    rng = np.random.default_rng([seed, num_sensors])
+    free = 360.0 - span["min_separation_deg"] * num_sensors
+    gaps = span["min_separation_deg"] + free * rng.dirichlet(np.ones(num_sensors))
+    angles = rng.uniform(0.0, 360.0) + np.concatenate([[0.0], np.cumsum(gaps[:-1])])
+    k = intrinsics or Intrinsics.xtion_default()
+    sensors = []
+    for i, angle in enumerate(np.radians(angles)):
+        r = rng.uniform(*span["radius_m"])
+        eye = np.array([r * math.cos(angle), r * math.sin(angle), rng.uniform(*span["height_m"])])
+        target = np.array([*rng.uniform(-span["target_offset_m"], span["target_offset_m"], 2),
+                           rng.uniform(*span["target_height_m"])])
+        sensors.append(Sensor(f"xtion{i + 1}", k, look_at(eye, target)))
+    return Rig(sensors)

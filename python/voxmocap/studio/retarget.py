@@ -51,6 +51,7 @@ __all__ = [
     "ANNY_BONES", "NAMINGS", "BoneSource", "AnnyBody", "Retargeted", "RetargetError",
     "load_motion", "detect_naming", "bone_sources", "resample", "retarget", "pose_anny",
     "bone_direction_errors", "axes_from_rest", "detect_units", "load_anny_model", "auto_naming",
+    "mix_upper_body",
 ]
 
 ANNY_BONES: tuple[str, ...] = (
@@ -684,6 +685,35 @@ def retarget(motion: Motion, body: AnnyBody | None = None, *, fps: float | None 
     if on_floor:
         shift[2] = -_lowest_point(body, result)
     _translate(result, shift)
+    return result
+
+
+UPPER_BODY_ROOT = "LowerBack"
+
+
+def mix_upper_body(lower: Retargeted, upper: Retargeted, body: AnnyBody, *, on_floor: bool = True) -> Retargeted:
+    """The hips and legs of ``lower`` with the trunk, arms and head of ``upper``, frame by frame.
+
+    The upper body keeps its pose relative to its own hips, carried onto ``lower``'s: a
+    punch over a walk, a dance's arms over a kick. Poses no single clip holds, so the forest
+    sees upper and lower bodies in combinations the clips do not make. ``upper`` is held at
+    its last frame when shorter. The result is lifted back onto the floor (``on_floor``)."""
+    if lower.bone_names != upper.bone_names:
+        raise ValueError("mix_upper_body: the two poses are of different skeletons")
+    names, parents = lower.bone_names, body.parents
+    hips = names.index("Hips")
+    in_upper = np.zeros(len(names), dtype=bool)
+    for b, name in enumerate(names):       # parents come before their children
+        in_upper[b] = name == UPPER_BODY_ROOT or (parents[b] >= 0 and in_upper[parents[b]])
+    frames = np.minimum(np.arange(lower.num_frames), upper.num_frames - 1)
+    up = upper.orientations[frames]
+    carry = lower.orientations[:, hips] @ np.swapaxes(up[:, hips], -1, -2)   # upper's hips -> lower's
+    orient = lower.orientations.copy()
+    orient[:, in_upper] = carry[:, None] @ up[:, in_upper]
+    result = dataclasses.replace(lower, orientations=orient, source=f"{lower.source} + upper body of {upper.source}",
+                                 source_positions_m=lower.source_positions_m.copy())
+    if on_floor:
+        _translate(result, np.array([0.0, 0.0, -_lowest_point(body, result)]))
     return result
 
 

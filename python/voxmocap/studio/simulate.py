@@ -31,11 +31,15 @@ class SimulateConfig:
     frame_stride: int = 1            # use every k-th motion frame (more variety per frame)
     sensors: int = 3
     rig: str | None = None           # a rig.json instead of the generated ring
+    random_rig: bool = False         # `sensors` placed as io.rig.random_rig draws them (seeded), not a ring
     ring_radius_m: float = 2.7
     ring_height_m: float = 1.3
     ring_jitter_m: float = 0.05
     motions: list[str] = field(default_factory=lambda: ["builtin"])  # files, folders or "builtin"
     random_pose_share: float = 0.25  # share of sequences made of random poses
+    # Share of the motion sequences whose trunk, arms and head come from another clip
+    # (retarget.mix_upper_body): combinations of upper and lower body no clip holds.
+    mixed_pose_share: float = 0.0
     random_yaw: bool = True
     area_half_extent_m: float = 0.3  # the root stays within this square around the centre
     adults: bool = True
@@ -63,8 +67,12 @@ class SimulateConfig:
             raise ValueError("simulate: sequences, frames and frame_stride must be >= 1")
         if self.sensors < 1:
             raise ValueError("simulate: sensors must be >= 1")
+        if self.random_rig and self.rig:
+            raise ValueError("simulate: random_rig and rig exclude each other (a rig.json is one placement)")
         if not 0.0 <= self.random_pose_share <= 1.0:
             raise ValueError("simulate: random_pose_share must be in [0, 1]")
+        if not 0.0 <= self.mixed_pose_share <= 1.0:
+            raise ValueError("simulate: mixed_pose_share must be in [0, 1]")
         if self.background_frames < 1:
             raise ValueError("simulate: background_frames must be >= 1 (segmentation needs them)")
         if self.workers < 1:
@@ -162,10 +170,12 @@ def resolve_motions(entries: list[str]) -> list[Path]:
 
 
 def build_rig(config: SimulateConfig):
-    from voxmocap.io.rig import load_rig, ring_rig
+    from voxmocap.io.rig import load_rig, random_rig, ring_rig
 
     if config.rig:
         return load_rig(config.rig)
+    if config.random_rig:
+        return random_rig(config.sensors, seed=config.seed)
     return ring_rig(num_sensors=config.sensors, radius_m=config.ring_radius_m, height_m=config.ring_height_m,
                     jitter_m=config.ring_jitter_m, seed=config.seed)
 
@@ -237,6 +247,13 @@ def plan_sequences(config: SimulateConfig, motion_files: list[Path]) -> list[dic
         })
         if config.randomise_sensor and config.noise:
             plans[-1]["sensor_model"] = draw_sensor_parameters(config, i)
+        if not random_poses and config.mixed_pose_share > 0 and len(motion_files) > 1:
+            # Its own stream: the rest of the plan stays what it is without mixing.
+            mix = np.random.default_rng([config.seed, i, 3])
+            if mix.random() < config.mixed_pose_share:
+                others = [str(m) for m in motion_files if str(m) != plans[-1]["motion"]]
+                plans[-1]["kind"] = "mixed"
+                plans[-1]["upper_motion"] = others[int(mix.integers(len(others)))]
     return plans
 
 
@@ -247,16 +264,29 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
     a = config.area_half_extent_m
     if plan["kind"] == "random_poses":
         return sample_poses(config.frames, rng, body.body, yaw=config.random_yaw, area_half_extent_m=a), {}
-    motion = resample(load_motion(plan["motion"]), 30.0)
     span = config.frames * config.frame_stride
-    start = int(rng.integers(0, max(1, motion.num_frames - span + 1)))
-    frames = np.arange(start, min(motion.num_frames, start + span), config.frame_stride)
-    window = motion.select_frames(frames)
+
+    def window_of(path):
+        motion = resample(load_motion(path), 30.0)
+        start = int(rng.integers(0, max(1, motion.num_frames - span + 1)))
+        frames = np.arange(start, min(motion.num_frames, start + span), config.frame_stride)
+        return motion, motion.select_frames(frames), start
+
+    motion, window, start = window_of(plan["motion"])
     yaw = float(rng.uniform(0, 2 * math.pi)) if config.random_yaw else 0.0
     centre = rng.uniform(-a, a, 2) if a > 0 else np.zeros(2)
     posed = retarget(window, body.body, fps=None, yaw_rad=yaw, center_xy=tuple(centre),
                      bone_map=_bone_map_for(config.bone_map, motion))
-    return posed, {"start_frame": start, "yaw_rad": yaw, "centre_xy_m": [float(c) for c in centre]}
+    placement = {"start_frame": start, "yaw_rad": yaw, "centre_xy_m": [float(c) for c in centre]}
+    if plan["kind"] == "mixed":
+        from voxmocap.studio.retarget import mix_upper_body
+
+        upper_motion, upper_window, upper_start = window_of(plan["upper_motion"])
+        upper = retarget(upper_window, body.body, fps=None, yaw_rad=yaw, center_xy=tuple(centre),
+                         bone_map=_bone_map_for(config.bone_map, upper_motion))
+        posed = mix_upper_body(posed, upper, body.body)
+        placement["upper_start_frame"] = upper_start
+    return posed, placement
 
 
 def _bone_map_for(bone_map: dict | None, motion) -> dict | None:
@@ -311,6 +341,7 @@ def simulate_sequence(plan: dict) -> dict:
         "kind": plan["kind"],
         "motion": Path(plan["motion"]).name if plan["motion"] else None,
         "motion_path": plan["motion"],
+        **({"upper_body_motion": Path(plan["upper_motion"]).name} if "upper_motion" in plan else {}),
         "phenotype": plan["phenotype"],
         "body_height_m": round(float(body.height_m), 4),
         "seed_stream": plan["stream"],
