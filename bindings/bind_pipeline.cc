@@ -86,6 +86,8 @@ void BindPipeline(py::module_& m) {
           "How the half turn of the shoulder axis is decided: 'feet' or 'forest' (see heading.py).")
       .def_readwrite("sign_sample_every", &PipelineConfig::sign_sample_every)
       .def_readwrite("refine_heading", &PipelineConfig::refine_heading)
+      .def_readwrite("refine_heading_passes", &PipelineConfig::refine_heading_passes)
+      .def_readwrite("refine_heading_stop_deg", &PipelineConfig::refine_heading_stop_deg)
       .def_property(
           "turned_joint_constant_m",
           [](const PipelineConfig& c) {

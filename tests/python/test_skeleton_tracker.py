@@ -68,6 +68,23 @@ def test_one_call_equals_the_stages_composed_in_python(rig3, two_people_frame_se
     assert (t["turn"] > 0) == bool(canonical)
 
 
+@pytest.mark.parametrize("passes, stop_deg", [(1, 2.0), (6, 0.0)])
+def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, models, passes, stop_deg):
+    """The axis corrected once, or again and again on the grid turned by the last correction:
+    the one call (C++) and the composed stages (Python) turn each person alike."""
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
+    tracker._settings.refine_heading_passes = passes
+    tracker._settings.refine_heading_stop_deg = stop_deg
+    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
+                                               tracker._pipeline_config())
+    _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
+    bad = tracker._pipeline_config()
+    bad.refine_heading_passes = 0
+    with pytest.raises(ValueError, match="refine_heading_passes"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+
+
 def test_position_tests_and_the_models_mean_shift_in_both_paths(rig3, two_people_frame_set):
     """A model with position tests gets each turned person's reference in the one call (C++)
     as in the composed stages (Python), and the tracker runs the mean shift the model's

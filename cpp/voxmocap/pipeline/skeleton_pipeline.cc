@@ -94,6 +94,10 @@ void PipelineConfig::Validate() const {
                    "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
+  VOXMOCAP_CHECK(refine_heading_passes >= 1 && refine_heading_passes <= 10,
+                 "pipeline.refine_heading_passes: must be in [1, 10], got " << refine_heading_passes);
+  VOXMOCAP_CHECK(std::isfinite(refine_heading_stop_deg) && refine_heading_stop_deg >= 0,
+                 "pipeline.refine_heading_stop_deg: must be >= 0, got " << refine_heading_stop_deg);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
   }
@@ -174,6 +178,72 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
   return out;
 }
 
+namespace {
+
+// Every `every`-th occupied voxel of a turned carving and the forest's posteriors there.
+struct SampledPosteriors {
+  std::vector<int32_t> sample;  // voxel indices, 3 a voxel
+  std::vector<float> posteriors;
+
+  int64_t size() const { return static_cast<int64_t>(sample.size() / 3); }
+};
+
+SampledPosteriors PredictEvery(const forest::VoxelForestPredictor& forest, const CarveResult& turned, int every,
+                               const forest::PredictOptions& options) {
+  SampledPosteriors out;
+  const int64_t n = turned.NumOccupied();
+  for (int64_t v = 0; v < n; v += every) {
+    out.sample.insert(out.sample.end(), &turned.indices[3 * v], &turned.indices[3 * v + 3]);
+  }
+  const int64_t m = out.size();
+  if (m == 0) return out;
+  out.posteriors.resize(static_cast<size_t>(m) * kNumParts);
+  forest.Predict(ForestView(turned, forest.uses_position()), out.sample.data(), m, out.posteriors.data(), nullptr,
+                 options);
+  return out;
+}
+
+// The mean of each sampled voxel's largest posterior: how sure the forest is of a turn.
+double SignScore(const SampledPosteriors& s) {
+  if (s.size() == 0) return 0;
+  double sum = 0;
+  for (int64_t v = 0; v < s.size(); ++v) {
+    const float* row = &s.posteriors[static_cast<size_t>(v) * kNumParts];
+    sum += *std::max_element(row, row + kNumParts);
+  }
+  return sum / static_cast<double>(s.size());
+}
+
+// The yaw of the right-to-left axis of the forest's shoulders and hips on the sampled
+// voxels, in the turned frame: the correction that would turn the carving as training
+// turned it (by the true axis). False when a joint is missing.
+bool SideAxisCorrection(const CarveResult& turned, const SampledPosteriors& s, const MeanShiftConfig& mean_shift,
+                        double* correction) {
+  const int64_t m = s.size();
+  if (m == 0) return false;
+  // The sampled voxels' centres, as OccupiedCentres writes them (float of GridSpec::Centre).
+  std::vector<float> centres(s.sample.size());
+  for (size_t i = 0; i < s.sample.size(); i += 3) {
+    const Eigen::Vector3d p = turned.grid.Centre(s.sample[i], s.sample[i + 1], s.sample[i + 2]);
+    for (int a = 0; a < 3; ++a) centres[i + a] = static_cast<float>(p[a]);
+  }
+  // Only the four joints of the side axis: each joint's mean shift is its own, so they
+  // come out the same as among all thirteen, at a third of the cost. Their parts' columns:
+  std::vector<int> parts;
+  for (int p = 0; p < kNumParts; ++p) {
+    const int j = kBodyParts[p].feeds_joint;
+    if (j == kLShoulder || j == kRShoulder || j == kLHip || j == kRHip) parts.push_back(p);
+  }
+  const int k = static_cast<int>(parts.size());
+  std::vector<float> columns(static_cast<size_t>(m) * k);
+  for (int64_t v = 0; v < m; ++v) {
+    for (int c = 0; c < k; ++c) columns[v * k + c] = s.posteriors[v * kNumParts + parts[c]];
+  }
+  return SideAxisYaw(EstimateJointsFromParts(centres.data(), columns.data(), m, parts, mean_shift), correction);
+}
+
+}  // namespace
+
 std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult& carved) const {
   // About a pivot on the half-voxel lattice the second candidate is the first one's columns
   // mirrored, not a second resampling of the carving.
@@ -182,64 +252,33 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
-  struct Candidate {
-    Heading heading;
-    CarveResult turned;
-    std::vector<int32_t> sample;  // every `every`-th occupied voxel
-    std::vector<float> posteriors;
-    double score = 0;
-  };
-  std::array<Candidate, 2> candidates;
-  candidates[0].heading = axis;
-  candidates[0].turned = TurnToHeading(carved, axis);
-  candidates[1].heading = axis;
-  candidates[1].heading.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
-  candidates[1].turned = HalfTurn(candidates[0].turned, axis.pivot_m);
-  for (Candidate& c : candidates) {
-    const int64_t n = c.turned.NumOccupied();
-    for (int64_t v = 0; v < n; v += every) c.sample.insert(c.sample.end(), &c.turned.indices[3 * v], &c.turned.indices[3 * v + 3]);
-    const int64_t m = static_cast<int64_t>(c.sample.size() / 3);
-    if (m == 0) continue;
-    c.posteriors.resize(static_cast<size_t>(m) * kNumParts);
-    const forest::OccupancyView grid = ForestView(c.turned, forest_->uses_position());
-    forest_->Predict(grid, c.sample.data(), m, c.posteriors.data(), nullptr, options);
-    double sum = 0;
-    for (int64_t v = 0; v < m; ++v) {
-      const float* row = &c.posteriors[static_cast<size_t>(v) * kNumParts];
-      sum += *std::max_element(row, row + kNumParts);
+  Heading heading = axis;
+  CarveResult turned = TurnToHeading(carved, axis);
+  SampledPosteriors sampled = PredictEvery(*forest_, turned, every, options);
+  {
+    Heading flipped = axis;
+    flipped.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
+    CarveResult half_turned = HalfTurn(turned, axis.pivot_m);
+    SampledPosteriors other = PredictEvery(*forest_, half_turned, every, options);
+    if (SignScore(other) > SignScore(sampled)) {
+      heading = flipped;
+      turned = std::move(half_turned);
+      sampled = std::move(other);
     }
-    c.score = sum / static_cast<double>(m);
   }
-  Candidate* best = candidates[1].score > candidates[0].score ? &candidates[1] : &candidates[0];
-  if (config_.refine_heading && !best->sample.empty()) {
-    const int64_t m = static_cast<int64_t>(best->sample.size() / 3);
-    // The sampled voxels' centres, as OccupiedCentres writes them (float of GridSpec::Centre).
-    std::vector<float> centres(best->sample.size());
-    for (size_t i = 0; i < best->sample.size(); i += 3) {
-      const Eigen::Vector3d p = best->turned.grid.Centre(best->sample[i], best->sample[i + 1], best->sample[i + 2]);
-      for (int a = 0; a < 3; ++a) centres[i + a] = static_cast<float>(p[a]);
-    }
-    // Only the four joints of the side axis: each joint's mean shift is its own, so they
-    // come out the same as among all thirteen, at a third of the cost. Their parts' columns:
-    std::vector<int> parts;
-    for (int p = 0; p < kNumParts; ++p) {
-      const int j = kBodyParts[p].feeds_joint;
-      if (j == kLShoulder || j == kRShoulder || j == kLHip || j == kRHip) parts.push_back(p);
-    }
-    const int k = static_cast<int>(parts.size());
-    std::vector<float> columns(static_cast<size_t>(m) * k);
-    for (int64_t v = 0; v < m; ++v) {
-      for (int c = 0; c < k; ++c) columns[v * k + c] = best->posteriors[v * kNumParts + parts[c]];
-    }
-    const auto joints = EstimateJointsFromParts(centres.data(), columns.data(), m, parts, config_.mean_shift);
+  if (!config_.refine_heading) return {heading, std::move(turned)};
+  // A twisted trunk's first correction falls short: each pass turns by the corrected axis
+  // and measures again, until the correction is small (then it is left) or the passes end.
+  const double stop_rad = config_.refine_heading_stop_deg * M_PI / 180.0;
+  for (int pass = 0; pass < config_.refine_heading_passes; ++pass) {
     double correction = 0;
-    if (SideAxisYaw(joints, &correction) && std::abs(correction) < M_PI / 2) {
-      Heading refined = best->heading;
-      refined.yaw_rad = std::remainder(best->heading.yaw_rad + correction, 2 * M_PI);
-      return {refined, TurnToHeading(carved, refined)};
-    }
+    if (!SideAxisCorrection(turned, sampled, config_.mean_shift, &correction) || std::abs(correction) >= M_PI / 2) break;
+    if (pass > 0 && std::abs(correction) < stop_rad) break;
+    heading.yaw_rad = std::remainder(heading.yaw_rad + correction, 2 * M_PI);
+    turned = TurnToHeading(carved, heading);
+    if (pass + 1 < config_.refine_heading_passes) sampled = PredictEvery(*forest_, turned, every, options);
   }
-  return {best->heading, std::move(best->turned)};
+  return {heading, std::move(turned)};
 }
 
 PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const {

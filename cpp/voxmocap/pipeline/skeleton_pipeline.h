@@ -46,6 +46,11 @@ struct PipelineConfig {
   HeadingSign heading_sign = HeadingSign::kFeet;
   int sign_sample_every = 8;  // python/voxmocap/tracking/heading.py's turn_by_forest says why 8
   bool refine_heading = true;
+  // Passes of that correction: after the first, each turns by the corrected axis and
+  // measures again; a correction under refine_heading_stop_deg after the first ends them
+  // (python/voxmocap/tracking/heading.py says why). One pass is the single correction.
+  int refine_heading_passes = 3;
+  double refine_heading_stop_deg = 2.0;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
   // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).

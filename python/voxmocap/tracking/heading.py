@@ -68,8 +68,10 @@ def sign_score(posteriors: np.ndarray) -> float:
 
 
 def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refine: bool = True,
-                   mean_shift: _core.MeanShiftConfig | None = None):
-    """Capture: (turned grid, yaw, pivot, scores).
+                   mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 3,
+                   refine_stop_deg: float = 2.0):
+    """Capture: (turned grid, yaw, pivot, scores), as the one-call pipeline turns
+    (SkeletonPipeline::TurnByForest, the reference for it).
 
     1. The half turn of the estimated shoulder axis the forest is surer of, each scored on
        every sample_every-th voxel (the score is a mean over ~100k voxels; an eighth of them
@@ -77,29 +79,51 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refi
     2. With refine, the axis itself is corrected: the carving's axis is off by a median 18
        degrees (arms in the shoulder band), enough to swing a foot of a long stride across
        to the other side of the body; the forest's shoulders and hips on those sampled
-       voxels give the right-to-left axis that training turned by (turn_with_truth)."""
+       voxels give the right-to-left axis that training turned by (turn_with_truth).
+    3. A trunk twisted against the hips (salsa) needs more than one correction: the forest's
+       shoulders and hips move as the turn comes nearer the one it was trained on. Up to
+       refine_passes corrections, each measured on the grid turned by the last; after the
+       first, one under refine_stop_deg ends them unapplied."""
     if sample_every < 1:
         raise ValueError(f"turn_by_forest: sample_every must be >= 1, got {sample_every}")
+    if refine_passes < 1:
+        raise ValueError(f"turn_by_forest: refine_passes must be >= 1, got {refine_passes}")
     yaw, pivot = _core.estimate_heading(carved)
     # About a pivot on the half-voxel lattice the second candidate is the first mirrored.
     pivot = np.asarray(_core.pivot_on_half_voxels(pivot, carved.grid.voxel_size_m), dtype=np.float64)
+
+    def sampled(turned):
+        sample = np.ascontiguousarray(turned.indices[::sample_every])
+        if not len(sample):
+            return sample, np.zeros((0, _core.NUM_PARTS), np.float32)
+        return sample, model.predict_carved(turned, sample)[0]
+
     first = _core.turn_to_heading(carved, float(yaw), pivot)
     best = None
     scores = []
     for candidate, turned in ((float(yaw), first), (math.remainder(yaw + math.pi, 2 * math.pi), None)):
         if turned is None:
             turned = _core.half_turn(first, pivot)
-        sample = np.ascontiguousarray(turned.indices[::sample_every])
-        posteriors = model.predict_carved(turned, sample)[0] if len(sample) else np.zeros((0, _core.NUM_PARTS), np.float32)
+        sample, posteriors = sampled(turned)
         score = sign_score(posteriors)
         scores.append(score)
         if best is None or score > best["score"]:
             best = {"turned": turned, "yaw": candidate, "score": score, "sample": sample, "posteriors": posteriors}
-    if refine and len(best["sample"]):
-        centres = np.ascontiguousarray(best["turned"].centres_m[::sample_every])
-        joints = _core.estimate_joints(centres, best["posteriors"], mean_shift or _core.MeanShiftConfig())
+    turned, yaw, sample, posteriors = best["turned"], best["yaw"], best["sample"], best["posteriors"]
+    if not refine:
+        return turned, yaw, pivot, scores
+    for p in range(refine_passes):
+        if not len(sample):
+            break
+        centres = np.ascontiguousarray(turned.centres_m[::sample_every])
+        joints = _core.estimate_joints(centres, posteriors, mean_shift or _core.MeanShiftConfig())
         correction = side_axis_yaw(joints["positions_m"])
-        if correction is not None and abs(correction) < math.pi / 2:
-            refined = math.remainder(best["yaw"] + correction, 2 * math.pi)
-            return _core.turn_to_heading(carved, refined, pivot), refined, pivot, scores
-    return best["turned"], best["yaw"], pivot, scores
+        if correction is None or abs(correction) >= math.pi / 2:
+            break
+        if p > 0 and abs(correction) < math.radians(refine_stop_deg):
+            break
+        yaw = math.remainder(yaw + correction, 2 * math.pi)
+        turned = _core.turn_to_heading(carved, yaw, pivot)
+        if p + 1 < refine_passes:
+            sample, posteriors = sampled(turned)
+    return turned, yaw, pivot, scores

@@ -97,7 +97,11 @@ class SkeletonTracker:
             t0 = time.perf_counter()
             carved, yaw, pivot = p.carved, 0.0, np.zeros(2)
             if self.canonical_heading and self.heading_sign == FOREST_SIGN:
-                carved, yaw, pivot, _ = turn_by_forest(carved, self.model, mean_shift=self.mean_shift)
+                c = self._settings
+                carved, yaw, pivot, _ = turn_by_forest(carved, self.model, sample_every=c.sign_sample_every,
+                                                       refine=c.refine_heading, mean_shift=self.mean_shift,
+                                                       refine_passes=c.refine_heading_passes,
+                                                       refine_stop_deg=c.refine_heading_stop_deg)
             elif self.canonical_heading:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m

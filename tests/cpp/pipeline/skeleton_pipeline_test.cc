@@ -188,6 +188,14 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   PipelineConfig bad;
   bad.padding_m = -1;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); }, "pipeline.padding_m");
+  bad = {};
+  bad.refine_heading_passes = 0;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.refine_heading_passes: must be in [1, 10], got 0");
+  bad = {};
+  bad.refine_heading_stop_deg = -1;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.refine_heading_stop_deg");
   // A model of another voxel size, or of another part table.
   auto coarse = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.02));
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}); },
