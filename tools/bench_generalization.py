@@ -52,13 +52,8 @@ UNSEEN_MOTIONS: dict[str, list[str]] = {
     "humanik_dance": ["mass/dance.bvh", "mass/pirouette.bvh", "mass/balance.bvh"],
 }
 
-# The changed sensor model of the unseen conditions: overrides of SensorModelConfig (the
-# defaults: sigma_disparity_px 0.055, lateral_sigma_px 0.8, edge_hole_probability 0.5,
-# edge_hole_width_px 1, grazing 70-85 deg, shadow_tolerance_px 0.25). A noisier, holier
-# structured-light sensor than the one the studio trains with.
-CHANGED_SENSOR = {"sigma_disparity_px": 0.085, "lateral_sigma_px": 1.2, "edge_hole_probability": 0.7,
-                  "edge_hole_width_px": 2, "grazing_start_deg": 62.0, "grazing_full_deg": 80.0,
-                  "shadow_tolerance_px": 0.15}
+# The changed sensor model of the unseen conditions (studio/simulate.py says how it differs).
+from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL as CHANGED_SENSOR  # noqa: E402
 
 
 # ----------------------------------------------------------------------------------------

@@ -39,3 +39,20 @@ def test_quick_main_demo_runs_end_to_end(tmp_path):
     assert (tmp_path / "demo" / "report" / "index.md").exists()
     assert (tmp_path / "demo" / "report" / "map_curve.png").exists()
     assert any("report:" in line for line in lines)
+    # The harder test: rigs of 3 and 2 sensors placed otherwise than the ring, another sensor model.
+    unseen = results["unseen_rigs"]
+    assert [len(s["rig"]) for s in unseen.values()] == [3, 2]
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL
+    for label, s in unseen.items():
+        assert s["overall"]["frames"] > 0
+        assert any(line.startswith(f"harder test, {label}: mAP at 10 cm") for line in lines)
+    ring = Dataset(tmp_path / "demo" / "test").rig
+    for folder in ("test_rig3", "test_rig2"):
+        ds = Dataset(tmp_path / "demo" / folder)
+        assert ds.rig.to_json() != ring.to_json()
+        used = ds.provenance["sensor_model"]
+        assert {k: used[k] for k in CHANGED_SENSOR_MODEL} == pytest.approx(CHANGED_SENSOR_MODEL)
+    index = (tmp_path / "demo" / "report" / "index.md").read_text()
+    assert "## Harder test: rigs and a sensor model the model never saw" in index
+    assert "random rig of 2 sensors, changed sensor model" in index

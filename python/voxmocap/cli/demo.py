@@ -8,6 +8,7 @@ clips (without pybullet, random poses within joint limits stand in for motion)."
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -69,6 +70,24 @@ def demo_configs(seed: int, quick: bool, sensors: int):
     return train, test, forest
 
 
+# The harder test: the held-out motions and bodies again, in rigs the model never saw (placed
+# as random_rig draws them, one of three sensors and one of two) through a sensor model it
+# never saw (CHANGED_SENSOR_MODEL).
+UNSEEN_RIG_SENSORS = (3, 2)
+
+
+def unseen_rig_configs(test, seed: int, quick: bool) -> dict:
+    from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL
+
+    out = {}
+    for n in UNSEEN_RIG_SENSORS:
+        cfg = dataclasses.replace(test, sensors=n, random_rig=True, noise_config=dict(CHANGED_SENSOR_MODEL),
+                                  sequences=2 if quick else 4, frames=10 if quick else 20,
+                                  seed=seed * 1000 + 10 + n)
+        out[f"random rig of {n} sensors, changed sensor model"] = (f"test_rig{n}", cfg)
+    return out
+
+
 def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 3, print_fn=print) -> dict:
     from voxmocap.evaluation.report import print_summary
     from voxmocap.io.dataset import Dataset
@@ -102,6 +121,14 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
                            "test": f"{test_cfg.sequences} sequences of held-out motions ({', '.join(TEST_MOTIONS)}) "
                                    "and bodies, random yaw",
                            "sensors": sensors, "seed": seed}}
+    print_fn("   and on rigs and a sensor model it never saw")
+    results["unseen_rigs"] = {}
+    for label, (folder, cfg) in unseen_rig_configs(test_cfg, seed, quick).items():
+        simulate(cfg, out / folder, overwrite=True)
+        summary = evaluate_fused(model, Dataset(out / folder), with_confusion=False).summary()
+        rig = Dataset(out / folder).rig
+        summary["rig"] = {s.name: [round(float(v), 2) for v in s.centre_m] for s in rig.sensors}
+        results["unseen_rigs"][label] = summary
     index = write_report(out / "report", results, title="voxmocap demo",
                          command=f"voxmocap demo --out {out} --seed {seed}" + (" --quick" if quick else ""),
                          evaluation=evaluation, worst=worst_frames(evaluation, model, test_ds))

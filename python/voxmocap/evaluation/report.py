@@ -271,6 +271,20 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
             for o, row in baseline["fused_by_orientation"].items():
                 lines.append(f"| {o} | {_fmt(row['fused'])} | {_fmt(row['best_single'])} | {_fmt(row['single'])} |")
         lines.append("")
+    unseen = results.get("unseen_rigs")
+    if unseen:
+        lines += ["## Harder test: rigs and a sensor model the model never saw", "",
+                  "The same held-out motions and bodies, in rigs placed otherwise than the training ring and "
+                  "through a noisier, holier sensor model than the training one.", "",
+                  "| set | frames | mAP at 10 cm | mAP at 5 cm | MPJPE (mm) | sensor centres (m) |",
+                  "|---|---|---|---|---|---|"]
+        for label, s in unseen.items():
+            o = s["overall"]
+            where = "; ".join(f"{k} {tuple(v)}" for k, v in s.get("rig", {}).items())
+            lines.append(f"| {label} | {o['frames']} | {_fmt(o['map_10cm'])} | {_fmt(_map_at(o, 0.05))} | "
+                         f"{_fmt(_mean_mpjpe(o), digits=0)} | {where} |")
+            curves[label] = o["map_curve"]["map"]
+        lines.append("")
     plot_map_curves(curves, folder / "map_curve.png", "mAP over the distance threshold")
     plot_per_joint(per_joint, folder / "ap_per_joint.png", "AP at 10 cm")
     lines += ["![mAP over D](map_curve.png)", "", "![AP per joint](ap_per_joint.png)", ""]
@@ -280,6 +294,20 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
     lines += frame_lines
     write_text_atomic(folder / "index.md", "\n".join(lines) + "\n")
     return folder / "index.md"
+
+
+def _map_at(overall: dict, d_m: float) -> float | None:
+    """mAP at distance d_m from a summary's mAP curve."""
+    curve = overall["map_curve"]
+    for d, m in zip(curve["d_m"], curve["map"]):
+        if abs(d - d_m) < 1e-9:
+            return m
+    return None
+
+
+def _mean_mpjpe(overall: dict) -> float | None:
+    values = [v for v in overall["mpjpe_mm"].values() if v is not None]
+    return float(np.mean(values)) if values else None
 
 
 def print_summary(results: dict, out=print) -> None:
@@ -292,3 +320,7 @@ def print_summary(results: dict, out=print) -> None:
     for o, s in results["fused"]["by_orientation"].items():
         out(f"  {o:<7} mAP {s['map_10cm']:.3f} ({s['frames']} frames)")
     out("median ms per frame set: " + ", ".join(f"{k} {v:.1f}" for k, v in results["fused"]["timings_ms_median"].items()))
+    for label, s in results.get("unseen_rigs", {}).items():
+        o = s["overall"]
+        out(f"harder test, {label}: mAP at 10 cm {_fmt(o['map_10cm'])}, at 5 cm {_fmt(_map_at(o, 0.05))} "
+            f"({o['frames']} frames)")

@@ -124,6 +124,15 @@ SENSOR_RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+# A noisier, holier structured-light sensor than the studio's default (sigma_disparity_px
+# 0.055, lateral_sigma_px 0.8, edge_hole_probability 0.5, edge_hole_width_px 1, grazing
+# 70-85 deg, shadow_tolerance_px 0.25): tests on a sensor model training did not use
+# (`voxmocap demo`'s harder test, tools/bench_generalization.py).
+CHANGED_SENSOR_MODEL = {"sigma_disparity_px": 0.085, "lateral_sigma_px": 1.2, "edge_hole_probability": 0.7,
+                        "edge_hole_width_px": 2, "grazing_start_deg": 62.0, "grazing_full_deg": 80.0,
+                        "shadow_tolerance_px": 0.15}
+
+
 def draw_sensor_parameters(config: "SimulateConfig", index: int) -> dict:
     """One sequence's sensor model overrides under domain randomisation, from its own
     (seed, sequence, 2) stream (so the motions and bodies drawn stay the same)."""
