@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import struct
 import subprocess
@@ -145,8 +146,11 @@ def test_record_devices_for_seconds(dataset, tmp_path, monkeypatch, capsys):
     assert "xtion2 <- simxtion://xtion2 (serial xtion2) by enumeration order" in out and "stopped by time" in out
     meta = json.loads((tmp_path / "rec" / "recording.json").read_text())
     frames = [s["frames"] for s in meta["sensors"]]
-    # 1.5 s at 30 Hz is 45; a loaded machine reads fewer (the device keeps one frame a stream).
-    assert meta["complete"] and all(10 <= n <= 60 for n in frames), frames
+    # 1.5 s at 30 Hz is 45; a loaded machine reads fewer (the device keeps one frame a stream),
+    # and its stop may come late: the files hold at most 30 Hz over the time the recording took.
+    took_s = float(re.search(r"recorded \d+ frame sets in ([\d.]+) s", out).group(1))
+    assert took_s >= 1.5
+    assert meta["complete"] and all(10 <= n <= 30 * (took_s + 0.1) + 3 for n in frames), (frames, took_s)
     for s in meta["sensors"]:
         assert f"{s['name']}: {s['frames']} frames" in out
         check = _core.inspect_oni_file(str(tmp_path / "rec" / s["file"]))
