@@ -48,6 +48,17 @@ forest::ClassSubset JointParts(const forest::VoxelForestPredictor& f) {
   return forest::ClassSubset(f, parts);
 }
 
+// The parts that feed the joints of the side axis (shoulders, hips): what the heading's
+// refinement reads.
+forest::ClassSubset SideAxisParts(const forest::VoxelForestPredictor& f) {
+  std::vector<int> parts;
+  for (int p = 0; p < kNumParts; ++p) {
+    const int j = kBodyParts[p].feeds_joint;
+    if (j == kLShoulder || j == kRShoulder || j == kLHip || j == kRHip) parts.push_back(p);
+  }
+  return forest::ClassSubset(f, parts);
+}
+
 // The right-to-left axis of a skeleton (shoulders and hips together), as heading.py's
 // side_axis_yaw; false when a joint is missing.
 bool SideAxisYaw(const std::array<JointEstimate, kNumJoints>& j, double* yaw) {
@@ -109,6 +120,7 @@ SkeletonPipeline::SkeletonPipeline(Rig rig, std::vector<std::vector<uint16_t>> b
       backgrounds_mm_(std::move(backgrounds_mm)),
       forest_(std::move(forest)),
       joint_parts_(JointParts(CheckedForest(forest_))),
+      side_axis_parts_(SideAxisParts(*forest_)),
       config_(std::move(config)) {
   rig_.Validate();
   config_.Validate();
@@ -180,66 +192,70 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 
 namespace {
 
-// Every `every`-th occupied voxel of a turned carving and the forest's posteriors there.
-struct SampledPosteriors {
-  std::vector<int32_t> sample;  // voxel indices, 3 a voxel
-  std::vector<float> posteriors;
-
-  int64_t size() const { return static_cast<int64_t>(sample.size() / 3); }
-};
-
-SampledPosteriors PredictEvery(const forest::VoxelForestPredictor& forest, const CarveResult& turned, int every,
-                               const forest::PredictOptions& options) {
-  SampledPosteriors out;
+// Every `every`-th occupied voxel of a turned carving (indices, 3 a voxel).
+std::vector<int32_t> EveryNth(const CarveResult& turned, int every) {
+  std::vector<int32_t> sample;
   const int64_t n = turned.NumOccupied();
-  for (int64_t v = 0; v < n; v += every) {
-    out.sample.insert(out.sample.end(), &turned.indices[3 * v], &turned.indices[3 * v + 3]);
-  }
-  const int64_t m = out.size();
+  for (int64_t v = 0; v < n; v += every) sample.insert(sample.end(), &turned.indices[3 * v], &turned.indices[3 * v + 3]);
+  return sample;
+}
+
+// The forest's posteriors at those voxels: every class, or a subset's.
+std::vector<float> PredictAt(const forest::VoxelForestPredictor& forest, const CarveResult& turned,
+                             const std::vector<int32_t>& sample, const forest::ClassSubset* subset,
+                             const forest::PredictOptions& options) {
+  const int64_t m = static_cast<int64_t>(sample.size() / 3);
+  std::vector<float> out(static_cast<size_t>(m) * (subset ? subset->num_classes() : kNumParts));
   if (m == 0) return out;
-  out.posteriors.resize(static_cast<size_t>(m) * kNumParts);
-  forest.Predict(ForestView(turned, forest.uses_position()), out.sample.data(), m, out.posteriors.data(), nullptr,
-                 options);
+  const forest::OccupancyView grid = ForestView(turned, forest.uses_position());
+  if (subset) {
+    forest.Predict(grid, sample.data(), m, *subset, out.data(), options);
+  } else {
+    forest.Predict(grid, sample.data(), m, out.data(), nullptr, options);
+  }
   return out;
 }
 
-// The mean of each sampled voxel's largest posterior: how sure the forest is of a turn.
-double SignScore(const SampledPosteriors& s) {
-  if (s.size() == 0) return 0;
+// The mean of each sampled voxel's largest posterior (rows of every class): how sure the
+// forest is of a turn.
+double SignScore(const std::vector<float>& posteriors) {
+  const size_t m = posteriors.size() / kNumParts;
+  if (m == 0) return 0;
   double sum = 0;
-  for (int64_t v = 0; v < s.size(); ++v) {
-    const float* row = &s.posteriors[static_cast<size_t>(v) * kNumParts];
+  for (size_t v = 0; v < m; ++v) {
+    const float* row = &posteriors[v * kNumParts];
     sum += *std::max_element(row, row + kNumParts);
   }
-  return sum / static_cast<double>(s.size());
+  return sum / static_cast<double>(m);
 }
 
 // The yaw of the right-to-left axis of the forest's shoulders and hips on the sampled
-// voxels, in the turned frame: the correction that would turn the carving as training
-// turned it (by the true axis). False when a joint is missing.
-bool SideAxisCorrection(const CarveResult& turned, const SampledPosteriors& s, const MeanShiftConfig& mean_shift,
-                        double* correction) {
-  const int64_t m = s.size();
+// voxels (`columns`: their posteriors of `parts`, the side axis's), in the turned frame: the
+// correction that would turn the carving as training turned it (by the true axis). False
+// when a joint is missing. Only the four joints: each joint's mean shift is its own, so they
+// come out the same as among all thirteen, at a third of the cost.
+bool SideAxisCorrection(const CarveResult& turned, const std::vector<int32_t>& sample,
+                        const std::vector<float>& columns, const std::vector<int>& parts,
+                        const MeanShiftConfig& mean_shift, double* correction) {
+  const int64_t m = static_cast<int64_t>(sample.size() / 3);
   if (m == 0) return false;
   // The sampled voxels' centres, as OccupiedCentres writes them (float of GridSpec::Centre).
-  std::vector<float> centres(s.sample.size());
-  for (size_t i = 0; i < s.sample.size(); i += 3) {
-    const Eigen::Vector3d p = turned.grid.Centre(s.sample[i], s.sample[i + 1], s.sample[i + 2]);
+  std::vector<float> centres(sample.size());
+  for (size_t i = 0; i < sample.size(); i += 3) {
+    const Eigen::Vector3d p = turned.grid.Centre(sample[i], sample[i + 1], sample[i + 2]);
     for (int a = 0; a < 3; ++a) centres[i + a] = static_cast<float>(p[a]);
   }
-  // Only the four joints of the side axis: each joint's mean shift is its own, so they
-  // come out the same as among all thirteen, at a third of the cost. Their parts' columns:
-  std::vector<int> parts;
-  for (int p = 0; p < kNumParts; ++p) {
-    const int j = kBodyParts[p].feeds_joint;
-    if (j == kLShoulder || j == kRShoulder || j == kLHip || j == kRHip) parts.push_back(p);
-  }
-  const int k = static_cast<int>(parts.size());
-  std::vector<float> columns(static_cast<size_t>(m) * k);
-  for (int64_t v = 0; v < m; ++v) {
-    for (int c = 0; c < k; ++c) columns[v * k + c] = s.posteriors[v * kNumParts + parts[c]];
-  }
   return SideAxisYaw(EstimateJointsFromParts(centres.data(), columns.data(), m, parts, mean_shift), correction);
+}
+
+// Those parts' columns of rows of every class.
+std::vector<float> ColumnsOf(const std::vector<float>& posteriors, const std::vector<int>& parts) {
+  const size_t m = posteriors.size() / kNumParts, k = parts.size();
+  std::vector<float> out(m * k);
+  for (size_t v = 0; v < m; ++v) {
+    for (size_t c = 0; c < k; ++c) out[v * k + c] = posteriors[v * kNumParts + parts[c]];
+  }
+  return out;
 }
 
 }  // namespace
@@ -254,29 +270,41 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
   options.num_threads = config_.num_threads;
   Heading heading = axis;
   CarveResult turned = TurnToHeading(carved, axis);
-  SampledPosteriors sampled = PredictEvery(*forest_, turned, every, options);
+  std::vector<int32_t> sample = EveryNth(turned, every);
+  std::vector<float> posteriors = PredictAt(*forest_, turned, sample, nullptr, options);
   {
     Heading flipped = axis;
     flipped.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
     CarveResult half_turned = HalfTurn(turned, axis.pivot_m);
-    SampledPosteriors other = PredictEvery(*forest_, half_turned, every, options);
-    if (SignScore(other) > SignScore(sampled)) {
+    std::vector<int32_t> other_sample = EveryNth(half_turned, every);
+    std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
+    if (SignScore(other) > SignScore(posteriors)) {
       heading = flipped;
       turned = std::move(half_turned);
-      sampled = std::move(other);
+      sample = std::move(other_sample);
+      posteriors = std::move(other);
     }
   }
   if (!config_.refine_heading) return {heading, std::move(turned)};
   // A twisted trunk's first correction falls short: each pass turns by the corrected axis
   // and measures again, until the correction is small (then it is left) or the passes end.
+  // After the sign, only the side axis's parts are read.
+  const std::vector<int>& parts = side_axis_parts_.classes();
+  std::vector<float> columns = ColumnsOf(posteriors, parts);
   const double stop_rad = config_.refine_heading_stop_deg * M_PI / 180.0;
   for (int pass = 0; pass < config_.refine_heading_passes; ++pass) {
     double correction = 0;
-    if (!SideAxisCorrection(turned, sampled, config_.mean_shift, &correction) || std::abs(correction) >= M_PI / 2) break;
+    if (!SideAxisCorrection(turned, sample, columns, parts, config_.mean_shift, &correction) ||
+        std::abs(correction) >= M_PI / 2) {
+      break;
+    }
     if (pass > 0 && std::abs(correction) < stop_rad) break;
     heading.yaw_rad = std::remainder(heading.yaw_rad + correction, 2 * M_PI);
     turned = TurnToHeading(carved, heading);
-    if (pass + 1 < config_.refine_heading_passes) sampled = PredictEvery(*forest_, turned, every, options);
+    if (pass + 1 < config_.refine_heading_passes) {
+      sample = EveryNth(turned, every);
+      columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
+    }
   }
   return {heading, std::move(turned)};
 }

@@ -122,7 +122,8 @@ class SkeletonPipeline {
   Rig rig_;
   std::vector<std::vector<uint16_t>> backgrounds_mm_;
   std::shared_ptr<const forest::VoxelForestPredictor> forest_;
-  forest::ClassSubset joint_parts_;  // the parts that feed a joint
+  forest::ClassSubset joint_parts_;      // the parts that feed a joint
+  forest::ClassSubset side_axis_parts_;  // those that feed the shoulders and hips
   PipelineConfig config_;
 };
 
