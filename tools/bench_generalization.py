@@ -10,7 +10,7 @@ or takes one (--model), then evaluates it on
   martial arts, MASS HumanIK clips), in the training ring through the training sensor model
   (motion alone changed), and in five rigs (a ring of 3, 3 at uneven heights and angles,
   4 ceiling-mounted looking down, 2 at 90 degrees, 2 facing each other) through a changed
-  sensor model (more axial and lateral noise, more holes: CHANGED_SENSOR);
+  sensor model (more axial and lateral noise, more holes: CHANGED_SENSOR_MODEL);
 
 and reports mAP at 10 and 5 cm, MPJPE, per joint, by motion kind, by rig and by view (the
 subject facing, side-on or with its back to the rig's first sensor) as JSON and markdown.
@@ -37,6 +37,9 @@ from pathlib import Path
 
 import numpy as np
 
+# The changed sensor model of the unseen conditions (studio/simulate.py says how it differs).
+from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL
+
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_MOCAP = REPO.parent / "shared" / "mocap"
 if not DEFAULT_MOCAP.is_dir():
@@ -51,9 +54,6 @@ UNSEEN_MOTIONS: dict[str, list[str]] = {
     "martial": ["cmu-daz/martial_03.bvh", "cmu-daz/martial_05.bvh", "cmu-daz/martial_07.bvh"],
     "humanik_dance": ["mass/dance.bvh", "mass/pirouette.bvh", "mass/balance.bvh"],
 }
-
-# The changed sensor model of the unseen conditions (studio/simulate.py says how it differs).
-from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL as CHANGED_SENSOR  # noqa: E402
 
 
 # ----------------------------------------------------------------------------------------
@@ -284,7 +284,7 @@ def main(argv=None) -> int:
     log(f"  mAP@10cm {figures(blocks[-1].errors)['map_10cm']}")
 
     rig_list = rigs(args.seed)
-    conditions = [("motion", "ring3", None)] + [(f"rig_{r}", r, CHANGED_SENSOR) for r in rig_list]
+    conditions = [("motion", "ring3", None)] + [(f"rig_{r}", r, CHANGED_SENSOR_MODEL) for r in rig_list]
     for c, (condition, rig_name, sensor) in enumerate(conditions):
         rig_path = out / f"rig_{rig_name}.json"
         rig_path.write_text(rig_list[rig_name].to_json())
@@ -301,7 +301,7 @@ def main(argv=None) -> int:
 
     summary = summarise(blocks)
     command = "python tools/bench_generalization.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    context = {"command": command, "model": str(model_path), "changed_sensor": CHANGED_SENSOR,
+    context = {"command": command, "model": str(model_path), "changed_sensor": CHANGED_SENSOR_MODEL,
                "unseen_motions": {k: [Path(f).relative_to(mocap).as_posix() for f in v] for k, v in unseen.items()},
                "training": None if args.model else {"sequences": train_cfg.sequences, "frames": train_cfg.frames,
                                                      "randomise_sensor": train_cfg.randomise_sensor,

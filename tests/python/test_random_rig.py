@@ -35,7 +35,7 @@ def test_drawn_rigs_are_seeded_and_within_the_span(count):
                 assert 0 <= u < s.intrinsics.width and 0 <= v < s.intrinsics.height, (seed, s.name, z)
     # Floor tripods and ceiling mounts both drawn; the rigs are not rings.
     assert min(heights) < 1.0 and max(heights) > 2.2
-    assert max(separations) - min(separations) > 20 or count == 1
+    assert max(separations) - min(separations) > 20
 
 
 def test_a_bad_count_is_refused():

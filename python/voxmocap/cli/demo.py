@@ -125,9 +125,9 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     results["unseen_rigs"] = {}
     for label, (folder, cfg) in unseen_rig_configs(test_cfg, seed, quick).items():
         simulate(cfg, out / folder, overwrite=True)
-        summary = evaluate_fused(model, Dataset(out / folder), with_confusion=False).summary()
-        rig = Dataset(out / folder).rig
-        summary["rig"] = {s.name: [round(float(v), 2) for v in s.centre_m] for s in rig.sensors}
+        unseen_ds = Dataset(out / folder)
+        summary = evaluate_fused(model, unseen_ds, with_confusion=False).summary()
+        summary["rig"] = {s.name: [round(float(v), 2) for v in s.centre_m] for s in unseen_ds.rig.sensors}
         results["unseen_rigs"][label] = summary
     index = write_report(out / "report", results, title="voxmocap demo",
                          command=f"voxmocap demo --out {out} --seed {seed}" + (" --quick" if quick else ""),

@@ -127,8 +127,8 @@ def random_rig(num_sensors: int, seed: int, intrinsics: Intrinsics | None = None
     uneven angles (at least 50 degrees apart), distances 2.3-3.2 m and heights 0.6-2.6 m (floor
     tripods to ceiling mounts), each looking at a point near the middle of the body.
 
-    Training over such rigs teaches the forest what carving looks like from sensors placed
-    otherwise than its ring (fewer of them, higher, lower), which a single rig cannot."""
+    Test material for rigs a model never saw (`voxmocap demo`'s harder test). As training
+    material in place of the ring it measured worse on unseen rigs (docs/decisions.md)."""
     if not 1 <= num_sensors <= 6:
         raise ValueError(f"random_rig: num_sensors must be in 1..6, got {num_sensors}")
     span = RANDOM_RIG_SPAN
