@@ -53,7 +53,8 @@ void SetReference(forest::OccupancyView& view, const py::object& reference, cons
 
 py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py::object& indices, int num_threads,
                     forest::GridLayout layout, bool vector_kernel, forest::VectorIsa vector_isa, bool reference,
-                    const py::object& position_reference) {
+                    const py::object& position_reference, int num_trees) {
+  if (reference && num_trees != 0) throw py::value_error("predict: the reference walks every tree (num_trees must be 0)");
   auto occ = RequireArray<uint8_t>(occupancy, "occupancy", {-1, -1, -1});
   CheckGridShape(occ, "occupancy");
   forest::OccupancyView view = OccupancyOf(occ);
@@ -71,7 +72,7 @@ py::tuple PredictPy(const ForestHandle& h, const py::object& occupancy, const py
     if (reference) {
       forest::PredictVoxelsReference(h.forest, view, idx.data(), n, p, l);
     } else {
-      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout, vector_kernel, vector_isa});
+      h.predictor.Predict(view, idx.data(), n, p, l, {num_threads, layout, vector_kernel, vector_isa, num_trees});
     }
   }
   return py::make_tuple(post, labels);
@@ -157,6 +158,7 @@ void BindForest(py::module_& m) {
       .def("predict", &PredictPy, "occupancy"_a, "indices"_a, "num_threads"_a = 0,
            "layout"_a = forest::PredictOptions{}.layout, "vector_kernel"_a = true,
            "vector_isa"_a = forest::VectorIsa::kBest, "reference"_a = false, "position_reference"_a = py::none(),
+           "num_trees"_a = 0,
            "Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels "
            "`indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). "
            "vector_kernel=False runs the scalar kernel where the CPU has a vector one "
@@ -164,7 +166,8 @@ void BindForest(py::module_& m) {
            "best below it); no option changes the result. "
            "reference=True runs the plain reference implementation. position_reference: the grid's "
            "(ix, iy, iz) that position tests measure from (position_reference(carved)); a model with "
-           "position tests refuses None.")
+           "position tests refuses None. num_trees: the first num_trees trees only, averaged over those "
+           "(0: every tree).")
       .def("to_bytes", [](const ForestHandle& h) {
              const std::vector<uint8_t> b = forest::SerializeForest(h.forest);
              return py::bytes(reinterpret_cast<const char*>(b.data()), b.size());

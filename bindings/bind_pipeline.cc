@@ -88,6 +88,7 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("refine_heading", &PipelineConfig::refine_heading)
       .def_readwrite("refine_heading_passes", &PipelineConfig::refine_heading_passes)
       .def_readwrite("refine_heading_stop_deg", &PipelineConfig::refine_heading_stop_deg)
+      .def_readwrite("heading_trees", &PipelineConfig::heading_trees)
       .def_property(
           "turned_joint_constant_m",
           [](const PipelineConfig& c) {

@@ -889,9 +889,9 @@ class Forest:
         """
         RuntimeError if the file cannot be read, ValueError if it is not a valid model.
         """
-    def predict(self, occupancy: typing.Any, indices: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, layout: GridLayout = GridLayout.AUTO, vector_kernel: bool = True, vector_isa: VectorIsa = VectorIsa.BEST, reference: bool = False, position_reference: typing.Any = None) -> tuple:
+    def predict(self, occupancy: typing.Any, indices: typing.Any, num_threads: typing.SupportsInt | typing.SupportsIndex = 0, layout: GridLayout = GridLayout.AUTO, vector_kernel: bool = True, vector_isa: VectorIsa = VectorIsa.BEST, reference: bool = False, position_reference: typing.Any = None, num_trees: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple:
         """
-        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels `indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). vector_kernel=False runs the scalar kernel where the CPU has a vector one (vector_kernel_available()); vector_isa picks AVX2 or AVX-512 (one the CPU lacks falls back to the best below it); no option changes the result. reference=True runs the plain reference implementation. position_reference: the grid's (ix, iy, iz) that position tests measure from (position_reference(carved)); a model with position tests refuses None.
+        Posteriors (N, num_classes) float32 and argmax labels (N,) uint8 (new arrays) of the voxels `indices` (N, 3) int32 of the grid `occupancy` (nx, ny, nz) uint8 (read in place, not copied). vector_kernel=False runs the scalar kernel where the CPU has a vector one (vector_kernel_available()); vector_isa picks AVX2 or AVX-512 (one the CPU lacks falls back to the best below it); no option changes the result. reference=True runs the plain reference implementation. position_reference: the grid's (ix, iy, iz) that position tests measure from (position_reference(carved)); a model with position tests refuses None. num_trees: the first num_trees trees only, averaged over those (0: every tree).
         """
     def save(self, path: str) -> None:
         ...
@@ -1194,6 +1194,12 @@ class PipelineConfig:
         """
     @heading_sign.setter
     def heading_sign(self, arg1: str) -> None:
+        ...
+    @property
+    def heading_trees(self) -> int:
+        ...
+    @heading_trees.setter
+    def heading_trees(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def joint_pull_m(self) -> numpy.ndarray:

@@ -11,12 +11,12 @@ from voxmocap.training.forest import ForestConfig, train_forest
 
 
 def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: str | None = None,
-           position_share: float = 0.0, extra: dict | None = None):
+           position_share: float = 0.0, extra: dict | None = None, num_trees: int = 2):
     # Any model of the body-part table will do: the answer is compared, not judged.
     frames = [_core.forest_body_scene(40 + i) for i in range(2)]
     if position_share > 0:
         frames = [f + ((35, 45, 0),) for f in frames]  # any reference: the scenes stand in for people
-    config = ForestConfig(num_trees=2, max_depth=12, num_candidates=30, window_vox=30, subsample_fraction=0.3,
+    config = ForestConfig(num_trees=num_trees, max_depth=12, num_candidates=30, window_vox=30, subsample_fraction=0.3,
                           num_classes=int(_core.NUM_PARTS), voxel_size_m=voxel_size_m, seed=5,
                           position_share=position_share)
     provenance = {"canonical_heading": canonical_heading, **(extra or {})}
@@ -29,7 +29,7 @@ def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: st
 
 @pytest.fixture(scope="module")
 def models():
-    return {True: _model(True), False: _model(False), "forest": _model(True, heading_sign="forest")}
+    return {True: _model(True), False: _model(False), "forest": _model(True, heading_sign="forest", num_trees=3)}
 
 
 def _assert_same(one_call, by_stages, keep_voxels):
@@ -68,20 +68,27 @@ def test_one_call_equals_the_stages_composed_in_python(rig3, two_people_frame_se
     assert (t["turn"] > 0) == bool(canonical)
 
 
-@pytest.mark.parametrize("passes, stop_deg", [(1, 2.0), (6, 0.0)])
-def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, models, passes, stop_deg):
-    """The axis corrected once, or again and again on the grid turned by the last correction:
-    the one call (C++) and the composed stages (Python) turn each person alike."""
+@pytest.mark.parametrize("passes, stop_deg, trees", [(1, 2.0, 2), (6, 0.0, 2), (3, 2.0, 1), (3, 2.0, 0)])
+def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, models, passes, stop_deg, trees):
+    """The axis corrected once, or again and again on the grid turned by the last correction,
+    measured with one tree, two or every tree: the one call (C++) and the composed stages
+    (Python) turn each person alike."""
     fs = two_people_frame_set
+    assert models["forest"].num_trees == 3  # 1, 2 and 0 (every tree) walk different trees
     tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
     tracker._settings.refine_heading_passes = passes
     tracker._settings.refine_heading_stop_deg = stop_deg
+    tracker._settings.heading_trees = trees
     tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
                                                tracker._pipeline_config())
     _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
     bad = tracker._pipeline_config()
     bad.refine_heading_passes = 0
     with pytest.raises(ValueError, match="refine_heading_passes"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+    bad.refine_heading_passes = passes  # (the same settings object)
+    bad.heading_trees = -1
+    with pytest.raises(ValueError, match="heading_trees: must be >= 0"):
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
 
 

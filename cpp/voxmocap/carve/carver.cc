@@ -222,22 +222,32 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   // Voxels below the floor are removed (left 0).
   const int first_z = carve_detail::FirstLayerAboveFloor(config, grid);
   // Voxel by voxel, every sensor in turn until one carves, the others' votes kept for the
-  // scenery rule: the reference's logic.
+  // scenery rule: the reference's logic. The sensor that carved the last voxel is asked
+  // first, since neighbouring voxels are mostly carved by the same sensor: one carving vote
+  // decides whatever the others say, and the tally of a voxel that none carves does not
+  // depend on the order, so the order changes nothing but the work.
   auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
     std::vector<Eigen::Vector3d> column(num_sensors);
+    int lead = 0;
     for (int ix = lo.x(); ix < hi.x(); ++ix) {
       for (int iy = lo.y(); iy < hi.y(); ++iy) {
         for (int s = 0; s < num_sensors; ++s) column[s] = to_camera[s].Column(ix, iy);
         uint8_t* out = &result.occupancy[grid.Linear(ix, iy, 0)];
         for (int iz = std::max(lo.z(), first_z); iz < hi.z(); ++iz) {
           unsigned votes = 0;
-          for (int s = 0; s < num_sensors && !(votes & static_cast<unsigned>(PixelVote::kCarves)); ++s) {
+          for (int k = 0; k < num_sensors; ++k) {
+            // lead, then the others in rig order.
+            const int s = k == 0 ? lead : (k - 1 < lead ? k - 1 : k);
             const Eigen::Vector3d p = carve_detail::VoxelToCamera::Along(column[s], to_camera[s].step_z, iz);
             int col, row;
             if (sensors[s].ProjectVoxel(p, &col, &row)) {
               carve_detail::AddVote(&votes, PixelVoteOf(config, images[s], person, p.z(), col, row));
             } else if (outside_carves) {
               carve_detail::AddVote(&votes, PixelVote::kCarves);
+            }
+            if (votes & static_cast<unsigned>(PixelVote::kCarves)) {
+              lead = s;
+              break;
             }
           }
           out[iz] = !carve_detail::VoxelCarved(config, votes);

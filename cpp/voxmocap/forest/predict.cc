@@ -762,6 +762,7 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   CheckPredictInputs(grid, indices, n);
   CheckPositionReference(uses_position_, grid);
   const int threads = ResolveThreads(options.num_threads, "predict: num_threads");
+  VOXMOCAP_CHECK(options.num_trees >= 0, "predict: num_trees must be >= 0 (0: every tree), got " << options.num_trees);
   if (n == 0) return;
   VOXMOCAP_CHECK(posteriors != nullptr || labels != nullptr, "predict: no output buffers");
   GridLayout layout = options.layout;
@@ -774,7 +775,8 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
   if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;
-  const RangeJob job{&frame, splits_.data(), roots_.data(), num_trees(), table, indices, posteriors, labels,
+  const int trees = options.num_trees == 0 ? num_trees() : std::min(options.num_trees, num_trees());
+  const RangeJob job{&frame, splits_.data(), roots_.data(), trees, table, indices, posteriors, labels,
                      grid.reference_vox};
   if (layout == GridLayout::kDirect) {
     RunScalar(DirectGrid{&grid}, job, n, threads, uses_position_);

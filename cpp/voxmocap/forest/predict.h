@@ -51,6 +51,10 @@ struct PredictOptions {
   bool vector_kernel = true;
   // Which vector kernel; one the CPU lacks falls back to the best below it it has.
   VectorIsa vector_isa = VectorIsa::kBest;
+  // The first num_trees trees only, their posteriors averaged (0: every tree; more than the
+  // forest has: every tree). A cheaper, coarser answer for a caller that needs less than
+  // the labels, such as the heading's choice of turn.
+  int num_trees = 0;
 };
 
 // Whether this CPU runs a vector inference kernel (AVX2 or AVX-512).

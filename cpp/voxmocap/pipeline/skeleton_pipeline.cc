@@ -109,6 +109,7 @@ void PipelineConfig::Validate() const {
                  "pipeline.refine_heading_passes: must be in [1, 10], got " << refine_heading_passes);
   VOXMOCAP_CHECK(std::isfinite(refine_heading_stop_deg) && refine_heading_stop_deg >= 0,
                  "pipeline.refine_heading_stop_deg: must be >= 0, got " << refine_heading_stop_deg);
+  VOXMOCAP_CHECK(heading_trees >= 0, "pipeline.heading_trees: must be >= 0 (0: every tree), got " << heading_trees);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
   }
@@ -268,6 +269,7 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
+  options.num_trees = config_.heading_trees;
   Heading heading = axis;
   CarveResult turned = TurnToHeading(carved, axis);
   std::vector<int32_t> sample = EveryNth(turned, every);

@@ -51,6 +51,11 @@ struct PipelineConfig {
   // (python/voxmocap/tracking/heading.py says why). One pass is the single correction.
   int refine_heading_passes = 3;
   double refine_heading_stop_deg = 2.0;
+  // The heading's predictions (both half turns and every pass) walk the model's first
+  // heading_trees trees only; 0 walks every tree. On the few sampled voxels the walk's cost
+  // follows the tree nodes it visits, not the voxels, so fewer trees is what makes them
+  // cheaper (docs/decisions.md has the figures: 2 of the demo's 3 trees turn as well).
+  int heading_trees = 2;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
   // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).

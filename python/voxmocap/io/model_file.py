@@ -74,17 +74,18 @@ class ForestModel:
         self._core = core
 
     def predict(self, occupancy: np.ndarray, indices: np.ndarray, num_threads: int = 0,
-                reference: bool = False, position_reference=None) -> tuple[np.ndarray, np.ndarray]:
+                reference: bool = False, position_reference=None, num_trees: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Posteriors (N, num_classes) float32 (mean over trees) and argmax labels (N,) uint8
         of the voxels `indices` (N, 3) int32 of `occupancy` (nx, ny, nz) uint8. The inputs are
         read in place; the outputs are new arrays. reference=True runs the slow reference.
         position_reference: the grid's (ix, iy, iz) that position tests measure from
-        (_core.position_reference of the carving); a model with position tests needs it."""
+        (_core.position_reference of the carving); a model with position tests needs it.
+        num_trees: the mean over the first num_trees trees only (0: every tree)."""
         return self._core.predict(occupancy, indices, num_threads=num_threads, reference=reference,
-                                  position_reference=position_reference)
+                                  position_reference=position_reference, num_trees=num_trees)
 
     def predict_carved(self, carved: "_core.CarveResult", indices: np.ndarray | None = None,
-                       num_threads: int = 0, block_vox=(1, 1, 1)) -> tuple[np.ndarray, np.ndarray]:
+                       num_threads: int = 0, block_vox=(1, 1, 1), num_trees: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """predict on a carving: its voxels (or `indices` of its grid), with its position
         reference when the model tests positions. block_vox (with every voxel only): one
         voxel of each block of that many voxels is classified and the block's voxels take
@@ -95,10 +96,10 @@ class ForestModel:
                 raise ValueError("predict_carved: block_vox classifies every voxel of the carving, not given indices")
             representatives, block_of = _core.group_into_blocks(carved, list(block_vox))
             posteriors, labels = self.predict(carved.occupancy, representatives, num_threads=num_threads,
-                                              position_reference=ref)
+                                              position_reference=ref, num_trees=num_trees)
             return posteriors[block_of], labels[block_of]
         return self.predict(carved.occupancy, carved.indices if indices is None else indices,
-                            num_threads=num_threads, position_reference=ref)
+                            num_threads=num_threads, position_reference=ref, num_trees=num_trees)
 
     @property
     def uses_position(self) -> bool:

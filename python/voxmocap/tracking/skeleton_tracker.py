@@ -101,7 +101,8 @@ class SkeletonTracker:
                 carved, yaw, pivot, _ = turn_by_forest(carved, self.model, sample_every=c.sign_sample_every,
                                                        refine=c.refine_heading, mean_shift=self.mean_shift,
                                                        refine_passes=c.refine_heading_passes,
-                                                       refine_stop_deg=c.refine_heading_stop_deg)
+                                                       refine_stop_deg=c.refine_heading_stop_deg,
+                                                       heading_trees=c.heading_trees)
             elif self.canonical_heading:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m

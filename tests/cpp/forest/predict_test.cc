@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "voxmocap/forest/predict.h"
 #include "predict_options.h"
@@ -97,6 +99,46 @@ TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
     f.trees.push_back(RandomTree(0, window, f.num_classes, rng));  // a tree that is one leaf
     f.Validate();
     ExpectFastEqualsReference(f, MakeBoxScene(static_cast<uint64_t>(window)));
+  }
+}
+
+// The first k trees of a forest (PredictOptions::num_trees) give the same bits as a forest of
+// those k trees, in every layout and kernel; 0 and more than the forest has mean every tree.
+TEST(ForestPredict, FirstTreesEqualAForestOfThoseTrees) {
+  SplitMix64 rng(23);
+  Forest f;
+  f.window_vox = 40;
+  f.num_classes = 11;
+  for (int t = 0; t < 4; ++t) f.trees.push_back(RandomTree(8, f.window_vox, f.num_classes, rng));
+  f.Validate();
+  const SyntheticScene s = MakeBoxScene(7);
+  const OccupancyView g{s.occupancy.data(), s.size_vox};
+  const int64_t n = s.NumOccupied();
+  const VoxelForestPredictor predictor(f);
+  for (int k : {0, 1, 2, 4, 9}) {
+    Forest first = f;
+    if (k > 0 && k < 4) first.trees.resize(k);
+    std::vector<float> expected(n * f.num_classes);
+    std::vector<uint8_t> expected_labels(n);
+    PredictVoxelsReference(first, g, s.indices.data(), n, expected.data(), expected_labels.data());
+    for (PredictOptions options : EveryPredictOption()) {
+      options.num_trees = k;
+      std::vector<float> post(n * f.num_classes, -1.0f);
+      std::vector<uint8_t> labels(n, 255);
+      predictor.Predict(g, s.indices.data(), n, post.data(), labels.data(), options);
+      EXPECT_EQ(0, std::memcmp(post.data(), expected.data(), post.size() * sizeof(float)))
+          << k << " trees, " << Describe(options);
+      EXPECT_EQ(labels, expected_labels) << k << " trees, " << Describe(options);
+    }
+  }
+  PredictOptions negative;
+  negative.num_trees = -1;
+  std::vector<float> post(n * f.num_classes);
+  try {
+    predictor.Predict(g, s.indices.data(), n, post.data(), nullptr, negative);
+    ADD_FAILURE() << "a negative tree count was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("predict: num_trees must be >= 0"), std::string::npos) << e.what();
   }
 }
 

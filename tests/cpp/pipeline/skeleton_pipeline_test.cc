@@ -196,6 +196,10 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   bad.refine_heading_stop_deg = -1;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.refine_heading_stop_deg");
+  bad = {};
+  bad.heading_trees = -2;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_trees: must be >= 0 (0: every tree), got -2");
   // A model of another voxel size, or of another part table.
   auto coarse = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.02));
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}); },

@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""The one-call pipeline under several settings (fields of PipelineConfig) on the same frame
+sets, alternated frame by frame in one run: per-stage medians, each total's ratio to the
+first variant's, and the accuracy of each against the dataset's joints (mAP@10cm, mAP@5cm,
+MPJPE; each frame scored on the skeleton nearest the true one). Alternating is what makes the
+ratios worth quoting on a machine whose load changes; the accuracy is what says whether a
+faster setting may be the default.
+
+    python tools/bench_pipeline_settings.py --dataset voxmocap-demo/test --model voxmocap-demo/model.vxf \\
+        --variant "every tree: heading_trees=0" --variant "two trees: heading_trees=2" \\
+        [--sequences 3] [--frame-step 2]
+
+A variant is "NAME: field=value, field=value" (values are Python literals; NAME alone runs the
+model's settings).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+
+import numpy as np
+
+STAGES = ("segment", "carve", "turn", "classify", "joints", "total")
+
+
+def parse_variant(text: str) -> tuple[str, dict]:
+    name, _, fields = text.partition(":")
+    settings = {}
+    for item in filter(None, (f.strip() for f in fields.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"bench_pipeline_settings: '{item}' is not field=value")
+        settings[key.strip()] = ast.literal_eval(value.strip())
+    return name.strip(), settings
+
+
+def nearest_estimate(skeletons, truth_m: np.ndarray) -> np.ndarray:
+    """The joints of the skeleton nearest the true one (NaN rows where not found; all NaN
+    when nobody was found)."""
+    known = ~np.isnan(truth_m).any(axis=1)
+    centre = truth_m[known].mean(axis=0)
+    best, best_d = np.full_like(truth_m, np.nan), np.inf
+    for s in skeletons:
+        found = np.asarray(s.found, dtype=bool)
+        if not found.any():
+            continue
+        d = np.linalg.norm(np.asarray(s.joints_m)[found].mean(axis=0) - centre)
+        if d < best_d:
+            best_d = d
+            best = np.where(found[:, None], np.asarray(s.joints_m), np.nan)
+    return best
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--dataset", required=True)
+    parser.add_argument("--model", required=True)
+    parser.add_argument("--variant", action="append", required=True, help='"NAME: field=value, ..." (repeat)')
+    parser.add_argument("--sequences", type=int, default=3, help="the dataset's first N sequences (0: all)")
+    parser.add_argument("--frame-step", type=int, default=2)
+    args = parser.parse_args(argv)
+
+    from voxmocap import _core
+    from voxmocap.evaluation.metrics import joint_errors, map_curve, mean_average_precision, mpjpe_m
+    from voxmocap.io.dataset import Dataset
+    from voxmocap.io.model_file import load_forest
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+
+    model, ds = load_forest(args.model), Dataset(args.dataset)
+    variants = [parse_variant(v) for v in args.variant]
+    names = [n for n, _ in variants]
+    if len(set(names)) != len(names):
+        raise SystemExit("bench_pipeline_settings: variant names must differ")
+    pipelines = {}
+    for name, settings in variants:
+        config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
+        for key, value in settings.items():
+            if not hasattr(config, key):
+                raise SystemExit(f"bench_pipeline_settings: PipelineConfig has no field '{key}'")
+            setattr(config, key, value)
+        pipelines[name] = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
+    timings = {n: [] for n in names}
+    estimates = {n: [] for n in names}
+    truths = []
+    sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names
+    n = 0
+    for seq_name in sequences:
+        seq = ds.sequence(seq_name)
+        for f in range(0, seq.num_frames, args.frame_step):
+            depths = list(seq.depth(f))
+            truth = None if seq.joints_m is None else seq.joints_m[f]
+            if truth is not None:
+                truths.append(truth)
+            order = names if n % 2 == 0 else names[::-1]   # none always goes first
+            for name in order:
+                result = pipelines[name].process(depths)
+                timings[name].append(result.timings_ms)
+                if truth is not None:
+                    estimates[name].append(nearest_estimate(result.skeletons, truth))
+            n += 1
+    base = names[0]
+    base_total = np.median([t["total"] for t in timings[base]])
+    print(f"{n} frame sets of {args.dataset}, {len(truths)} with true joints; median ms a frame set")
+    print(f"{'variant':24s}" + "".join(f"{k:>9s}" for k in STAGES) + "    ratio   mAP@10    mAP@5  MPJPE mm")
+    for name in names:
+        medians = [np.median([t[k] for t in timings[name]]) for k in STAGES]
+        line = f"{name[:24]:24s}" + "".join(f"{m:9.1f}" for m in medians) + f"  {medians[-1] / base_total:6.2f}x"
+        if truths:
+            errors = joint_errors(np.stack(estimates[name]), np.stack(truths))
+            curve = map_curve(errors, np.array([0.05]))
+            line += f"  {mean_average_precision(errors):7.4f}  {float(curve[0]):7.4f}  {1000 * np.nanmean(mpjpe_m(errors)):8.1f}"
+        print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
