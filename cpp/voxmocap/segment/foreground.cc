@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 
 #include <opencv2/imgproc.hpp>
 
@@ -38,19 +39,24 @@ std::vector<uint8_t> ForegroundMask(const Sensor& sensor, const DepthView& depth
   const Eigen::Matrix3d r = sensor.world_from_camera.block<3, 3>(0, 0);
   const Eigen::Vector3d t = sensor.world_from_camera.block<3, 1>(0, 3);
   std::vector<uint8_t> mask(static_cast<size_t>(depth.width) * depth.height, 0);
+  // Raw pointers: a byte stored through the vector would make the compiler reload the views'.
+  uint8_t* out = mask.data();
+  const uint16_t* depth_mm = depth.data;
+  const uint16_t* background_mm = background.data;
   for (int row = 0; row < depth.height; ++row) {
     for (int col = 0; col < depth.width; ++col) {
-      const uint16_t d = depth.at(col, row);
+      const size_t i = static_cast<size_t>(row) * depth.width + col;
+      const uint16_t d = depth_mm[i];
       if (d == 0) continue;
       const double z = d * 1e-3;
-      const uint16_t bg = background.at(col, row);
+      const uint16_t bg = background_mm[i];
       // Where the background never read, any reading is new.
       if (bg != 0 && z > bg * 1e-3 - (c.margin_m + c.margin_per_m2 * z * z)) continue;
       const Eigen::Vector2d xy =
           distorted ? k.Unproject(col, row) : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
       const Eigen::Vector3d p = r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t;
       if ((p.array() < c.volume_min_m.array()).any() || (p.array() > c.volume_max_m.array()).any()) continue;
-      mask[static_cast<size_t>(row) * depth.width + col] = 1;
+      out[i] = 1;
     }
   }
   return mask;
@@ -72,8 +78,18 @@ std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthVie
   std::vector<Component> kept;
   std::vector<int> stack, members;
   int next_id = 0;
+  const uint8_t* in_mask = mask.data();
   for (int start = 0; start < w * h; ++start) {
-    if (!mask[start] || (*labels)[start] != 0) continue;
+    // Most of an image is not foreground: eight mask bytes are skipped at once.
+    if (start % 8 == 0 && start + 8 <= w * h) {
+      uint64_t word;
+      std::memcpy(&word, in_mask + start, 8);
+      if (word == 0) {
+        start += 7;
+        continue;
+      }
+    }
+    if (!in_mask[start] || (*labels)[start] != 0) continue;
     // Flood fill from `start`; the provisional id is negative until the size is known.
     const int provisional = -(++next_id);
     members.clear();

@@ -16,16 +16,25 @@ namespace {
 void MarkNoSurface(const DepthView& depth, const DepthView& background, int margin_px, std::vector<uint8_t>* labels) {
   const int w = depth.width, h = depth.height;
   cv::Mat person(h, w, CV_8U);
+  // Raw pointers and selects instead of branches: the loops below run over every pixel and
+  // vectorise so (a store through the vector would make the compiler reload its data).
+  uint8_t* label = labels->data();
+  uint8_t* on = person.data;
   int col_lo = w, col_hi = -1, row_lo = h, row_hi = -1;
   for (int row = 0; row < h; ++row) {
+    const uint8_t* l = label + static_cast<size_t>(row) * w;
+    uint8_t* p = on + static_cast<size_t>(row) * w;
+    uint8_t any = 0;
     for (int col = 0; col < w; ++col) {
-      const bool on = (*labels)[static_cast<size_t>(row) * w + col] != 0;
-      person.data[static_cast<size_t>(row) * w + col] = on ? 255 : 0;
-      if (on) {
-        col_lo = std::min(col_lo, col), col_hi = std::max(col_hi, col);
-        row_lo = std::min(row_lo, row), row_hi = std::max(row_hi, row);
-      }
+      p[col] = l[col] != 0 ? 255 : 0;
+      any |= l[col];
     }
+    if (any == 0) continue;
+    int first = 0, last = w - 1;
+    while (l[first] == 0) ++first;
+    while (l[last] == 0) --last;
+    col_lo = std::min(col_lo, first), col_hi = std::max(col_hi, last);
+    row_lo = std::min(row_lo, row), row_hi = row;
   }
   if (margin_px > 0 && col_hi >= 0) {
     // Only the people's box, grown by the margin, can change: the dilation (a wide ellipse,
@@ -37,8 +46,10 @@ void MarkNoSurface(const DepthView& depth, const DepthView& background, int marg
     cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
     region.copyTo(person(box));
   }
+  const uint16_t* d = depth.data;
+  const uint16_t* b = background.data;
   for (int i = 0; i < w * h; ++i) {
-    if (depth.data[i] == 0 && background.data[i] == 0 && person.data[i] == 0) (*labels)[i] = kNoSurfaceLabel;
+    label[i] = ((d[i] | b[i]) == 0) & (on[i] == 0) ? kNoSurfaceLabel : label[i];
   }
 }
 
@@ -142,9 +153,10 @@ Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depth
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < num_sensors; ++s) {
     out.labels[s].resize(pieces[s].size());
-    for (size_t i = 0; i < pieces[s].size(); ++i) {
-      out.labels[s][i] = static_cast<uint8_t>(person_of_piece[s][pieces[s][i]]);
-    }
+    const int32_t* piece = pieces[s].data();
+    const int* person_of = person_of_piece[s].data();
+    uint8_t* label = out.labels[s].data();
+    for (size_t i = 0; i < pieces[s].size(); ++i) label[i] = static_cast<uint8_t>(person_of[piece[i]]);
     MarkNoSurface(depths[s], backgrounds[s], config.no_surface_margin_px, &out.labels[s]);
   }
   return out;

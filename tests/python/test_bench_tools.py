@@ -1,0 +1,40 @@
+"""The benchmarks under tools/ that rank settings: they run, and they refuse what they cannot run."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from stand_in_dataset import write_any_model, write_stand_in_dataset
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+import bench_pipeline_settings  # noqa: E402
+
+
+def test_bench_pipeline_settings_times_and_scores_each_variant(tmp_path, rig3, capsys):
+    ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=4)
+    model = write_any_model(tmp_path / "model.vxf")
+    args = ["--dataset", str(ds), "--model", str(model), "--sequences", "0", "--frame-step", "2",
+            "--variant", "every tree: heading_trees=0", "--variant", "one tree: heading_trees=1, refine_heading_passes=2"]
+    assert bench_pipeline_settings.main(args) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("2 frame sets of ") and "2 with true joints" in out[0]
+    rows = {line[:24].strip(): line[24:].split() for line in out[2:]}
+    assert set(rows) == {"every tree", "one tree"}
+    for cells in rows.values():
+        # six stage medians, the ratio, mAP@10cm, mAP@5cm, MPJPE
+        assert len(cells) == 10 and cells[6].endswith("x")
+        assert 0.0 <= float(cells[7]) <= 1.0 and 0.0 <= float(cells[8]) <= float(cells[7])
+    assert rows["every tree"][6] == "1.00x"
+
+
+def test_bench_pipeline_settings_refuses_unknown_fields_and_bad_variants(tmp_path, rig3):
+    ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=1)
+    model = write_any_model(tmp_path / "model.vxf")
+    base = ["--dataset", str(ds), "--model", str(model)]
+    with pytest.raises(SystemExit, match="PipelineConfig has no field 'no_such_field'"):
+        bench_pipeline_settings.main(base + ["--variant", "a: no_such_field=1"])
+    with pytest.raises(SystemExit, match="'heading_trees' is not field=value"):
+        bench_pipeline_settings.main(base + ["--variant", "a: heading_trees"])
+    with pytest.raises(SystemExit, match="variant names must differ"):
+        bench_pipeline_settings.main(base + ["--variant", "a", "--variant", "a"])
