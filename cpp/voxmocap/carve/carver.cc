@@ -353,15 +353,31 @@ std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorIm
                  "carve_persons: num_persons must be in 0.." << kMaxPersonLabel << ", got " << num_persons);
   carve_detail::CheckInputs(rig, images, 1, GridSpec{Eigen::Vector3d::Zero(), {1, 1, 1}, voxel_size_m}, config);
   std::vector<CarveResult> results(num_persons);
+  // Each person's extent from bands of rows of every sensor, shared between the cores (three
+  // sensors on two cores would leave one idle); the box needs no points kept.
+  constexpr int kBands = 8;
+  const int num_sensors = static_cast<int>(rig.sensors.size());
+  const int threads = ResolveThreads(config.num_threads, "carve.num_threads");
   for (int person = 1; person <= num_persons; ++person) {
-    std::vector<Eigen::Vector3f> points;
-    for (size_t s = 0; s < rig.sensors.size(); ++s) {
-      const auto p = BackProject(rig.sensors[s], images[s].depth, &images[s].labels, person);
-      points.insert(points.end(), p.begin(), p.end());
+    const Eigen::Vector3f none_lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+    std::vector<Eigen::Vector3f> lo(num_sensors * kBands, none_lo), hi(num_sensors * kBands, -none_lo);
+    std::vector<int64_t> count(num_sensors * kBands, 0);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int task = 0; task < num_sensors * kBands; ++task) {
+      const int s = task / kBands, band = task % kBands, h = rig.sensors[s].intrinsics.height;
+      count[task] = GrowBackProjectedBox(rig.sensors[s], images[s].depth, &images[s].labels, person,
+                                         h * band / kBands, h * (band + 1) / kBands, &lo[task], &hi[task]);
     }
-    if (points.empty()) continue;
-    const GridSpec grid = GridAroundPoints(points, voxel_size_m, padding_m);
-    results[person - 1] = Carve(rig, images, person, grid, config);
+    int64_t points = 0;
+    Eigen::Vector3d box_lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), box_hi = -box_lo;
+    for (int task = 0; task < num_sensors * kBands; ++task) {
+      if (count[task] == 0) continue;
+      points += count[task];
+      box_lo = box_lo.cwiseMin(lo[task].cast<double>());
+      box_hi = box_hi.cwiseMax(hi[task].cast<double>());
+    }
+    if (points == 0) continue;
+    results[person - 1] = Carve(rig, images, person, GridAroundBox(box_lo, box_hi, voxel_size_m, padding_m), config);
   }
   return results;
 }

@@ -23,15 +23,19 @@ void GridSpec::Validate() const {
 GridSpec GridAroundPoints(const std::vector<Eigen::Vector3f>& points, double voxel_size_m,
                           double padding_m) {
   VOXMOCAP_CHECK(!points.empty(), "GridAroundPoints: no points");
-  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
-                 "GridAroundPoints: voxel_size_m must be positive, got " << voxel_size_m);
-  VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0,
-                 "GridAroundPoints: padding_m must be >= 0, got " << padding_m);
   Eigen::Vector3d lo = points[0].cast<double>(), hi = lo;
   for (const auto& p : points) {
     lo = lo.cwiseMin(p.cast<double>());
     hi = hi.cwiseMax(p.cast<double>());
   }
+  return GridAroundBox(lo, hi, voxel_size_m, padding_m);
+}
+
+GridSpec GridAroundBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double voxel_size_m, double padding_m) {
+  VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0,
+                 "GridAroundPoints: voxel_size_m must be positive, got " << voxel_size_m);
+  VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0,
+                 "GridAroundPoints: padding_m must be >= 0, got " << padding_m);
   VOXMOCAP_CHECK(lo.allFinite() && hi.allFinite(), "GridAroundPoints: points must be finite");
   GridSpec grid;
   grid.voxel_size_m = voxel_size_m;

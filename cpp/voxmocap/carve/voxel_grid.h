@@ -39,4 +39,8 @@ constexpr int64_t kMaxVoxels = int64_t{1} << 27;
 GridSpec GridAroundPoints(const std::vector<Eigen::Vector3f>& points, double voxel_size_m,
                           double padding_m);
 
+// The same grid from the points' box (lo, hi): what GridAroundPoints makes of points whose
+// smallest box that is.
+GridSpec GridAroundBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double voxel_size_m, double padding_m);
+
 }  // namespace voxmocap

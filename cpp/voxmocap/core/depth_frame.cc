@@ -116,6 +116,37 @@ void CheckImageSize(const Sensor& sensor, int width, int height, const std::stri
                       << "' is " << sensor.intrinsics.width << "x" << sensor.intrinsics.height);
 }
 
+int64_t GrowBackProjectedBox(const Sensor& sensor, const DepthView& depth, const LabelView* labels, int label,
+                             int row_begin, int row_end, Eigen::Vector3f* lo, Eigen::Vector3f* hi) {
+  CheckImageSize(sensor, depth.width, depth.height, "back_project depth");
+  if (labels) CheckImageSize(sensor, labels->width, labels->height, "back_project labels");
+  VOXMOCAP_CHECK(row_begin >= 0 && row_begin <= row_end && row_end <= depth.height,
+                 "back_projected_box: rows [" << row_begin << ", " << row_end << ") of " << depth.height);
+  // The same expressions as BackProject, so that the box holds exactly its points.
+  const Eigen::Matrix3d r = sensor.world_from_camera.block<3, 3>(0, 0);
+  const Eigen::Vector3d t = sensor.world_from_camera.block<3, 1>(0, 3);
+  const bool distorted = sensor.intrinsics.HasDistortion();
+  const Intrinsics& k = sensor.intrinsics;
+  int64_t count = 0;
+  for (int row = row_begin; row < row_end; ++row) {
+    const uint16_t* d_row = depth.data + static_cast<size_t>(row) * depth.width;
+    const uint8_t* l_row = labels ? labels->data + static_cast<size_t>(row) * labels->width : nullptr;
+    for (int col = 0; col < depth.width; ++col) {
+      const uint16_t d = d_row[col];
+      if (d == 0) continue;
+      if (l_row && l_row[col] != label) continue;
+      const Eigen::Vector2d xy =
+          distorted ? k.Unproject(col, row) : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
+      const double z = d * 1e-3;
+      const Eigen::Vector3f p = (r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t).cast<float>();
+      *lo = lo->cwiseMin(p);
+      *hi = hi->cwiseMax(p);
+      ++count;
+    }
+  }
+  return count;
+}
+
 std::vector<Eigen::Vector3f> BackProject(const Sensor& sensor, const DepthView& depth,
                                          const LabelView* labels, int label) {
   CheckImageSize(sensor, depth.width, depth.height, "back_project depth");

@@ -58,6 +58,12 @@ Eigen::Vector3d BackProjectPixel(const Sensor& sensor, double col, double row, d
 std::vector<Eigen::Vector3f> BackProject(const Sensor& sensor, const DepthView& depth,
                                          const LabelView* labels = nullptr, int label = 0);
 
+// The smallest box holding the points BackProject would return from rows [row_begin, row_end)
+// (the same floats), grown into *lo and *hi, without keeping the points: the carver needs only
+// a person's extent. Returns how many points there were.
+int64_t GrowBackProjectedBox(const Sensor& sensor, const DepthView& depth, const LabelView* labels, int label,
+                             int row_begin, int row_end, Eigen::Vector3f* lo, Eigen::Vector3f* hi);
+
 // Throws std::invalid_argument unless the view matches the sensor's image size.
 void CheckImageSize(const Sensor& sensor, int width, int height, const std::string& what);
 

@@ -381,6 +381,15 @@ TEST(Carve, RejectsBadInput) {
   EXPECT_THROW(GridAroundPoints({}, 0.01, 0.05), std::invalid_argument);
 }
 
+TEST(GridAroundPoints, IsTheGridAroundThePointsBox) {
+  const std::vector<Eigen::Vector3f> points{{0.013f, -1.2f, 0.4f}, {0.9f, 0.31f, 1.77f}, {-0.25f, 0.0f, 0.02f}};
+  const GridSpec a = GridAroundPoints(points, 0.01, 0.05);
+  const GridSpec b = GridAroundBox({-0.25f, -1.2f, 0.02f}, {0.9f, 0.31f, 1.77f}, 0.01, 0.05);
+  EXPECT_EQ(a.origin_m, b.origin_m);
+  EXPECT_EQ(a.size_vox, b.size_vox);
+  EXPECT_THROW(GridAroundBox({0, 0, 0}, {1, 1, 1}, 0.0, 0.05), std::invalid_argument);
+}
+
 }  // namespace
 // The occupied-index scan (shared by the carver and the turn) against a plain triple loop:
 // odd sizes (slabs not a multiple of 8 bytes), any nonzero byte, empty slabs, 1 or 2 cores.

@@ -64,5 +64,37 @@ TEST(DepthFrame, BackProjectSkipsHolesAndOtherLabels) {
   EXPECT_THROW(BackProject(rig.sensors[0], wrong), std::invalid_argument);
 }
 
+// The box grown band by band holds exactly BackProject's points: the same floats, in any
+// split of the rows, with and without distortion and labels.
+TEST(DepthFrame, BackProjectedBoxIsThePointsBox) {
+  Rig rig = testing::RingRig(1);
+  std::vector<uint16_t> depth(640 * 480, 0);
+  std::vector<uint8_t> labels(640 * 480, 0);
+  for (int i = 0; i < 640 * 480; i += 37) {
+    depth[i] = static_cast<uint16_t>(800 + (i * 7919) % 4000);
+    labels[i] = static_cast<uint8_t>(i % 3);
+  }
+  const DepthView dv{depth.data(), 640, 480};
+  const LabelView lv{labels.data(), 640, 480};
+  for (bool distorted : {false, true}) {
+    if (distorted) rig.sensors[0].intrinsics.distortion = {0.04, -0.1, 0.001, 0.0005, 0.0};
+    for (const LabelView* l : {static_cast<const LabelView*>(nullptr), &lv}) {
+      const std::vector<Eigen::Vector3f> points = BackProject(rig.sensors[0], dv, l, 1);
+      Eigen::Vector3f lo = points[0], hi = points[0];
+      for (const Eigen::Vector3f& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      Eigen::Vector3f box_lo = Eigen::Vector3f::Constant(1e30f), box_hi = -box_lo;
+      int64_t count = 0;
+      for (int band = 0; band < 3; ++band) {
+        count += GrowBackProjectedBox(rig.sensors[0], dv, l, 1, 480 * band / 3, 480 * (band + 1) / 3, &box_lo, &box_hi);
+      }
+      EXPECT_EQ(count, static_cast<int64_t>(points.size()));
+      EXPECT_EQ(box_lo, lo);
+      EXPECT_EQ(box_hi, hi);
+    }
+  }
+  Eigen::Vector3f lo, hi;
+  EXPECT_THROW(GrowBackProjectedBox(rig.sensors[0], dv, nullptr, 0, 10, 481, &lo, &hi), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace voxmocap
