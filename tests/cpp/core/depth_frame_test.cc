@@ -71,7 +71,7 @@ TEST(DepthFrame, BackProjectedBoxIsThePointsBox) {
   std::vector<uint16_t> depth(640 * 480, 0);
   std::vector<uint8_t> labels(640 * 480, 0);
   for (int i = 0; i < 640 * 480; i += 37) {
-    depth[i] = static_cast<uint16_t>(800 + (i * 7919) % 4000);
+    depth[i] = static_cast<uint16_t>(800 + (static_cast<int64_t>(i) * 7919) % 4000);
     labels[i] = static_cast<uint8_t>(i % 3);
   }
   const DepthView dv{depth.data(), 640, 480};
