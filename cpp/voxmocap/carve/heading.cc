@@ -162,10 +162,14 @@ CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
                                       static_cast<int>(std::ceil((hi.y() - out.grid.origin_m.y()) / s)),
                                       g.size_vox.z());
   out.grid.Validate();
+  // FromTurned's expression with its cosine and sine taken once, not once a column.
+  const double c = std::cos(h.yaw_rad), sn = std::sin(h.yaw_rad);
   FillColumns(carved, &out, [&](int ix, int iy, int* sx, int* sy) {
-    const Eigen::Vector3d src = FromTurned(out.grid.Centre(ix, iy, 0), h);
-    *sx = static_cast<int>(std::floor((src.x() - g.origin_m.x()) / s));
-    *sy = static_cast<int>(std::floor((src.y() - g.origin_m.y()) / s));
+    const Eigen::Vector3d centre = out.grid.Centre(ix, iy, 0);
+    const double x = centre.x() - h.pivot_m.x(), y = centre.y() - h.pivot_m.y();
+    const double src_x = c * x - sn * y + h.pivot_m.x(), src_y = sn * x + c * y + h.pivot_m.y();
+    *sx = static_cast<int>(std::floor((src_x - g.origin_m.x()) / s));
+    *sy = static_cast<int>(std::floor((src_y - g.origin_m.y()) / s));
   });
   return out;
 }
