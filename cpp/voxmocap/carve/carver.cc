@@ -354,7 +354,8 @@ std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorIm
   carve_detail::CheckInputs(rig, images, 1, GridSpec{Eigen::Vector3d::Zero(), {1, 1, 1}, voxel_size_m}, config);
   std::vector<CarveResult> results(num_persons);
   // Each person's extent from bands of rows of every sensor, shared between the cores (three
-  // sensors on two cores would leave one idle); the box needs no points kept.
+  // sensors on two cores would leave one idle); the box needs no points kept. CheckInputs
+  // above has checked every image's size, so nothing in the parallel region throws.
   constexpr int kBands = 8;
   const int num_sensors = static_cast<int>(rig.sensors.size());
   const int threads = ResolveThreads(config.num_threads, "carve.num_threads");

@@ -116,18 +116,22 @@ void CheckImageSize(const Sensor& sensor, int width, int height, const std::stri
                       << "' is " << sensor.intrinsics.width << "x" << sensor.intrinsics.height);
 }
 
-int64_t GrowBackProjectedBox(const Sensor& sensor, const DepthView& depth, const LabelView* labels, int label,
-                             int row_begin, int row_end, Eigen::Vector3f* lo, Eigen::Vector3f* hi) {
+namespace {
+
+// Calls emit(point) for the world point (float) of every valid pixel of rows
+// [row_begin, row_end), of label `label` when labels are given, in row-major order: the one
+// definition of a back-projected pixel that BackProject and GrowBackProjectedBox share.
+template <typename Emit>
+void ForEachBackProjected(const Sensor& sensor, const DepthView& depth, const LabelView* labels, int label,
+                          int row_begin, int row_end, Emit emit) {
   CheckImageSize(sensor, depth.width, depth.height, "back_project depth");
   if (labels) CheckImageSize(sensor, labels->width, labels->height, "back_project labels");
   VOXMOCAP_CHECK(row_begin >= 0 && row_begin <= row_end && row_end <= depth.height,
-                 "back_projected_box: rows [" << row_begin << ", " << row_end << ") of " << depth.height);
-  // The same expressions as BackProject, so that the box holds exactly its points.
+                 "back_project: rows [" << row_begin << ", " << row_end << ") of " << depth.height);
   const Eigen::Matrix3d r = sensor.world_from_camera.block<3, 3>(0, 0);
   const Eigen::Vector3d t = sensor.world_from_camera.block<3, 1>(0, 3);
   const bool distorted = sensor.intrinsics.HasDistortion();
   const Intrinsics& k = sensor.intrinsics;
-  int64_t count = 0;
   for (int row = row_begin; row < row_end; ++row) {
     const uint16_t* d_row = depth.data + static_cast<size_t>(row) * depth.width;
     const uint8_t* l_row = labels ? labels->data + static_cast<size_t>(row) * labels->width : nullptr;
@@ -138,35 +142,29 @@ int64_t GrowBackProjectedBox(const Sensor& sensor, const DepthView& depth, const
       const Eigen::Vector2d xy =
           distorted ? k.Unproject(col, row) : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
       const double z = d * 1e-3;
-      const Eigen::Vector3f p = (r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t).cast<float>();
-      *lo = lo->cwiseMin(p);
-      *hi = hi->cwiseMax(p);
-      ++count;
+      emit((r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t).cast<float>());
     }
   }
+}
+
+}  // namespace
+
+int64_t GrowBackProjectedBox(const Sensor& sensor, const DepthView& depth, const LabelView* labels, int label,
+                             int row_begin, int row_end, Eigen::Vector3f* lo, Eigen::Vector3f* hi) {
+  int64_t count = 0;
+  ForEachBackProjected(sensor, depth, labels, label, row_begin, row_end, [&](const Eigen::Vector3f& p) {
+    *lo = lo->cwiseMin(p);
+    *hi = hi->cwiseMax(p);
+    ++count;
+  });
   return count;
 }
 
 std::vector<Eigen::Vector3f> BackProject(const Sensor& sensor, const DepthView& depth,
                                          const LabelView* labels, int label) {
-  CheckImageSize(sensor, depth.width, depth.height, "back_project depth");
-  if (labels) CheckImageSize(sensor, labels->width, labels->height, "back_project labels");
   std::vector<Eigen::Vector3f> points;
-  const Eigen::Matrix3d r = sensor.world_from_camera.block<3, 3>(0, 0);
-  const Eigen::Vector3d t = sensor.world_from_camera.block<3, 1>(0, 3);
-  const bool distorted = sensor.intrinsics.HasDistortion();
-  const Intrinsics& k = sensor.intrinsics;
-  for (int row = 0; row < depth.height; ++row) {
-    for (int col = 0; col < depth.width; ++col) {
-      const uint16_t d = depth.at(col, row);
-      if (d == 0) continue;
-      if (labels && labels->at(col, row) != label) continue;
-      const Eigen::Vector2d xy =
-          distorted ? k.Unproject(col, row) : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
-      const double z = d * 1e-3;
-      points.push_back((r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t).cast<float>());
-    }
-  }
+  ForEachBackProjected(sensor, depth, labels, label, 0, depth.height,
+                       [&](const Eigen::Vector3f& p) { points.push_back(p); });
   return points;
 }
 

@@ -69,7 +69,7 @@ def sign_score(posteriors: np.ndarray) -> float:
 
 def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refine: bool = True,
                    mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 3,
-                   refine_stop_deg: float = 2.0, heading_trees: int = 2):
+                   refine_stop_deg: float = 2.0, heading_trees: int | None = None):
     """Capture: (turned grid, yaw, pivot, scores), as the one-call pipeline turns
     (SkeletonPipeline::TurnByForest, the reference for it).
 
@@ -84,13 +84,16 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refi
        shoulders and hips move as the turn comes nearer the one it was trained on. Up to
        refine_passes corrections, each measured on the grid turned by the last; after the
        first, one under refine_stop_deg ends them unapplied.
-    Every prediction walks the model's first heading_trees trees (0: all): on so few voxels
+    Every prediction walks the model's first heading_trees trees (0: all; None: the
+    pipeline's default, PipelineConfig.heading_trees): on so few voxels
     the walk costs what the tree nodes it visits cost, and two of the demo's three trees turn
     as well as three (docs/decisions.md)."""
     if sample_every < 1:
         raise ValueError(f"turn_by_forest: sample_every must be >= 1, got {sample_every}")
     if refine_passes < 1:
         raise ValueError(f"turn_by_forest: refine_passes must be >= 1, got {refine_passes}")
+    if heading_trees is None:
+        heading_trees = _core.PipelineConfig().heading_trees
     if heading_trees < 0:
         raise ValueError(f"turn_by_forest: heading_trees must be >= 0 (0: every tree), got {heading_trees}")
     yaw, pivot = _core.estimate_heading(carved)

@@ -48,6 +48,15 @@ Tree RandomTree(int depth, int window, int num_classes, SplitMix64& rng) {
   return t;
 }
 
+// A forest of `trees` random trees of that depth (RandomTree), drawn in order from rng.
+Forest RandomForest(int trees, int depth, int window, int num_classes, SplitMix64& rng) {
+  Forest f;
+  f.window_vox = window;
+  f.num_classes = num_classes;
+  for (int t = 0; t < trees; ++t) f.trees.push_back(RandomTree(depth, window, num_classes, rng));
+  return f;
+}
+
 void ExpectFastEqualsReference(const Forest& f, const SyntheticScene& s) {
   const OccupancyView g{s.occupancy.data(), s.size_vox};
   const int64_t n = s.NumOccupied();
@@ -92,10 +101,7 @@ TEST(ForestPredict, FastEqualsReferenceOnATrainedForest) {
 TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
   SplitMix64 rng(11);
   for (int window : {2, 15, 70, kMaxWindowVox}) {
-    Forest f;
-    f.window_vox = window;
-    f.num_classes = 9;
-    for (int t = 0; t < 4; ++t) f.trees.push_back(RandomTree(7, window, f.num_classes, rng));
+    Forest f = RandomForest(4, 7, window, 9, rng);
     f.trees.push_back(RandomTree(0, window, f.num_classes, rng));  // a tree that is one leaf
     f.Validate();
     ExpectFastEqualsReference(f, MakeBoxScene(static_cast<uint64_t>(window)));
@@ -106,10 +112,7 @@ TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
 // those k trees, in every layout and kernel; 0 and more than the forest has mean every tree.
 TEST(ForestPredict, FirstTreesEqualAForestOfThoseTrees) {
   SplitMix64 rng(23);
-  Forest f;
-  f.window_vox = 40;
-  f.num_classes = 11;
-  for (int t = 0; t < 4; ++t) f.trees.push_back(RandomTree(8, f.window_vox, f.num_classes, rng));
+  const Forest f = RandomForest(4, 8, 40, 11, rng);
   f.Validate();
   const SyntheticScene s = MakeBoxScene(7);
   const OccupancyView g{s.occupancy.data(), s.size_vox};
@@ -147,10 +150,7 @@ TEST(ForestPredict, FirstTreesEqualAForestOfThoseTrees) {
 // voxel, alternating grids of other sizes, and each output alone must all stay exact.
 TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
   SplitMix64 rng(5);
-  Forest f;
-  f.window_vox = 70;
-  f.num_classes = 27;
-  for (int t = 0; t < 3; ++t) f.trees.push_back(RandomTree(9, f.window_vox, f.num_classes, rng));
+  const Forest f = RandomForest(3, 9, 70, 27, rng);
   const VoxelForestPredictor predictor(f);
   const SyntheticScene scenes[2] = {MakeBodyScene(7), MakeBoxScene(70)};
   for (int round = 0; round < 2; ++round) {
@@ -194,9 +194,7 @@ TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
 // enough (98k leaves, ~12 MB) for the prefetching path.
 TEST(ForestPredict, ClassSubsetEqualsThoseColumnsOfTheFullPosteriors) {
   SplitMix64 rng(9);
-  Forest f;
-  f.num_classes = 27;
-  for (int t = 0; t < 3; ++t) f.trees.push_back(RandomTree(15, f.window_vox, f.num_classes, rng));
+  const Forest f = RandomForest(3, 15, Forest{}.window_vox, 27, rng);
   const VoxelForestPredictor predictor(f);
   const SyntheticScene s = MakeBodyScene(4);
   const OccupancyView g{s.occupancy.data(), s.size_vox};
