@@ -96,7 +96,7 @@ void BindForest(py::module_& m) {
       .value("BIT_PACKED", forest::GridLayout::kBitPacked)
       .value("PADDED_BYTES", forest::GridLayout::kPaddedBytes)
       .value("DIRECT", forest::GridLayout::kDirect)
-      .value("AUTO", forest::GridLayout::kAuto, "bit-packed with the vector kernel, padded bytes without (the default)");
+      .value("AUTO", forest::GridLayout::kAuto, "bit-packed, whichever kernel runs (the default)");
   py::enum_<forest::VectorIsa>(m, "VectorIsa", "The instruction set of a vector inference kernel.")
       .value("BEST", forest::VectorIsa::kBest, "this CPU's default (vector_kernel_name())")
       .value("AVX2", forest::VectorIsa::kAvx2)

@@ -14,7 +14,7 @@
 (e) with --model FILE --dataset DIR: a trained model (the demo's, say) on 70,000 voxels of
     the largest carved person of the dataset's first frames, 1 and 2 threads: the issue's
     70k-voxel target on a really trained forest, not (a)'s stand-in one; the default
-    against the scalar kernel on padded bytes, interleaved in one run.
+    against the scalar kernel on either layout and the vector kernels, interleaved in one run.
 (d) with --large DATASET: one tree on at least --large-samples training voxels of a dataset
     folder (carved and labelled as `voxmocap train` does), with the per-level log: the
     seconds a level costs under the level budget (ForestConfig.level_split_samples), and the
@@ -221,8 +221,9 @@ def bench_trained_model(model_path: str, dataset: str, voxels: int = 70_000, rep
     ref = f.position_reference if model.uses_position else None
     expect = model._core.predict(f.occupancy, indices, reference=True, position_reference=ref)
     # The default (bit-packed copy, the vector kernel where the CPU has it) against the
-    # scalar kernel on padded bytes (the kernel any CPU has), interleaved.
+    # scalar kernel on either layout (the kernel any CPU has), interleaved.
     variants = {"default": {}, "scalar padded bytes": {"layout": _core.GridLayout.PADDED_BYTES, "vector_kernel": False},
+                "scalar bit-packed": {"layout": _core.GridLayout.BIT_PACKED, "vector_kernel": False},
                 "AVX2 bit-packed": {"layout": _core.GridLayout.BIT_PACKED, "vector_isa": _core.VectorIsa.AVX2},
                 "AVX-512 bit-packed": {"layout": _core.GridLayout.BIT_PACKED, "vector_isa": _core.VectorIsa.AVX512}}
     for threads in (1, 2):

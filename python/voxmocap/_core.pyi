@@ -658,7 +658,7 @@ class GridLayout:
     
       DIRECT
     
-      AUTO : bit-packed with the vector kernel, padded bytes without (the default)
+      AUTO : bit-packed, whichever kernel runs (the default)
     """
     AUTO: typing.ClassVar[GridLayout]
     BIT_PACKED: typing.ClassVar[GridLayout]

@@ -628,9 +628,9 @@ bool CpuHasAvx512() {
 }
 
 // What vector_isa = kBest runs (false: the scalar kernel). The AVX2 kernel is no default:
-// its 8-lane gathers lose to the scalar kernel's loads (tools/bench_forest.py measures
-// both), so a CPU without AVX-512 runs the scalar kernel unless VOXMOCAP_FOREST_KERNEL
-// asks for AVX2. Read once.
+// its 8-lane gathers lose to the scalar kernel's loads, in the kernel benchmark and in the
+// whole pipeline on an AVX2-only CPU (docs/decisions.md), so a CPU without AVX-512 runs
+// the scalar kernel unless VOXMOCAP_FOREST_KERNEL asks for AVX2. Read once.
 bool DefaultIsa(VectorIsa* isa) {
   static const std::pair<bool, VectorIsa> chosen = [] {
     const char* cap = std::getenv("VOXMOCAP_FOREST_KERNEL");
@@ -771,7 +771,7 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
                  "predict: unknown grid layout " << static_cast<int>(layout));
   VectorIsa isa = VectorIsa::kBest;
   const bool vector = ChooseVectorIsa(options, &isa) && n < (int64_t{1} << 29);
-  if (layout == GridLayout::kAuto) layout = vector ? GridLayout::kBitPacked : GridLayout::kPaddedBytes;
+  if (layout == GridLayout::kAuto) layout = GridLayout::kBitPacked;
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
   if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;

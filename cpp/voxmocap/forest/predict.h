@@ -30,9 +30,10 @@ enum class GridLayout : int {
   kBitPacked = 0,    // padded, 1 bit a voxel
   kPaddedBytes = 1,  // padded, 1 byte a voxel
   kDirect = 2,       // the caller's bytes, bounds-checked probes, no copy
-  // The default, the fastest for the kernel that runs: bit-packed for the vector kernel
-  // (the 8x smaller copy stays in L2, its shifts are cheap in vectors), padded bytes for the
-  // scalar one (one load a probe; bit-packed is ~0.7x as fast there).
+  // The default: bit-packed for every kernel. On a trained model (tens of MB of nodes and
+  // rows) the 8x smaller copy is cheaper to fill and stays in L2, which outweighs the shift
+  // and mask a scalar probe costs; only forests small enough to stay in cache (the stand-in
+  // of tools/bench_forest.py) are faster on bytes (docs/decisions.md).
   kAuto = 3,
 };
 
