@@ -10,6 +10,10 @@ faster setting may be the default.
         --variant "every tree: heading_trees=0" --variant "two trees: heading_trees=2" \\
         [--sequences 3] [--frame-step 2]
 
+--dataset may be repeated (the unseen-motion folders of tools/bench_generalization.py, each
+with its own rig): the figures pool every frame set of every folder, and a line a folder
+gives each variant's mAP@10cm there.
+
 A variant is "NAME: field=value, field=value" (values are Python literals; NAME alone runs the
 model's settings).
 """
@@ -54,10 +58,10 @@ def nearest_estimate(skeletons, truth_m: np.ndarray) -> np.ndarray:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--dataset", required=True)
+    parser.add_argument("--dataset", action="append", required=True, help="a dataset folder (repeat to pool several)")
     parser.add_argument("--model", required=True)
     parser.add_argument("--variant", action="append", required=True, help='"NAME: field=value, ..." (repeat)')
-    parser.add_argument("--sequences", type=int, default=3, help="the dataset's first N sequences (0: all)")
+    parser.add_argument("--sequences", type=int, default=3, help="each dataset's first N sequences (0: all)")
     parser.add_argument("--frame-step", type=int, default=2)
     args = parser.parse_args(argv)
 
@@ -67,41 +71,47 @@ def main(argv=None) -> int:
     from voxmocap.io.model_file import load_forest
     from voxmocap.tracking.skeleton_tracker import SkeletonTracker
 
-    model, ds = load_forest(args.model), Dataset(args.dataset)
+    model = load_forest(args.model)
     variants = [parse_variant(v) for v in args.variant]
     names = [n for n, _ in variants]
     if len(set(names)) != len(names):
         raise SystemExit("bench_pipeline_settings: variant names must differ")
-    pipelines = {}
-    for name, settings in variants:
-        config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
-        for key, value in settings.items():
-            if not hasattr(config, key):
-                raise SystemExit(f"bench_pipeline_settings: PipelineConfig has no field '{key}'")
-            setattr(config, key, value)
-        pipelines[name] = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
     timings = {n: [] for n in names}
     estimates = {n: [] for n in names}
     truths = []
-    sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names
+    per_dataset = []  # (folder, first truth, end truth)
     n = 0
-    for seq_name in sequences:
-        seq = ds.sequence(seq_name)
-        for f in range(0, seq.num_frames, args.frame_step):
-            depths = list(seq.depth(f))
-            truth = None if seq.joints_m is None else seq.joints_m[f]
-            if truth is not None:
-                truths.append(truth)
-            order = names if n % 2 == 0 else names[::-1]   # none always goes first
-            for name in order:
-                result = pipelines[name].process(depths)
-                timings[name].append(result.timings_ms)
+    for folder in args.dataset:
+        ds = Dataset(folder)
+        pipelines = {}
+        for name, settings in variants:
+            config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
+            for key, value in settings.items():
+                if not hasattr(config, key):
+                    raise SystemExit(f"bench_pipeline_settings: PipelineConfig has no field '{key}'")
+                setattr(config, key, value)
+            pipelines[name] = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
+        first = len(truths)
+        sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names
+        for seq_name in sequences:
+            seq = ds.sequence(seq_name)
+            for f in range(0, seq.num_frames, args.frame_step):
+                depths = list(seq.depth(f))
+                truth = None if seq.joints_m is None else seq.joints_m[f]
                 if truth is not None:
-                    estimates[name].append(nearest_estimate(result.skeletons, truth))
-            n += 1
+                    truths.append(truth)
+                order = names if n % 2 == 0 else names[::-1]   # none always goes first
+                for name in order:
+                    result = pipelines[name].process(depths)
+                    timings[name].append(result.timings_ms)
+                    if truth is not None:
+                        estimates[name].append(nearest_estimate(result.skeletons, truth))
+                n += 1
+        per_dataset.append((folder, first, len(truths)))
     base = names[0]
     base_total = np.median([t["total"] for t in timings[base]])
-    print(f"{n} frame sets of {args.dataset}, {len(truths)} with true joints; median ms a frame set")
+    where = args.dataset[0] if len(args.dataset) == 1 else f"{len(args.dataset)} datasets"
+    print(f"{n} frame sets of {where}, {len(truths)} with true joints; median ms a frame set")
     print(f"{'variant':24s}" + "".join(f"{k:>9s}" for k in STAGES) + "    ratio   mAP@10    mAP@5  MPJPE mm")
     for name in names:
         medians = [np.median([t[k] for t in timings[name]]) for k in STAGES]
@@ -111,6 +121,13 @@ def main(argv=None) -> int:
             curve = map_curve(errors, np.array([0.05]))
             line += f"  {mean_average_precision(errors):7.4f}  {float(curve[0]):7.4f}  {1000 * np.nanmean(mpjpe_m(errors)):8.1f}"
         print(line)
+    if len(per_dataset) > 1 and truths:
+        print("mAP@10cm by dataset: " + ", ".join(names))
+        for folder, lo, hi in per_dataset:
+            if hi > lo:
+                cells = [mean_average_precision(joint_errors(np.stack(estimates[name][lo:hi]), np.stack(truths[lo:hi])))
+                         for name in names]
+                print(f"  {folder} ({hi - lo} frames): " + ", ".join(f"{c:.4f}" for c in cells))
     return 0
 
 

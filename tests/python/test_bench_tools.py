@@ -28,6 +28,23 @@ def test_bench_pipeline_settings_times_and_scores_each_variant(tmp_path, rig3, c
     assert rows["every tree"][6] == "1.00x"
 
 
+def test_bench_pipeline_settings_pools_several_datasets(tmp_path, rig3, capsys):
+    first = write_stand_in_dataset(tmp_path / "a", rig3, frames=2)
+    second = write_stand_in_dataset(tmp_path / "b", rig3, frames=4)
+    model = write_any_model(tmp_path / "model.vxf")
+    args = ["--dataset", str(first), "--dataset", str(second), "--model", str(model), "--sequences", "0",
+            "--frame-step", "1", "--variant", "model", "--variant", "sparser: sign_sample_every=16"]
+    assert bench_pipeline_settings.main(args) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("6 frame sets of 2 datasets") and "6 with true joints" in out[0]
+    by_dataset = out[out.index("mAP@10cm by dataset: model, sparser") + 1:]
+    assert [line.split(" (")[0].strip() for line in by_dataset] == [str(first), str(second)]
+    assert "(2 frames)" in by_dataset[0] and "(4 frames)" in by_dataset[1]
+    for line in by_dataset:
+        cells = [float(c) for c in line.split(": ")[1].split(", ")]
+        assert len(cells) == 2 and all(0.0 <= c <= 1.0 for c in cells)
+
+
 def test_bench_pipeline_settings_refuses_unknown_fields_and_bad_variants(tmp_path, rig3):
     ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=1)
     model = write_any_model(tmp_path / "model.vxf")
