@@ -51,11 +51,16 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seconds must be > 0, got {args.seconds}")
     import threading
 
+    from voxmocap import _core
     from voxmocap.capture.recorder import record_source, stop_on_signals
     from voxmocap.capture.sources import describe_bindings, open_source
 
     stop = threading.Event()
-    with stop_on_signals(stop), open_source("devices", rig=args.rig) as source:
+    # Devices keep their own pace (NaN leaves a device's playback speed as it is): a recording
+    # of a rig is of its frame rate. The default, one frame a read, would make a simulated
+    # or played device send as fast as the recorder reads.
+    live = _core.SourceOptions(playback_speed=float("nan"))
+    with stop_on_signals(stop), open_source("devices", rig=args.rig, options=live) as source:
         bindings = describe_bindings(source)
         print("recording (Ctrl-C stops):", flush=True)
         for line in bindings:
