@@ -168,7 +168,7 @@ def test_bad_input_is_refused(rig3, two_people_frame_set, models):
 def test_a_default_pipeline_config_corrects_no_joint():
     c = _core.PipelineConfig()
     assert not c.turned_joint_constant_m.any() and not c.joint_pull_m.any()
-    assert c.heading_sign == "feet" and c.sign_sample_every == 8
+    assert c.heading_sign == "feet" and c.sign_sample_every == 24
     with pytest.raises(ValueError, match="heading_sign"):
         c.heading_sign = "nose"
 

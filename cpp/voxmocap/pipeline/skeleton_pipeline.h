@@ -44,7 +44,7 @@ struct PipelineConfig {
   //           the forest's shoulders and hips on those same voxels.
   enum class HeadingSign { kFeet, kForest };
   HeadingSign heading_sign = HeadingSign::kFeet;
-  int sign_sample_every = 8;  // python/voxmocap/tracking/heading.py's turn_by_forest says why 8
+  int sign_sample_every = 24;  // python/voxmocap/tracking/heading.py's turn_by_forest says why 24
   bool refine_heading = true;
   // Passes of that correction: after the first, each turns by the corrected axis and
   // measures again; a correction under refine_heading_stop_deg after the first ends them
@@ -52,9 +52,8 @@ struct PipelineConfig {
   int refine_heading_passes = 3;
   double refine_heading_stop_deg = 2.0;
   // The heading's predictions (both half turns and every pass) walk the model's first
-  // heading_trees trees only; 0 walks every tree. On the few sampled voxels the walk's cost
-  // follows the tree nodes it visits, not the voxels, so fewer trees is what makes them
-  // cheaper (docs/decisions.md has the figures: 2 of the demo's 3 trees turn as well).
+  // heading_trees trees only; 0 walks every tree (docs/decisions.md has the figures: 2 of
+  // the demo's 3 trees turn as well).
   int heading_trees = 2;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of

@@ -67,15 +67,18 @@ def sign_score(posteriors: np.ndarray) -> float:
     return float(posteriors.max(axis=1).mean()) if len(posteriors) else 0.0
 
 
-def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refine: bool = True,
+def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = None, refine: bool = True,
                    mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 3,
                    refine_stop_deg: float = 2.0, heading_trees: int | None = None):
     """Capture: (turned grid, yaw, pivot, scores), as the one-call pipeline turns
     (SkeletonPipeline::TurnByForest, the reference for it).
 
     1. The half turn of the estimated shoulder axis the forest is surer of, each scored on
-       every sample_every-th voxel (the score is a mean over ~100k voxels; an eighth of them
-       decides as well as all of them, at an eighth of the cost).
+       every sample_every-th voxel (None: the pipeline's default,
+       PipelineConfig.sign_sample_every). The score is a mean over ~100k voxels: a 24th of
+       them decides as well as all of them, and their shoulders and hips (step 2) still
+       turn as well as an 8th of them did; a 32nd of them turns worse on unseen motion
+       (docs/decisions.md).
     2. With refine, the axis itself is corrected: the carving's axis is off by a median 18
        degrees (arms in the shoulder band), enough to swing a foot of a long stride across
        to the other side of the body; the forest's shoulders and hips on those sampled
@@ -88,6 +91,8 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int = 8, refi
     pipeline's default, PipelineConfig.heading_trees): on so few voxels
     the walk costs what the tree nodes it visits cost, and two of the demo's three trees turn
     as well as three (docs/decisions.md)."""
+    if sample_every is None:
+        sample_every = _core.PipelineConfig().sign_sample_every
     if sample_every < 1:
         raise ValueError(f"turn_by_forest: sample_every must be >= 1, got {sample_every}")
     if refine_passes < 1:
