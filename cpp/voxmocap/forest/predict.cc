@@ -719,10 +719,13 @@ VoxelForestPredictor::VoxelForestPredictor(const Forest& forest) {
 
 namespace {
 
-// Equal shares in voxel order, one a core: neighbouring voxels stay on one core.
+// Equal shares in voxel order, one a core: neighbouring voxels stay on one core. A core
+// takes 1024 voxels at least: through a trained forest's ~20 levels that is about a
+// millisecond, far above what starting the region costs, so the heading's sampled
+// predictions (a few thousand voxels) use every core too.
 template <class RunShare>
 void Share(int64_t n, int threads, RunShare run_share) {
-  threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 4096)));
+  threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(threads, n / 1024)));
 #pragma omp parallel num_threads(threads)
   {
     const int k = omp_get_thread_num(), m = omp_get_num_threads();
