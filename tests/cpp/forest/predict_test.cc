@@ -108,6 +108,37 @@ TEST(ForestPredict, FastEqualsReferenceOnRandomForestsAtTheWindowEdges) {
   }
 }
 
+// A call shares its voxels between the cores from 1024 voxels a core (predict.cc's Share):
+// counts on both sides of one and two cores' worth, where the heading's sampled predictions
+// fall, against the reference in every layout, kernel and thread count.
+TEST(ForestPredict, FastEqualsReferenceAroundWhereTheCoresShareTheVoxels) {
+  SplitMix64 rng(31);
+  const SyntheticScene s = MakeBodyScene(6);
+  const OccupancyView g{s.occupancy.data(), s.size_vox};
+  const int64_t n = s.NumOccupied();
+  const Forest f = RandomForest(2, 10, 70, 9, rng);
+  const VoxelForestPredictor predictor(f);
+  for (int64_t m : {int64_t{1023}, int64_t{2047}, int64_t{2048}, int64_t{5000}, int64_t{8193}}) {
+    ASSERT_GE(3 * n, m) << "the scene has too few voxels for this test";
+    std::vector<int32_t> idx;
+    for (int64_t i = 0; i < m; ++i) {
+      const int64_t v = (i * 3) % n;  // every third voxel, round again when past the end
+      idx.insert(idx.end(), &s.indices[3 * v], &s.indices[3 * v + 3]);
+    }
+    std::vector<float> ref_post(m * f.num_classes);
+    std::vector<uint8_t> ref_labels(m);
+    PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
+    for (const PredictOptions& options : EveryPredictOption()) {
+      std::vector<float> post(m * f.num_classes, -1.0f);
+      std::vector<uint8_t> labels(m, 255);
+      predictor.Predict(g, idx.data(), m, post.data(), labels.data(), options);
+      EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
+          << m << " voxels, " << Describe(options);
+      EXPECT_EQ(labels, ref_labels) << m << " voxels, " << Describe(options);
+    }
+  }
+}
+
 // The first k trees of a forest (PredictOptions::num_trees) give the same bits as a forest of
 // those k trees, in every layout and kernel; 0 and more than the forest has mean every tree.
 TEST(ForestPredict, FirstTreesEqualAForestOfThoseTrees) {
