@@ -57,9 +57,35 @@ Forest RandomForest(int trees, int depth, int window, int num_classes, SplitMix6
   return f;
 }
 
+// The predictor's posteriors and labels of the voxels `idx` equal the reference's, to the
+// bit, in every layout, kernel and thread count; with each_output_alone, also when only the
+// labels or only the posteriors are asked for.
+void ExpectPredictionsEqualReference(const Forest& f, const VoxelForestPredictor& predictor, const OccupancyView& g,
+                                     const std::vector<int32_t>& idx, bool each_output_alone = false) {
+  const int64_t m = static_cast<int64_t>(idx.size() / 3);
+  std::vector<float> ref_post(m * f.num_classes);
+  std::vector<uint8_t> ref_labels(m);
+  PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
+  for (const PredictOptions& options : EveryPredictOption()) {
+    std::vector<float> post(m * f.num_classes, -1.0f);
+    std::vector<uint8_t> labels(m, 255);
+    predictor.Predict(g, idx.data(), m, post.data(), labels.data(), options);
+    EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
+        << m << " voxels, " << Describe(options);
+    EXPECT_EQ(labels, ref_labels) << m << " voxels, " << Describe(options);
+    if (!each_output_alone) continue;
+    std::vector<uint8_t> only_labels(m, 255);
+    predictor.Predict(g, idx.data(), m, nullptr, only_labels.data(), options);
+    EXPECT_EQ(only_labels, ref_labels) << m << " voxels, " << Describe(options);
+    std::vector<float> only_post(m * f.num_classes, -1.0f);
+    predictor.Predict(g, idx.data(), m, only_post.data(), nullptr, options);
+    EXPECT_EQ(0, std::memcmp(only_post.data(), ref_post.data(), only_post.size() * sizeof(float)))
+        << m << " voxels, " << Describe(options);
+  }
+}
+
 void ExpectFastEqualsReference(const Forest& f, const SyntheticScene& s) {
   const OccupancyView g{s.occupancy.data(), s.size_vox};
-  const int64_t n = s.NumOccupied();
   // Every voxel of the grid, occupied or not, so that probes from the faces leave the grid.
   std::vector<int32_t> all;
   for (int x = 0; x < s.size_vox.x(); x += 5) {
@@ -67,22 +93,9 @@ void ExpectFastEqualsReference(const Forest& f, const SyntheticScene& s) {
       for (int z = 0; z < s.size_vox.z(); ++z) all.insert(all.end(), {x, y, z});
     }
   }
-  const std::vector<int32_t>& occupied = s.indices;
-  const std::vector<int32_t>& every = all;
-  for (const std::vector<int32_t>* idx : {&occupied, &every}) {
-    const int64_t m = idx == &all ? static_cast<int64_t>(all.size() / 3) : n;
-    std::vector<float> ref_post(m * f.num_classes);
-    std::vector<uint8_t> ref_labels(m);
-    PredictVoxelsReference(f, g, idx->data(), m, ref_post.data(), ref_labels.data());
-    VoxelForestPredictor predictor(f);
-    for (const PredictOptions& options : EveryPredictOption()) {
-      std::vector<float> post(m * f.num_classes, -1.0f);
-      std::vector<uint8_t> labels(m, 255);
-      predictor.Predict(g, idx->data(), m, post.data(), labels.data(), options);
-      EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float))) << Describe(options);
-      EXPECT_EQ(labels, ref_labels) << Describe(options);
-    }
-  }
+  const VoxelForestPredictor predictor(f);
+  ExpectPredictionsEqualReference(f, predictor, g, s.indices);
+  ExpectPredictionsEqualReference(f, predictor, g, all);
 }
 
 TEST(ForestPredict, FastEqualsReferenceOnATrainedForest) {
@@ -125,17 +138,7 @@ TEST(ForestPredict, FastEqualsReferenceAroundWhereTheCoresShareTheVoxels) {
       const int64_t v = (i * 3) % n;  // every third voxel, round again when past the end
       idx.insert(idx.end(), &s.indices[3 * v], &s.indices[3 * v + 3]);
     }
-    std::vector<float> ref_post(m * f.num_classes);
-    std::vector<uint8_t> ref_labels(m);
-    PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
-    for (const PredictOptions& options : EveryPredictOption()) {
-      std::vector<float> post(m * f.num_classes, -1.0f);
-      std::vector<uint8_t> labels(m, 255);
-      predictor.Predict(g, idx.data(), m, post.data(), labels.data(), options);
-      EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
-          << m << " voxels, " << Describe(options);
-      EXPECT_EQ(labels, ref_labels) << m << " voxels, " << Describe(options);
-    }
+    ExpectPredictionsEqualReference(f, predictor, g, idx);
   }
 }
 
@@ -197,24 +200,7 @@ TEST(ForestPredict, FastEqualsReferenceOnSubsetsAndReusedBuffers) {
       corners = {0, 0, 0, s.size_vox.x() - 1, s.size_vox.y() - 1, s.size_vox.z() - 1};
       subsets.push_back(corners);
       for (const std::vector<int32_t>& idx : subsets) {
-        const int64_t m = static_cast<int64_t>(idx.size() / 3);
-        std::vector<float> ref_post(m * f.num_classes);
-        std::vector<uint8_t> ref_labels(m);
-        PredictVoxelsReference(f, g, idx.data(), m, ref_post.data(), ref_labels.data());
-        for (const PredictOptions& options : EveryPredictOption()) {
-          std::vector<float> post(m * f.num_classes, -1.0f);
-          std::vector<uint8_t> labels(m, 255);
-          predictor.Predict(g, idx.data(), m, post.data(), labels.data(), options);
-          EXPECT_EQ(0, std::memcmp(post.data(), ref_post.data(), post.size() * sizeof(float)))
-              << m << " voxels, " << Describe(options);
-          EXPECT_EQ(labels, ref_labels) << m << " voxels, " << Describe(options);
-          std::vector<uint8_t> only_labels(m, 255);
-          predictor.Predict(g, idx.data(), m, nullptr, only_labels.data(), options);
-          EXPECT_EQ(only_labels, ref_labels);
-          std::vector<float> only_post(m * f.num_classes, -1.0f);
-          predictor.Predict(g, idx.data(), m, only_post.data(), nullptr, options);
-          EXPECT_EQ(0, std::memcmp(only_post.data(), ref_post.data(), only_post.size() * sizeof(float)));
-        }
+        ExpectPredictionsEqualReference(f, predictor, g, idx, /*each_output_alone=*/true);
       }
     }
   }
