@@ -28,10 +28,23 @@ import numpy as np
 STAGES = ("segment", "carve", "turn", "classify", "joints", "total")
 
 
+def split_top_level(fields: str) -> list[str]:
+    """The comma-separated items of a variant, commas inside brackets kept (a list value)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(fields):
+        depth += ch in "([{"
+        depth -= ch in ")]}"
+        if ch == "," and depth == 0:
+            items.append(fields[start:i])
+            start = i + 1
+    items.append(fields[start:])
+    return items
+
+
 def parse_variant(text: str) -> tuple[str, dict]:
     name, _, fields = text.partition(":")
     settings = {}
-    for item in filter(None, (f.strip() for f in fields.split(","))):
+    for item in filter(None, (f.strip() for f in split_top_level(fields))):
         key, sep, value = item.partition("=")
         if not sep:
             raise SystemExit(f"bench_pipeline_settings: '{item}' is not field=value")

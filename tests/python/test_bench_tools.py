@@ -55,3 +55,9 @@ def test_bench_pipeline_settings_refuses_unknown_fields_and_bad_variants(tmp_pat
         bench_pipeline_settings.main(base + ["--variant", "a: heading_trees"])
     with pytest.raises(SystemExit, match="variant names must differ"):
         bench_pipeline_settings.main(base + ["--variant", "a", "--variant", "a"])
+
+
+def test_bench_pipeline_settings_reads_list_values_with_commas():
+    name, settings = bench_pipeline_settings.parse_variant("blocks: classify_block_vox=[2, 2, 2], heading_trees=1")
+    assert name == "blocks" and settings == {"classify_block_vox": [2, 2, 2], "heading_trees": 1}
+    assert bench_pipeline_settings.parse_variant("model") == ("model", {})

@@ -174,19 +174,20 @@ def test_a_default_pipeline_config_corrects_no_joint():
 
 
 def test_blocks_share_their_representatives_posteriors(rig3, two_people_frame_set, models):
-    """The pipeline classifies one voxel of each 2 x 2 x 1 block; predict_carved(block_vox=)
+    """The pipeline classifies one voxel of each 2 x 2 x 3 block; predict_carved(block_vox=)
     does the same from Python, and (1, 1, 1) classifies every voxel."""
     fs = two_people_frame_set
-    assert list(_core.PipelineConfig().classify_block_vox) == [2, 2, 1]
+    block = list(_core.PipelineConfig().classify_block_vox)
+    assert block == [2, 2, 3]
     tracker = SkeletonTracker(rig3, fs["backgrounds"], models[False], keep_voxels=True)
     carved = tracker.process(fs["depths"]).skeletons[0].carved
-    representatives, block_of = _core.group_into_blocks(carved, [2, 2, 1])
+    representatives, block_of = _core.group_into_blocks(carved, block)
     n = carved.num_occupied
-    assert block_of.shape == (n,) and n / 4 <= len(representatives) < n
-    assert np.array_equal(representatives[block_of] // [2, 2, 1], carved.indices // [2, 2, 1])
+    assert block_of.shape == (n,) and n / 12 <= len(representatives) < n
+    assert np.array_equal(representatives[block_of] // block, carved.indices // block)
     model = models[False]
     every, _ = model.predict_carved(carved)
-    shared, _ = model.predict_carved(carved, block_vox=(2, 2, 1))
+    shared, _ = model.predict_carved(carved, block_vox=block)
     own, _ = model.predict_carved(carved, indices=representatives)
     assert np.array_equal(shared, own[block_of])
     assert np.array_equal(model.predict_carved(carved, block_vox=(1, 1, 1))[0], every)

@@ -67,9 +67,11 @@ struct PipelineConfig {
   bool keep_voxels = false;
   // The forest classifies one voxel of each block of this many voxels (x, y, z of the grid
   // it sees) and the block's other voxels take its posteriors (pipeline/voxel_blocks.h);
-  // (1, 1, 1) classifies every voxel. Two by two across, every voxel up: a quarter of the
-  // forest's walks, and mAP within a few thousandths of every voxel's (docs/decisions.md).
-  std::array<int, 3> classify_block_vox{2, 2, 1};
+  // (1, 1, 1) classifies every voxel. Two by two across, three up: a twelfth of the
+  // forest's walks, with mAP within a few thousandths of every voxel's, on the held-out and
+  // the unseen sets alike; neighbouring voxels of a body mostly share a part, and the
+  // forest's labels of single voxels are noisier than a block's (docs/decisions.md).
+  std::array<int, 3> classify_block_vox{2, 2, 3};
   int num_threads = 0;  // the forest's; 0 = every core
 
   void Validate() const;  // std::invalid_argument naming the field
