@@ -74,7 +74,7 @@ void BindJoints(py::module_& m) {
   m.def(
       "estimate_joints",
       [](const py::object& points, const py::object& posteriors, const MeanShiftConfig& config,
-         const std::optional<LimbRepairConfig>& limb_repair) {
+         const std::optional<LimbRepairConfig>& limb_repair, const py::object& cell_voxels) {
         const int64_t n = py::isinstance<py::array>(points) ? py::reinterpret_borrow<py::array>(points).shape(0) : 0;
         std::array<JointEstimate, kNumJoints> joints;
         if (n == 0) {
@@ -83,13 +83,18 @@ void BindJoints(py::module_& m) {
         } else {
           auto p = RequireArray<float>(points, "points_m", {-1, 3});
           auto q = RequireArray<float>(posteriors, "posteriors", {p.shape(0), kNumParts});
+          std::optional<py::array_t<float, py::array::c_style>> v;
+          if (!cell_voxels.is_none()) v = RequireArray<float>(cell_voxels, "cell_voxels", {p.shape(0)});
+          const float* voxels = v ? v->data() : nullptr;
           py::gil_scoped_release release;
           // As the one-call pipeline does: the repairs reuse the joints' cells.
           std::vector<int> parts(kNumParts);
           std::iota(parts.begin(), parts.end(), 0);
           JointCells cells;
-          joints = EstimateJointsFromParts(p.data(), q.data(), p.shape(0), parts, config, &cells);
-          if (limb_repair) RepairLimbJoints(p.data(), q.data(), p.shape(0), parts, config, *limb_repair, &joints, &cells);
+          joints = EstimateJointsFromParts(p.data(), q.data(), p.shape(0), parts, config, &cells, voxels);
+          if (limb_repair) {
+            RepairLimbJoints(p.data(), q.data(), p.shape(0), parts, config, *limb_repair, &joints, &cells, voxels);
+          }
         }
         std::vector<double> pos(kNumJoints * 3), support(kNumJoints), confidence(kNumJoints);
         std::vector<uint8_t> found(kNumJoints);
@@ -107,10 +112,12 @@ void BindJoints(py::module_& m) {
         return out;
       },
       "points_m"_a, "posteriors"_a, "config"_a = MeanShiftConfig{}, "limb_repair"_a = py::none(),
+      "cell_voxels"_a = py::none(),
       "The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of "
       "positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives "
       "no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the "
-      "one-call pipeline does.");
+      "one-call pipeline does. cell_voxels (N,) float32: the voxels each cell stands for (block_cells), its "
+      "weight the posteriors' times that; None: one voxel a cell.");
 }
 
 }  // namespace voxmocap::bindings

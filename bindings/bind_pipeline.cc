@@ -116,6 +116,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("classify_block_vox", &PipelineConfig::classify_block_vox,
                      "(x, y, z) voxels of a block of which the forest classifies one (group_into_blocks); "
                      "(1, 1, 1): every voxel.")
+      .def_readwrite("joints_from_blocks", &PipelineConfig::joints_from_blocks,
+                     "With blocks, mean shift runs on them too (block_cells: a cell a block, weighing its voxels) "
+                     "instead of on every voxel.")
       .def("validate", &PipelineConfig::Validate);
 
   py::class_<PersonSkeleton>(m, "PersonSkeleton", "One person's skeleton from the pipeline.")
@@ -191,6 +194,22 @@ void BindPipeline(py::module_& m) {
       "The blocks the pipeline classifies a carving by (pipeline/voxel_blocks.h): (representatives (M, 3) int32, "
       "block_of (N,) int32), the one voxel of each block the forest classifies and, for each occupied voxel, its "
       "block's row. ValueError for a side outside [1, 8].");
+
+  m.def(
+      "block_cells",
+      [](const CarveResult& carved, const std::array<int, 3>& block_vox) {
+        std::vector<float> centres, voxels;
+        {
+          py::gil_scoped_release release;
+          BlockCells(carved, GroupIntoBlocks(carved, block_vox), &centres, &voxels);
+        }
+        const py::ssize_t m = static_cast<py::ssize_t>(voxels.size());
+        return py::make_tuple(ArrayFromVector(std::move(centres), {m, 3}), ArrayFromVector(std::move(voxels), {m}));
+      },
+      "carved"_a, "block_vox"_a,
+      "The blocks of group_into_blocks as mean shift's cells, as the pipeline makes them (joints_from_blocks): "
+      "(centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) float32, how many it "
+      "holds), in the order of its representatives.");
 
   m.def(
       "pipeline_config_of_model",

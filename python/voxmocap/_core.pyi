@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'block_cells', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1210,6 +1210,14 @@ class PipelineConfig:
     def joint_pull_m(self, arg1: typing.Any) -> None:
         ...
     @property
+    def joints_from_blocks(self) -> bool:
+        """
+        With blocks, mean shift runs on them too (block_cells: a cell a block, weighing its voxels) instead of on every voxel.
+        """
+    @joints_from_blocks.setter
+    def joints_from_blocks(self, arg0: bool) -> None:
+        ...
+    @property
     def keep_voxels(self) -> bool:
         """
         Keep each person's grid and full posteriors (diagnostics).
@@ -1850,6 +1858,10 @@ def back_project(sensor: Sensor, depth_mm: typing.Any, labels: typing.Any = None
     """
     World points (N, 3) float32 of the valid pixels (only those whose label equals `label` when labels are given), row-major order. New array.
     """
+def block_cells(carved: CarveResult, block_vox: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> tuple[numpy.ndarray, numpy.ndarray]:
+    """
+    The blocks of group_into_blocks as mean shift's cells, as the pipeline makes them (joints_from_blocks): (centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) float32, how many it holds), in the order of its representatives.
+    """
 def body_tables_json() -> str:
     """
     The joint and body-part tables as JSON.
@@ -1870,9 +1882,9 @@ def estimate_heading(carved: CarveResult) -> tuple[float, typing.Annotated[numpy
     """
     (yaw_rad, pivot_m (2,)): the principal horizontal axis of the shoulder band (mod pi).
     """
-def estimate_joints(points_m: typing.Any, posteriors: typing.Any, config: MeanShiftConfig = ..., limb_repair: LimbRepairConfig | None = None) -> dict:
+def estimate_joints(points_m: typing.Any, posteriors: typing.Any, config: MeanShiftConfig = ..., limb_repair: LimbRepairConfig | None = None, cell_voxels: typing.Any = None) -> dict:
     """
-    The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the one-call pipeline does.
+    The 13 joints from cells (N, 3) float32 with part posteriors (N, NUM_PARTS) float32: a dict of positions_m (13, 3) (NaN = missing), found, support and confidence (13,). An empty cell set gives no joints and no error. With limb_repair (a LimbRepairConfig), knees, feet, elbows and wrists are then repaired as the one-call pipeline does. cell_voxels (N,) float32: the voxels each cell stands for (block_cells), its weight the posteriors' times that; None: one voxel a cell.
     """
 def fit_floor_plane(depths: list, intrinsics: collections.abc.Sequence[Intrinsics], frame_from_camera: collections.abc.Sequence[typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 4]"]], up_hint: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], config: FloorConfig = ...) -> FloorPlane:
     """

@@ -199,3 +199,33 @@ def test_blocks_share_their_representatives_posteriors(rig3, two_people_frame_se
     c.classify_block_vox = [2, 9, 1]
     with pytest.raises(ValueError, match="classify_block_vox"):
         c.validate()
+
+
+def test_mean_shift_runs_on_the_blocks_each_weighing_its_voxels(rig3, two_people_frame_set, models):
+    """block_cells gives each block as one cell (its voxels' centroid, their count): the cells
+    hold every voxel once, and the joints from them lie near those from every voxel with its
+    block's posteriors; one voxel a cell is the plain call."""
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models[False], keep_voxels=True)
+    carved = tracker.process(fs["depths"]).skeletons[0].carved
+    block = list(_core.PipelineConfig().classify_block_vox)
+    assert _core.PipelineConfig().joints_from_blocks
+    representatives, block_of = _core.group_into_blocks(carved, block)
+    cells_m, cell_voxels = _core.block_cells(carved, block)
+    assert cells_m.shape == (len(representatives), 3) and cell_voxels.dtype == np.float32
+    assert cell_voxels.sum() == carved.num_occupied
+    centroids = np.stack([np.bincount(block_of, weights=carved.centres_m[:, a]) for a in range(3)], axis=1)
+    np.testing.assert_allclose(cells_m, centroids / np.bincount(block_of)[:, None], atol=1e-6)
+    rows, _ = models[False].predict_carved(carved, indices=representatives)
+    ms = _core.MeanShiftConfig()
+    on_blocks = _core.estimate_joints(cells_m, rows, ms, None, cell_voxels)
+    on_voxels = _core.estimate_joints(carved.centres_m, rows[block_of], ms)
+    both = on_blocks["found"] & on_voxels["found"]
+    assert both.sum() >= 6
+    assert np.linalg.norm(on_blocks["positions_m"][both] - on_voxels["positions_m"][both], axis=1).max() < 0.03
+    # A final window's edge (6 cm) takes or leaves a whole block of 2 x 2 x 3 voxels.
+    np.testing.assert_allclose(on_blocks["support"][both], on_voxels["support"][both], rtol=0.25)
+    ones = _core.estimate_joints(carved.centres_m, rows[block_of], ms, None, np.ones(carved.num_occupied, np.float32))
+    np.testing.assert_array_equal(ones["positions_m"], on_voxels["positions_m"])
+    with pytest.raises(ValueError, match="cell_voxels"):
+        _core.estimate_joints(cells_m, rows, ms, None, cell_voxels[:-1])

@@ -41,12 +41,13 @@ double SquaredDistance(const float* p, const Eigen::Vector3d& x) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-// The weight within radius of x.
-double MassNear(const float* points, const std::vector<float>& w, const Eigen::Vector3d& x, double radius) {
+// The weight within radius of x (each cell's times its voxels, with cell_voxels).
+double MassNear(const float* points, const std::vector<float>& w, const float* cell_voxels, const Eigen::Vector3d& x,
+                double radius) {
   const double r2 = radius * radius;
   double sum = 0;
   for (size_t i = 0; i < w.size(); ++i) {
-    if (w[i] > 0 && SquaredDistance(points + 3 * i, x) <= r2) sum += w[i];
+    if (w[i] > 0 && SquaredDistance(points + 3 * i, x) <= r2) sum += cell_voxels ? double(w[i]) * cell_voxels[i] : w[i];
   }
   return sum;
 }
@@ -54,22 +55,22 @@ double MassNear(const float* points, const std::vector<float>& w, const Eigen::V
 // Rule 1 for the pair (a, b), both found and closer than min_separation_m (the caller
 // checks, before gathering the weights); see the header.
 void SplitCollapsedPair(const float* points, int64_t n, const std::vector<float>& wa, const std::vector<float>& wb,
-                        const MeanShiftConfig& ms, const LimbRepairConfig& config, JointEstimate* a,
-                        JointEstimate* b) {
+                        const float* cell_voxels, const MeanShiftConfig& ms, const LimbRepairConfig& config,
+                        JointEstimate* a, JointEstimate* b) {
   std::vector<float> pooled(wa.size());
   for (size_t i = 0; i < pooled.size(); ++i) pooled[i] = wa[i] + wb[i];
-  const JointEstimate first = MeanShiftMode(points, pooled.data(), n, ms);
+  const JointEstimate first = MeanShiftMode(points, pooled.data(), n, ms, cell_voxels);
   if (!first.found) return;
   const double r2 = config.suppression_radius_m * config.suppression_radius_m;
   for (size_t i = 0; i < pooled.size(); ++i) {
     if (SquaredDistance(points + 3 * i, first.position_m) <= r2) pooled[i] = 0;
   }
-  const JointEstimate second = MeanShiftMode(points, pooled.data(), n, ms);
+  const JointEstimate second = MeanShiftMode(points, pooled.data(), n, ms, cell_voxels);
   if (!second.found || second.support < config.min_second_share * first.support) return;
-  const double keep = MassNear(points, wa, first.position_m, first.radius_m) +
-                      MassNear(points, wb, second.position_m, second.radius_m);
-  const double swap = MassNear(points, wa, second.position_m, second.radius_m) +
-                      MassNear(points, wb, first.position_m, first.radius_m);
+  const double keep = MassNear(points, wa, cell_voxels, first.position_m, first.radius_m) +
+                      MassNear(points, wb, cell_voxels, second.position_m, second.radius_m);
+  const double swap = MassNear(points, wa, cell_voxels, second.position_m, second.radius_m) +
+                      MassNear(points, wb, cell_voxels, first.position_m, first.radius_m);
   *a = keep >= swap ? first : second;
   *b = keep >= swap ? second : first;
 }
@@ -89,7 +90,8 @@ void FeetFollowKnees(std::array<JointEstimate, kNumJoints>* joints) {
 
 void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
                       const MeanShiftConfig& mean_shift, const LimbRepairConfig& config,
-                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells) {
+                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells,
+                      const float* cell_voxels) {
   config.Validate();
   mean_shift.Validate();
   for (size_t c = 0; c < parts.size(); ++c) {
@@ -102,7 +104,7 @@ void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n,
       continue;  // the common case: no weights to gather
     }
     SplitCollapsedPair(points_m, n, JointWeights(posteriors, n, parts, a), JointWeights(posteriors, n, parts, b),
-                       mean_shift, config, &j[a], &j[b]);
+                       cell_voxels, mean_shift, config, &j[a], &j[b]);
   }
   if (config.feet_follow_knees) FeetFollowKnees(joints);
   // Rule 3, shoulder to elbow before elbow to wrist, so that a wrist is sought near its
@@ -119,7 +121,7 @@ void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n,
   // every cell's posteriors), only if a link is on.
   JointCells gathered;
   if ((!cells || cells->empty()) && (config.elbow_reach_m > 0 || config.wrist_reach_m > 0)) {
-    gathered = GatherJointCells(points_m, posteriors, n, parts, mean_shift);
+    gathered = GatherJointCells(points_m, posteriors, n, parts, mean_shift, cell_voxels);
     cells = &gathered;
   }
   for (int step = 0; step < 2; ++step) {

@@ -51,10 +51,12 @@ struct LimbRepairConfig {
 // parts[c]). Joints not found are left alone; so is everything when !config.enabled.
 // cells: what EstimateJointsFromParts kept of the same call, or null (rule 3 then gathers
 // them again from the posteriors: the same joints, several times dearer). The pipeline and
-// _core.estimate_joints pass them.
+// _core.estimate_joints pass them. cell_voxels: as mean_shift.h's (the same as the call that
+// found the joints).
 void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
                       const MeanShiftConfig& mean_shift, const LimbRepairConfig& config,
-                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells = nullptr);
+                      std::array<JointEstimate, kNumJoints>* joints, const JointCells* cells = nullptr,
+                      const float* cell_voxels = nullptr);
 
 // The same for posteriors of every part (N x kNumParts).
 void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n, const MeanShiftConfig& mean_shift,

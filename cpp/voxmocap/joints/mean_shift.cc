@@ -59,10 +59,15 @@ struct CubeHash {
 // Whether a cell takes part in a joint's mean shift; `&`, not `&&`: no branch.
 bool Usable(float weight, float min_weight) { return (weight >= min_weight) & (weight > 0); }
 
-Cloud Gather(const float* points, const float* weights, int64_t n, float min_weight) {
+// A cell's weight in its cloud: its posterior weight, times the voxels it stands for.
+double CellWeight(float weight, const float* cell_voxels, int64_t i) {
+  return cell_voxels ? static_cast<double>(weight) * cell_voxels[i] : static_cast<double>(weight);
+}
+
+Cloud Gather(const float* points, const float* weights, int64_t n, float min_weight, const float* cell_voxels) {
   Cloud c;
   for (int64_t i = 0; i < n; ++i) {
-    if (Usable(weights[i], min_weight)) c.Add(points + 3 * i, weights[i]);
+    if (Usable(weights[i], min_weight)) c.Add(points + 3 * i, CellWeight(weights[i], cell_voxels, i));
   }
   return c;
 }
@@ -90,7 +95,8 @@ uint32_t CellFeeds(const float* row, const JointColumns& feeds_from, float min_w
 // stretch of the cells into clouds of its own, appended in stretch order, so the clouds'
 // order does not depend on the number of cores.
 std::array<Cloud, kNumJoints> GatherJoints(const float* points, const float* posteriors, int64_t n, int columns,
-                                           const JointColumns& feeds_from, float min_weight) {
+                                           const JointColumns& feeds_from, float min_weight,
+                                           const float* cell_voxels) {
   const int chunks = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(omp_get_max_threads(), n / 8192)));
   std::vector<std::array<Cloud, kNumJoints>> gathered(chunks);
 #pragma omp parallel for num_threads(chunks) schedule(static, 1)
@@ -101,7 +107,7 @@ std::array<Cloud, kNumJoints> GatherJoints(const float* points, const float* pos
       for (uint32_t feeds = CellFeeds(posteriors + i * columns, feeds_from, min_weight, &w); feeds != 0;
            feeds &= feeds - 1) {
         const int j = __builtin_ctz(feeds);
-        clouds[j].Add(points + 3 * i, w[j]);
+        clouds[j].Add(points + 3 * i, CellWeight(w[j], cell_voxels, i));
       }
     }
   }
@@ -305,10 +311,11 @@ JointEstimate Run(const Cloud& c, const MeanShiftConfig& cfg) {
 
 }  // namespace
 
-JointEstimate MeanShiftMode(const float* points, const float* weights, int64_t n, const MeanShiftConfig& cfg) {
+JointEstimate MeanShiftMode(const float* points, const float* weights, int64_t n, const MeanShiftConfig& cfg,
+                            const float* cell_voxels) {
   cfg.Validate();
   VOXMOCAP_CHECK(n >= 0, "mean_shift: negative point count");
-  return Run(Gather(points, weights, n, cfg.min_weight), cfg);
+  return Run(Gather(points, weights, n, cfg.min_weight, cell_voxels), cfg);
 }
 
 namespace {
@@ -374,7 +381,7 @@ std::array<JointEstimate, kNumJoints> JointCells::Modes() const {
 }
 
 JointCells GatherJointCells(const float* points, const float* posteriors, int64_t n, const std::vector<int>& parts,
-                            const MeanShiftConfig& cfg) {
+                            const MeanShiftConfig& cfg, const float* cell_voxels) {
   cfg.Validate();
   VOXMOCAP_CHECK(n >= 0, "estimate_joints: negative cell count");
   VOXMOCAP_CHECK(parts.size() <= static_cast<size_t>(kNumParts),
@@ -391,15 +398,16 @@ JointCells GatherJointCells(const float* points, const float* posteriors, int64_
   JointCells cells;
   cells.clouds_ = std::make_unique<JointCells::Clouds>();
   cells.clouds_->cloud =
-      GatherJoints(points, posteriors, n, static_cast<int>(parts.size()), feeds_from, cfg.min_weight);
+      GatherJoints(points, posteriors, n, static_cast<int>(parts.size()), feeds_from, cfg.min_weight, cell_voxels);
   cells.clouds_->config = cfg;
   return cells;
 }
 
 std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points, const float* posteriors, int64_t n,
                                                               const std::vector<int>& parts,
-                                                              const MeanShiftConfig& cfg, JointCells* keep) {
-  JointCells cells = GatherJointCells(points, posteriors, n, parts, cfg);
+                                                              const MeanShiftConfig& cfg, JointCells* keep,
+                                                              const float* cell_voxels) {
+  JointCells cells = GatherJointCells(points, posteriors, n, parts, cfg, cell_voxels);
   const std::array<JointEstimate, kNumJoints> joints = cells.Modes();
   if (keep) *keep = std::move(cells);
   return joints;

@@ -52,8 +52,12 @@ struct JointEstimate {
   double radius_m = 0.0;    // the final window
 };
 
-// The mode of weighted points (N x 3 world metres, N weights).
-JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t n, const MeanShiftConfig& config);
+// The mode of weighted points (N x 3 world metres, N weights). cell_voxels, here and below:
+// if not null, how many voxels each cell stands for (a block of voxels that share one row of
+// posteriors, at their centroid): the cell weighs weights[i] x cell_voxels[i] in the sums,
+// while min_weight still applies to weights[i], a voxel's weight; null: one voxel a cell.
+JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t n, const MeanShiftConfig& config,
+                            const float* cell_voxels = nullptr);
 
 // All 13 joints from cells with part posteriors (N x num_parts, rows summing to ~1): joint j
 // is fed by the parts of the table whose feeds_joint is j. The cells are read once, each
@@ -81,7 +85,7 @@ class JointCells {
 
  private:
   friend JointCells GatherJointCells(const float*, const float*, int64_t, const std::vector<int>&,
-                                     const MeanShiftConfig&);
+                                     const MeanShiftConfig&, const float*);
   struct Clouds;
   std::unique_ptr<Clouds> clouds_;
 };
@@ -90,7 +94,7 @@ class JointCells {
 // column c is part parts[c], ids increasing), read once: joint j is fed by the parts whose
 // feeds_joint is j, its weight their sum.
 JointCells GatherJointCells(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
-                            const MeanShiftConfig& config);
+                            const MeanShiftConfig& config, const float* cell_voxels = nullptr);
 
 // The same as EstimateJoints from the posteriors of some parts only (as GatherJointCells):
 // parts left out weigh nothing, so the joints equal EstimateJoints' whenever every part
@@ -98,7 +102,8 @@ JointCells GatherJointCells(const float* points_m, const float* posteriors, int6
 std::array<JointEstimate, kNumJoints> EstimateJointsFromParts(const float* points_m, const float* posteriors,
                                                               int64_t n, const std::vector<int>& parts,
                                                               const MeanShiftConfig& config = {},
-                                                              JointCells* keep = nullptr);
+                                                              JointCells* keep = nullptr,
+                                                              const float* cell_voxels = nullptr);
 
 // Cells pooled as MeanShiftConfig::coarse_cell_m says: per occupied cube of the world
 // lattice (floor(p / cell_m)), in the order of the cube's first cell, the weighted centroid

@@ -348,17 +348,28 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   } else {
     forest_->Predict(grid, classified, m, joint_parts_, rows.data(), options);
   }
+  // Mean shift's cells: the blocks (their centroids, each weighing its voxels), or every
+  // voxel with its block's row.
+  const bool on_blocks = !every_voxel && config_.joints_from_blocks;
   std::vector<float> posteriors;
   if (every_voxel) {
     posteriors = std::move(rows);
-  } else {
+  } else if (!on_blocks || config_.keep_voxels) {
     posteriors.resize(static_cast<size_t>(n) * k);
     SpreadBlockRows(blocks, rows.data(), k, posteriors.data());
   }
   timings->classify_ms += MillisecondsSince(t);
 
   t = Clock::now();
-  const std::vector<float> centres = OccupiedCentres(carved);
+  std::vector<float> centres, cell_voxels;
+  if (on_blocks) {
+    BlockCells(carved, blocks, &centres, &cell_voxels);
+  } else {
+    centres = OccupiedCentres(carved);
+  }
+  const float* cell_rows = on_blocks ? rows.data() : posteriors.data();
+  const int64_t num_cells = on_blocks ? m : n;
+  const float* voxels_of_cell = on_blocks ? cell_voxels.data() : nullptr;
   // The posteriors' columns: every part with keep_voxels, else only those that feed a joint.
   static const std::vector<int> kEveryPart = [] {
     std::vector<int> all(kNumParts);
@@ -367,9 +378,10 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   }();
   const std::vector<int>& parts = config_.keep_voxels ? kEveryPart : joint_parts_.classes();
   JointCells cells;
-  out.joints = EstimateJointsFromParts(centres.data(), posteriors.data(), n, parts, config_.mean_shift, &cells);
-  RepairLimbJoints(centres.data(), posteriors.data(), n, parts, config_.mean_shift, config_.limb_repair, &out.joints,
-                   &cells);
+  out.joints = EstimateJointsFromParts(centres.data(), cell_rows, num_cells, parts, config_.mean_shift, &cells,
+                                       voxels_of_cell);
+  RepairLimbJoints(centres.data(), cell_rows, num_cells, parts, config_.mean_shift, config_.limb_repair, &out.joints,
+                   &cells, voxels_of_cell);
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {

@@ -72,6 +72,11 @@ struct PipelineConfig {
   // the unseen sets alike; neighbouring voxels of a body mostly share a part, and the
   // forest's labels of single voxels are noisier than a block's (docs/decisions.md).
   std::array<int, 3> classify_block_vox{2, 2, 3};
+  // With blocks, mean shift runs on the blocks as well (pipeline/voxel_blocks.h's BlockCells:
+  // one cell a block, at its voxels' centroid, weighing its voxels) instead of on every voxel
+  // with its block's posteriors: a twelfth of the cells for the same mass
+  // (docs/decisions.md has the figures).
+  bool joints_from_blocks = true;
   int num_threads = 0;  // the forest's; 0 = every core
 
   void Validate() const;  // std::invalid_argument naming the field

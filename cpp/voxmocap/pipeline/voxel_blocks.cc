@@ -91,4 +91,29 @@ void SpreadBlockRows(const VoxelBlocks& blocks, const float* rows, int k, float*
   }
 }
 
+void BlockCells(const CarveResult& carved, const VoxelBlocks& blocks, std::vector<float>* centres_m,
+                std::vector<float>* voxels) {
+  const int64_t n = carved.NumOccupied(), m = blocks.NumBlocks();
+  VOXMOCAP_CHECK(static_cast<int64_t>(blocks.block_of.size()) == n,
+                 "voxel blocks: " << blocks.block_of.size() << " voxels' blocks for a carving of " << n);
+  std::vector<double> sums(static_cast<size_t>(4 * m), 0.0);  // x, y, z, voxels
+  for (int64_t v = 0; v < n; ++v) {
+    const int32_t b = blocks.block_of[v];
+    VOXMOCAP_CHECK(b >= 0 && b < m, "voxel blocks: voxel " << v << " has block " << b << " of " << m);
+    const Eigen::Vector3d p = carved.grid.Centre(carved.indices[3 * v], carved.indices[3 * v + 1], carved.indices[3 * v + 2]);
+    double* s = &sums[4 * static_cast<size_t>(b)];
+    s[0] += p.x();
+    s[1] += p.y();
+    s[2] += p.z();
+    s[3] += 1.0;
+  }
+  centres_m->resize(static_cast<size_t>(3 * m));
+  voxels->resize(static_cast<size_t>(m));
+  for (int64_t b = 0; b < m; ++b) {
+    const double* s = &sums[4 * static_cast<size_t>(b)];
+    for (int a = 0; a < 3; ++a) (*centres_m)[3 * b + a] = static_cast<float>(s[a] / s[3]);
+    (*voxels)[b] = static_cast<float>(s[3]);
+  }
+}
+
 }  // namespace voxmocap

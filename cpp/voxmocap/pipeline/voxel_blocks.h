@@ -2,8 +2,9 @@
 // classified and every occupied voxel of the block takes its posteriors. Mean shift pools
 // the posterior mass into cells of several voxels anyway (MeanShiftConfig::coarse_cell_m),
 // so a part boundary moved by less than a block changes little there, while the forest,
-// whose cost is one walk a voxel, walks a fraction of them. Each voxel keeps its own
-// position: the mass a part puts at a place is still counted voxel by voxel.
+// whose cost is one walk a voxel, walks a fraction of them. Mean shift may then run on the
+// blocks too (BlockCells): each block one cell at its voxels' centroid, weighing as many
+// voxels as it holds.
 #pragma once
 
 #include <array>
@@ -32,5 +33,13 @@ VoxelBlocks GroupIntoBlocks(const CarveResult& carved, const std::array<int, 3>&
 
 // rows: NumBlocks() x k floats (the representatives' posteriors); out: one row a voxel.
 void SpreadBlockRows(const VoxelBlocks& blocks, const float* rows, int k, float* out);
+
+// Each block as one cell for mean shift: the centroid of its occupied voxels' centres (world
+// metres, float x, y, z a block, as OccupiedCentres writes a voxel's) and the number of its
+// voxels (MeanShiftConfig's cell_voxels). The block's mass, which its voxels would put at their
+// own places, is put at their centroid: the first moments, which mean shift sums, are the same
+// for a window that holds the whole block.
+void BlockCells(const CarveResult& carved, const VoxelBlocks& blocks, std::vector<float>* centres_m,
+                std::vector<float>* voxels);
 
 }  // namespace voxmocap

@@ -107,9 +107,19 @@ class SkeletonTracker:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m
             t1 = time.perf_counter()
-            posteriors, _ = self.model.predict_carved(carved, block_vox=self._settings.classify_block_vox)
-            t2 = time.perf_counter()
-            joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift, self.limb_repair)
+            block = tuple(self._settings.classify_block_vox)
+            if block != (1, 1, 1) and self._settings.joints_from_blocks:
+                # Mean shift on the blocks, as the pipeline: one cell a block, weighing its voxels.
+                representatives, block_of = _core.group_into_blocks(carved, list(block))
+                rows, _ = self.model.predict_carved(carved, indices=representatives)
+                posteriors = rows[block_of] if self.keep_voxels else None
+                t2 = time.perf_counter()
+                cells_m, cell_voxels = _core.block_cells(carved, list(block))
+                joints = _core.estimate_joints(cells_m, rows, self.mean_shift, self.limb_repair, cell_voxels)
+            else:
+                posteriors, _ = self.model.predict_carved(carved, block_vox=block)
+                t2 = time.perf_counter()
+                joints = _core.estimate_joints(carved.centres_m, posteriors, self.mean_shift, self.limb_repair)
             positions = joints["positions_m"]
             if self.canonical_heading:
                 positions = from_turned(apply_joint_offsets(positions, self.joint_offsets), yaw, pivot)

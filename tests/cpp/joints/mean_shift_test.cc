@@ -61,6 +61,45 @@ TEST(MeanShift, FastEqualsReference) {
   }
 }
 
+// A cell that stands for k voxels (cell_voxels) weighs what k voxels at its place weigh:
+// the mode of the cloud with each cell written out k times, up to the sums' rounding. A
+// cell whose voxel weight is under min_weight stays out however many voxels it holds, and
+// one voxel a cell is the plain call to the bit.
+TEST(MeanShift, ACellOfSeveralVoxelsWeighsAsThoseVoxels) {
+  std::mt19937 rng(21);
+  for (const double coarse_cell_m : {0.0, 0.03}) {
+    MeanShiftConfig cfg;
+    cfg.coarse_cell_m = coarse_cell_m;
+    Cloud c;
+    c.Add({0, 0, 1}, 0.04, 600, 0.8f, rng);
+    c.Add({0.15, 0.05, 1.1}, 0.03, 300, 0.5f, rng);
+    std::uniform_int_distribution<int> k(1, 12);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> voxels(c.weights.size());
+    Cloud expanded;
+    for (int64_t i = 0; i < c.size(); ++i) {
+      c.weights[i] *= u(rng);
+      if (i % 50 == 0) c.weights[i] = 0.5f * cfg.min_weight;  // out, whatever its voxels
+      voxels[i] = static_cast<float>(k(rng));
+      for (int copy = 0; copy < static_cast<int>(voxels[i]); ++copy) {
+        expanded.points.insert(expanded.points.end(), &c.points[3 * i], &c.points[3 * i + 3]);
+        expanded.weights.push_back(c.weights[i]);
+      }
+    }
+    const JointEstimate cells = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), cfg, voxels.data());
+    const JointEstimate written_out = MeanShiftMode(expanded.points.data(), expanded.weights.data(), expanded.size(), cfg);
+    ASSERT_TRUE(cells.found && written_out.found) << coarse_cell_m;
+    EXPECT_LT((cells.position_m - written_out.position_m).norm(), 1e-6) << coarse_cell_m;
+    EXPECT_NEAR(cells.support, written_out.support, 1e-6 * written_out.support) << coarse_cell_m;
+    EXPECT_EQ(cells.radius_m, written_out.radius_m) << coarse_cell_m;
+    const std::vector<float> ones(c.weights.size(), 1.0f);
+    const JointEstimate plain = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), cfg);
+    const JointEstimate one_each = MeanShiftMode(c.points.data(), c.weights.data(), c.size(), cfg, ones.data());
+    EXPECT_EQ(plain.position_m, one_each.position_m);
+    EXPECT_EQ(plain.support, one_each.support);
+  }
+}
+
 // With pooling the fast version still equals the reference to the bit (the same cubes in
 // the same order, the same sums), for windows that pool, windows that do not, and a cloud
 // scattered so widely that the cubes are hashed rather than tabled.

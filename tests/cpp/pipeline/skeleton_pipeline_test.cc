@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstring>
+#include <numeric>
 #include <string>
 
 #include "test_forests.h"
@@ -78,9 +80,22 @@ PipelineResult Composed(const Scene& scene, const VoxelForestPredictor& forest, 
                    rows.data(), nullptr);
     std::vector<float> post(static_cast<size_t>(n) * kNumParts);
     SpreadBlockRows(blocks, rows.data(), kNumParts, post.data());
-    const std::vector<float> centres = OccupiedCentres(grid);
-    s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
-    RepairLimbJoints(centres.data(), post.data(), n, c.mean_shift, c.limb_repair, &s.joints);
+    const bool every_voxel = c.classify_block_vox == std::array<int, 3>{1, 1, 1};
+    if (c.joints_from_blocks && !every_voxel) {
+      // Mean shift on the blocks: one cell a block, weighing its voxels.
+      std::vector<float> centres, voxels;
+      BlockCells(grid, blocks, &centres, &voxels);
+      std::vector<int> parts(kNumParts);
+      std::iota(parts.begin(), parts.end(), 0);
+      s.joints = EstimateJointsFromParts(centres.data(), rows.data(), blocks.NumBlocks(), parts, c.mean_shift, nullptr,
+                                         voxels.data());
+      RepairLimbJoints(centres.data(), rows.data(), blocks.NumBlocks(), parts, c.mean_shift, c.limb_repair, &s.joints,
+                       nullptr, voxels.data());
+    } else {
+      const std::vector<float> centres = OccupiedCentres(grid);
+      s.joints = EstimateJoints(centres.data(), post.data(), n, kNumParts, c.mean_shift);
+      RepairLimbJoints(centres.data(), post.data(), n, c.mean_shift, c.limb_repair, &s.joints);
+    }
     for (JointEstimate& j : s.joints) {
       if (c.canonical_heading && j.found) j.position_m = FromTurned(j.position_m, s.heading);
     }
@@ -123,21 +138,25 @@ TEST(SkeletonPipeline, OneCallEqualsComposingTheStages) {
   auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
   for (const bool canonical : {false, true}) {
     for (const bool keep : {false, true}) {
-      PipelineConfig c;
-      c.canonical_heading = canonical;
-      c.keep_voxels = keep;
-      // Every voxel classified as well as the default blocks.
-      if (!canonical && keep) c.classify_block_vox = {1, 1, 1};
-      const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
-      const PipelineResult got = pipeline.Process(scene.Views(scene.depths));
-      SCOPED_TRACE(::testing::Message() << "canonical " << canonical << ", keep_voxels " << keep);
-      EXPECT_EQ(got.skeletons.size(), 2u);
-      ExpectSameSkeletons(got, Composed(scene, *forest, c), keep);
-      if (!keep) EXPECT_FALSE(got.skeletons[0].turned_carving.has_value());
-      const StageTimings& t = got.timings;
-      EXPECT_GE(t.total_ms, t.segment_ms + t.carve_ms + t.turn_ms + t.classify_ms + t.joints_ms);
-      EXPECT_GT(t.classify_ms, 0.0);
-      EXPECT_EQ(t.turn_ms > 0, canonical);
+      for (const bool joints_from_blocks : {true, false}) {
+        PipelineConfig c;
+        c.canonical_heading = canonical;
+        c.keep_voxels = keep;
+        c.joints_from_blocks = joints_from_blocks;
+        // Every voxel classified as well as the default blocks.
+        if (!canonical && keep) c.classify_block_vox = {1, 1, 1};
+        const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
+        const PipelineResult got = pipeline.Process(scene.Views(scene.depths));
+        SCOPED_TRACE(::testing::Message() << "canonical " << canonical << ", keep_voxels " << keep
+                                          << ", joints_from_blocks " << joints_from_blocks);
+        EXPECT_EQ(got.skeletons.size(), 2u);
+        ExpectSameSkeletons(got, Composed(scene, *forest, c), keep);
+        if (!keep) EXPECT_FALSE(got.skeletons[0].turned_carving.has_value());
+        const StageTimings& t = got.timings;
+        EXPECT_GE(t.total_ms, t.segment_ms + t.carve_ms + t.turn_ms + t.classify_ms + t.joints_ms);
+        EXPECT_GT(t.classify_ms, 0.0);
+        EXPECT_EQ(t.turn_ms > 0, canonical);
+      }
     }
   }
 }

@@ -88,6 +88,40 @@ TEST(VoxelBlocks, SpreadGivesEachVoxelItsBlocksRow) {
   }
 }
 
+// A block as a cell: the centroid of its voxels' centres and their count, so that the cells
+// hold every voxel once and put the blocks' first moments where the voxels have them;
+// one-voxel blocks are the voxels' own centres.
+TEST(VoxelBlocks, BlockCellsAreTheCentroidAndCountOfEachBlocksVoxels) {
+  CarveResult c = RandomCarving(9, 0.45);
+  c.grid.origin_m = Eigen::Vector3d(-0.4, 0.2, 0.0);
+  c.grid.voxel_size_m = 0.01;
+  for (const std::array<int, 3> shape : {std::array<int, 3>{2, 2, 3}, {1, 1, 1}, {3, 1, 2}}) {
+    const VoxelBlocks b = GroupIntoBlocks(c, shape);
+    std::vector<float> centres, voxels;
+    BlockCells(c, b, &centres, &voxels);
+    ASSERT_EQ(voxels.size(), static_cast<size_t>(b.NumBlocks()));
+    ASSERT_EQ(centres.size(), 3 * voxels.size());
+    std::vector<Eigen::Vector3d> sum(voxels.size(), Eigen::Vector3d::Zero());
+    std::vector<int> count(voxels.size(), 0);
+    for (int64_t v = 0; v < c.NumOccupied(); ++v) {
+      sum[b.block_of[v]] += c.grid.Centre(c.indices[3 * v], c.indices[3 * v + 1], c.indices[3 * v + 2]);
+      ++count[b.block_of[v]];
+    }
+    double total = 0;
+    for (size_t k = 0; k < voxels.size(); ++k) {
+      EXPECT_EQ(voxels[k], static_cast<float>(count[k]));
+      total += voxels[k];
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(centres[3 * k + a], sum[k][a] / count[k], 1e-6);
+    }
+    EXPECT_EQ(total, static_cast<double>(c.NumOccupied()));
+    if (shape == std::array<int, 3>{1, 1, 1}) EXPECT_EQ(centres, OccupiedCentres(c));
+  }
+  VoxelBlocks wrong = GroupIntoBlocks(c, {2, 2, 3});
+  wrong.block_of.pop_back();
+  std::vector<float> centres, voxels;
+  EXPECT_THROW(BlockCells(c, wrong, &centres, &voxels), std::invalid_argument);
+}
+
 TEST(VoxelBlocks, SizesOutsideOneToEightAndMalformedCarvingsAreRefused) {
   const CarveResult c = RandomCarving(2, 0.2);
   EXPECT_THROW(GroupIntoBlocks(c, {0, 1, 1}), std::invalid_argument);
