@@ -99,6 +99,13 @@ class SimDepthStream : public oni::driver::StreamBase {
   bool triggered_ = false;
   std::atomic<bool> mirroring_{true};  // an Xtion's default under OpenNI2
   std::thread thread_;
+  // Frames already decoded, for the next loop over the dataset, up to kDecodedBytes (Send,
+  // on the stream's thread, alone reads and writes them). A real sensor hands its frames
+  // over without inflating files; three PNG streams at 30 Hz cost about a tenth of a 2-core
+  // machine, taken from the capture it is there to exercise.
+  static constexpr size_t kDecodedBytes = size_t{192} << 20;
+  std::vector<std::shared_ptr<const Image<uint16_t>>> decoded_;
+  size_t decoded_bytes_ = 0;
 };
 
 class SimDevice : public oni::driver::DeviceBase {
@@ -452,16 +459,26 @@ void SimDepthStream::Run() {
 
 void SimDepthStream::Send(int frame) {
   const int w = sensor_->width, h = sensor_->height;
-  Image<uint16_t> image;
-  try {
-    image = ReadPng16(sensor_->paths[frame]);
-    if (image.width != w || image.height != h) {
-      throw std::invalid_argument(sensor_->paths[frame] + ": image size differs from the rig's");
+  if (decoded_.size() != sensor_->paths.size()) decoded_.assign(sensor_->paths.size(), nullptr);
+  std::shared_ptr<const Image<uint16_t>> decoded = decoded_[frame];
+  if (!decoded) {
+    try {
+      auto read = std::make_shared<Image<uint16_t>>(ReadPng16(sensor_->paths[frame]));
+      if (read->width != w || read->height != h) {
+        throw std::invalid_argument(sensor_->paths[frame] + ": image size differs from the rig's");
+      }
+      decoded = std::move(read);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "voxmocap simulated Xtion driver: %s\n", e.what());
+      return;
     }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "voxmocap simulated Xtion driver: %s\n", e.what());
-    return;
+    const size_t bytes = sizeof(uint16_t) * static_cast<size_t>(w) * h;
+    if (decoded_bytes_ + bytes <= kDecodedBytes) {
+      decoded_[frame] = decoded;
+      decoded_bytes_ += bytes;
+    }
   }
+  const Image<uint16_t>& image = *decoded;
   OniFrame* out = getServices().acquireFrame();
   if (out == nullptr) return;
   uint16_t* pixels = static_cast<uint16_t*>(out->data);
