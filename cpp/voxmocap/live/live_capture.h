@@ -42,8 +42,11 @@ struct LiveFrameSet {
 };
 
 struct LiveCaptureOptions {
-  // Frame sets kept waiting for the pipeline; a newer set then pushes out the oldest.
-  int frame_set_queue = 2;
+  // Frame sets kept waiting for the pipeline; a newer set then pushes out the oldest. One:
+  // a pipeline slower than the sensors always takes the newest set (a second place only
+  // made every set wait a frame period longer; docs/decisions.md), and one set can still
+  // wait while the pipeline runs.
+  int frame_set_queue = 1;
   // Lines kept waiting for the outputs (a slow disk); beyond, a line is dropped and counted.
   int line_queue = 256;
   // true: every frame set is processed, the source waiting for the pipeline (recordings
