@@ -1,10 +1,12 @@
 // Joints by mean shift.
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <numeric>
 #include <optional>
 
 #include "bindings.h"
+#include "voxmocap/core/check.h"
 #include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 
@@ -86,6 +88,10 @@ void BindJoints(py::module_& m) {
           std::optional<py::array_t<float, py::array::c_style>> v;
           if (!cell_voxels.is_none()) v = RequireArray<float>(cell_voxels, "cell_voxels", {p.shape(0)});
           const float* voxels = v ? v->data() : nullptr;
+          for (py::ssize_t i = 0; voxels && i < p.shape(0); ++i) {
+            VOXMOCAP_CHECK(std::isfinite(voxels[i]) && voxels[i] > 0,
+                           "estimate_joints: cell_voxels[" << i << "] must be a count > 0, got " << voxels[i]);
+          }
           py::gil_scoped_release release;
           // As the one-call pipeline does: the repairs reuse the joints' cells.
           std::vector<int> parts(kNumParts);

@@ -229,3 +229,7 @@ def test_mean_shift_runs_on_the_blocks_each_weighing_its_voxels(rig3, two_people
     np.testing.assert_array_equal(ones["positions_m"], on_voxels["positions_m"])
     with pytest.raises(ValueError, match="cell_voxels"):
         _core.estimate_joints(cells_m, rows, ms, None, cell_voxels[:-1])
+    bad = cell_voxels.copy()
+    bad[3] = -2.0
+    with pytest.raises(ValueError, match=r"cell_voxels\[3\] must be a count > 0"):
+        _core.estimate_joints(cells_m, rows, ms, None, bad)

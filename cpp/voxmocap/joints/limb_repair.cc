@@ -47,7 +47,7 @@ double MassNear(const float* points, const std::vector<float>& w, const float* c
   const double r2 = radius * radius;
   double sum = 0;
   for (size_t i = 0; i < w.size(); ++i) {
-    if (w[i] > 0 && SquaredDistance(points + 3 * i, x) <= r2) sum += cell_voxels ? double(w[i]) * cell_voxels[i] : w[i];
+    if (w[i] > 0 && SquaredDistance(points + 3 * i, x) <= r2) sum += CellWeight(w[i], cell_voxels, static_cast<int64_t>(i));
   }
   return sum;
 }

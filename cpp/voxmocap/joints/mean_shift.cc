@@ -59,11 +59,6 @@ struct CubeHash {
 // Whether a cell takes part in a joint's mean shift; `&`, not `&&`: no branch.
 bool Usable(float weight, float min_weight) { return (weight >= min_weight) & (weight > 0); }
 
-// A cell's weight in its cloud: its posterior weight, times the voxels it stands for.
-double CellWeight(float weight, const float* cell_voxels, int64_t i) {
-  return cell_voxels ? static_cast<double>(weight) * cell_voxels[i] : static_cast<double>(weight);
-}
-
 Cloud Gather(const float* points, const float* weights, int64_t n, float min_weight, const float* cell_voxels) {
   Cloud c;
   for (int64_t i = 0; i < n; ++i) {

@@ -59,6 +59,11 @@ struct JointEstimate {
 JointEstimate MeanShiftMode(const float* points_m, const float* weights, int64_t n, const MeanShiftConfig& config,
                             const float* cell_voxels = nullptr);
 
+// A cell's weight in the sums: its (voxel's) weight times the voxels it stands for.
+inline double CellWeight(float weight, const float* cell_voxels, int64_t i) {
+  return cell_voxels ? static_cast<double>(weight) * cell_voxels[i] : static_cast<double>(weight);
+}
+
 // All 13 joints from cells with part posteriors (N x num_parts, rows summing to ~1): joint j
 // is fed by the parts of the table whose feeds_joint is j. The cells are read once, each
 // joint's candidates (weight >= min_weight) gathered, and joints shared between the cores.
