@@ -2,6 +2,7 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <memory>
 #include <string>
 
@@ -197,19 +198,27 @@ void BindPipeline(py::module_& m) {
 
   m.def(
       "block_cells",
-      [](const CarveResult& carved, const std::array<int, 3>& block_vox) {
+      [](const CarveResult& carved, const py::object& block_of) {
+        auto of = RequireArray<int32_t>(block_of, "block_of", {carved.NumOccupied()});
+        VoxelBlocks b;
+        b.block_of.assign(of.data(), of.data() + of.shape(0));
+        // Every block holds a voxel (group_into_blocks makes them from voxels): the blocks
+        // are 0 .. the largest index.
+        int32_t blocks = 0;
+        for (int32_t k : b.block_of) blocks = std::max(blocks, k + 1);
+        b.representatives.assign(static_cast<size_t>(3) * blocks, 0);
         std::vector<float> centres, voxels;
         {
           py::gil_scoped_release release;
-          BlockCells(carved, GroupIntoBlocks(carved, block_vox), &centres, &voxels);
+          BlockCells(carved, b, &centres, &voxels);
         }
         const py::ssize_t m = static_cast<py::ssize_t>(voxels.size());
         return py::make_tuple(ArrayFromVector(std::move(centres), {m, 3}), ArrayFromVector(std::move(voxels), {m}));
       },
-      "carved"_a, "block_vox"_a,
-      "The blocks of group_into_blocks as mean shift's cells, as the pipeline makes them (joints_from_blocks): "
-      "(centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) float32, how many it "
-      "holds), in the order of its representatives.");
+      "carved"_a, "block_of"_a,
+      "The blocks of group_into_blocks (its block_of) as mean shift's cells, as the pipeline makes them "
+      "(joints_from_blocks): (centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) "
+      "float32, how many it holds), in the order of its representatives. ValueError for a block index below 0.");
 
   m.def(
       "pipeline_config_of_model",

@@ -1858,9 +1858,9 @@ def back_project(sensor: Sensor, depth_mm: typing.Any, labels: typing.Any = None
     """
     World points (N, 3) float32 of the valid pixels (only those whose label equals `label` when labels are given), row-major order. New array.
     """
-def block_cells(carved: CarveResult, block_vox: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> tuple[numpy.ndarray, numpy.ndarray]:
+def block_cells(carved: CarveResult, block_of: typing.Any) -> tuple[numpy.ndarray, numpy.ndarray]:
     """
-    The blocks of group_into_blocks as mean shift's cells, as the pipeline makes them (joints_from_blocks): (centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) float32, how many it holds), in the order of its representatives.
+    The blocks of group_into_blocks (its block_of) as mean shift's cells, as the pipeline makes them (joints_from_blocks): (centres_m (M, 3) float32, the centroid of each block's voxels' centres; voxels (M,) float32, how many it holds), in the order of its representatives. ValueError for a block index below 0.
     """
 def body_tables_json() -> str:
     """

@@ -211,7 +211,7 @@ def test_mean_shift_runs_on_the_blocks_each_weighing_its_voxels(rig3, two_people
     block = list(_core.PipelineConfig().classify_block_vox)
     assert _core.PipelineConfig().joints_from_blocks
     representatives, block_of = _core.group_into_blocks(carved, block)
-    cells_m, cell_voxels = _core.block_cells(carved, block)
+    cells_m, cell_voxels = _core.block_cells(carved, block_of)
     assert cells_m.shape == (len(representatives), 3) and cell_voxels.dtype == np.float32
     assert cell_voxels.sum() == carved.num_occupied
     centroids = np.stack([np.bincount(block_of, weights=carved.centres_m[:, a]) for a in range(3)], axis=1)
@@ -229,6 +229,12 @@ def test_mean_shift_runs_on_the_blocks_each_weighing_its_voxels(rig3, two_people
     np.testing.assert_array_equal(ones["positions_m"], on_voxels["positions_m"])
     with pytest.raises(ValueError, match="cell_voxels"):
         _core.estimate_joints(cells_m, rows, ms, None, cell_voxels[:-1])
+    with pytest.raises(ValueError, match="block_of"):
+        _core.block_cells(carved, block_of[:-1])
+    negative = block_of.copy()
+    negative[0] = -1
+    with pytest.raises(ValueError, match="has block -1"):
+        _core.block_cells(carved, negative)
     bad = cell_voxels.copy()
     bad[3] = -2.0
     with pytest.raises(ValueError, match=r"cell_voxels\[3\] must be a count > 0"):

@@ -114,7 +114,7 @@ class SkeletonTracker:
                 rows, _ = self.model.predict_carved(carved, indices=representatives)
                 posteriors = rows[block_of] if self.keep_voxels else None
                 t2 = time.perf_counter()
-                cells_m, cell_voxels = _core.block_cells(carved, list(block))
+                cells_m, cell_voxels = _core.block_cells(carved, block_of)
                 joints = _core.estimate_joints(cells_m, rows, self.mean_shift, self.limb_repair, cell_voxels)
             else:
                 posteriors, _ = self.model.predict_carved(carved, block_vox=block)
