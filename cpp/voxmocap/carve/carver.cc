@@ -1,5 +1,6 @@
 #include "voxmocap/carve/carver.h"
 
+#include <immintrin.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -165,6 +166,102 @@ struct SensorContext {
   }
 };
 
+// One sensor as the four-lane voxel test reads it.
+struct LaneSensor {
+  const uint16_t* depth;
+  const uint8_t* labels;
+  int width, height;
+  double fx, fy, cx, cy;
+  double step_z[3];
+};
+
+// What the four-lane test needs of the policies.
+struct LanePolicies {
+  int person;
+  bool outside_carves, no_reading_carves, occluded_carves, scene_carves;
+  double tolerance_m, tolerance_per_m2;
+  int min_views;
+};
+
+// The voxel test of the voxels iz0 .. iz0 + 3 of one grid column, four at once, for those
+// whose bit is set in `lanes`: writes out[iz] for each. The same double expressions as
+// ProjectVoxel, PixelOf and PixelVoteOf, in the same order (the build contracts nothing into
+// fused multiply-adds), so each voxel comes out as the scalar test gives it; the sensors are
+// asked lead first until every lane is carved, and the tally of the others does not depend
+// on the order. Pinhole sensors only.
+__attribute__((target("avx"))) void TestFourVoxels(const LaneSensor* sensors, int num_sensors,
+                                                  const Eigen::Vector3d* column, const LanePolicies& c, int iz0,
+                                                  unsigned lanes, int* lead, uint8_t* out) {
+  const __m256d iz = _mm256_add_pd(_mm256_set1_pd(iz0), _mm256_set_pd(3, 2, 1, 0));
+  unsigned carved = 0, hidden = 0;
+  int seen[4] = {0, 0, 0, 0};
+  const int first = *lead;
+  for (int k = 0; k < num_sensors; ++k) {
+    const unsigned active = lanes & ~carved;
+    if (active == 0) break;
+    const int s = k == 0 ? first : (k - 1 < first ? k - 1 : k);
+    const LaneSensor& q = sensors[s];
+    const __m256d px = _mm256_add_pd(_mm256_set1_pd(column[s].x()), _mm256_mul_pd(iz, _mm256_set1_pd(q.step_z[0])));
+    const __m256d py = _mm256_add_pd(_mm256_set1_pd(column[s].y()), _mm256_mul_pd(iz, _mm256_set1_pd(q.step_z[1])));
+    const __m256d pz = _mm256_add_pd(_mm256_set1_pd(column[s].z()), _mm256_mul_pd(iz, _mm256_set1_pd(q.step_z[2])));
+    const __m256d u = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(q.fx), _mm256_div_pd(px, pz)), _mm256_set1_pd(q.cx));
+    const __m256d v = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(q.fy), _mm256_div_pd(py, pz)), _mm256_set1_pd(q.cy));
+    const __m256d half = _mm256_set1_pd(0.5), minus_half = _mm256_set1_pd(-0.5);
+    __m256d ok = _mm256_cmp_pd(pz, _mm256_setzero_pd(), _CMP_GT_OQ);
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(u, minus_half, _CMP_GE_OQ));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(u, _mm256_set1_pd(q.width - 0.5), _CMP_LT_OQ));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(v, minus_half, _CMP_GE_OQ));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(v, _mm256_set1_pd(q.height - 0.5), _CMP_LT_OQ));
+    const unsigned inside = static_cast<unsigned>(_mm256_movemask_pd(ok)) & active;
+    // Lanes outside the image read pixel 0 and are decided by the policy below.
+    const __m128i col = _mm256_cvttpd_epi32(_mm256_blendv_pd(_mm256_setzero_pd(), _mm256_add_pd(u, half), ok));
+    const __m128i row = _mm256_cvttpd_epi32(_mm256_blendv_pd(_mm256_setzero_pd(), _mm256_add_pd(v, half), ok));
+    alignas(16) int32_t cols[4], rows[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(cols), col);
+    _mm_store_si128(reinterpret_cast<__m128i*>(rows), row);
+    alignas(32) double depth_m[4];
+    unsigned no_reading = 0, background = 0, own = 0, no_surface = 0;
+    for (int lane = 0; lane < 4; ++lane) {
+      const size_t pixel = static_cast<size_t>(rows[lane]) * q.width + cols[lane];
+      const uint16_t d = q.depth[pixel];
+      const uint8_t label = q.labels[pixel];
+      depth_m[lane] = d * 1e-3;
+      no_reading |= static_cast<unsigned>(d == 0) << lane;
+      background |= static_cast<unsigned>(label == 0) << lane;
+      own |= static_cast<unsigned>(label == c.person) << lane;
+      no_surface |= static_cast<unsigned>(label == kNoSurfaceLabel) << lane;
+    }
+    // in_free_space = z < depth - (tolerance_m + tolerance_per_m2 * depth * depth)
+    const __m256d dm = _mm256_load_pd(depth_m);
+    const __m256d tolerance = _mm256_add_pd(_mm256_set1_pd(c.tolerance_m),
+                                            _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(c.tolerance_per_m2), dm), dm));
+    const unsigned in_free =
+        static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(pz, _mm256_sub_pd(dm, tolerance), _CMP_LT_OQ)));
+    const unsigned all = 0xF;
+    const unsigned other = ~background & ~own & all;
+    const unsigned reading = ~no_reading & all;
+    const unsigned carves_read =
+        (no_reading & ((c.no_reading_carves ? all : 0) | no_surface)) |
+        (reading & (in_free | (background & (c.scene_carves ? all : 0)) | (other & (c.occluded_carves ? all : 0))));
+    const unsigned carves = (inside & carves_read) | (active & ~inside & (c.outside_carves ? all : 0));
+    hidden |= inside & reading & background & ~in_free & (c.scene_carves ? 0 : all);
+    const unsigned seen_now = inside & reading & own & ~in_free;
+    for (int lane = 0; lane < 4; ++lane) seen[lane] += (seen_now >> lane) & 1;
+    if (carves) *lead = s;
+    carved |= carves;
+  }
+  for (int lane = 0; lane < 4; ++lane) {
+    if (!((lanes >> lane) & 1)) continue;
+    const bool is_carved = ((carved >> lane) & 1) || (((hidden >> lane) & 1) && seen[lane] < c.min_views);
+    out[iz0 + lane] = !is_carved;
+  }
+}
+
+bool HasAvx() {
+  static const bool has = __builtin_cpu_supports("avx");
+  return has;
+}
+
 }  // namespace
 
 CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int person,
@@ -226,9 +323,36 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   // first, since neighbouring voxels are mostly carved by the same sensor: one carving vote
   // decides whatever the others say, and the tally of a voxel that none carves does not
   // depend on the order, so the order changes nothing but the work.
+  // The four-lane test, when the CPU has it and every sensor is a pinhole.
+  bool four_lanes = kBlock == 4 && HasAvx();
+  for (const SensorContext& s : sensors) four_lanes = four_lanes && !s.distorted;
+  std::vector<LaneSensor> lane_sensors;
+  for (int s = 0; s < num_sensors; ++s) {
+    const Intrinsics& k = rig.sensors[s].intrinsics;
+    const Eigen::Vector3d& step = to_camera[s].step_z;
+    lane_sensors.push_back({images[s].depth.data, images[s].labels.data, k.width, k.height, k.fx, k.fy, k.cx, k.cy,
+                            {step.x(), step.y(), step.z()}});
+  }
+  const LanePolicies lane_policies{person, outside_carves, config.no_reading == CarvePolicy::kCarve,
+                                   config.occluded == CarvePolicy::kCarve, config.behind_scene == CarvePolicy::kCarve,
+                                   config.free_space_tolerance_m, config.free_space_tolerance_per_m2,
+                                   config.behind_scene_min_views};
   auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
     std::vector<Eigen::Vector3d> column(num_sensors);
     int lead = 0;
+    if (four_lanes && hi.z() - lo.z() == kBlock) {
+      unsigned lanes = 0;
+      for (int lane = 0; lane < kBlock; ++lane) lanes |= static_cast<unsigned>(lo.z() + lane >= first_z) << lane;
+      if (lanes == 0) return;
+      for (int ix = lo.x(); ix < hi.x(); ++ix) {
+        for (int iy = lo.y(); iy < hi.y(); ++iy) {
+          for (int s = 0; s < num_sensors; ++s) column[s] = to_camera[s].Column(ix, iy);
+          TestFourVoxels(lane_sensors.data(), num_sensors, column.data(), lane_policies, lo.z(), lanes, &lead,
+                         &result.occupancy[grid.Linear(ix, iy, 0)]);
+        }
+      }
+      return;
+    }
     for (int ix = lo.x(); ix < hi.x(); ++ix) {
       for (int iy = lo.y(); iy < hi.y(); ++iy) {
         for (int s = 0; s < num_sensors; ++s) column[s] = to_camera[s].Column(ix, iy);

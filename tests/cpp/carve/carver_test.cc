@@ -168,9 +168,14 @@ TEST(Carve, FourSensorsCarveTighterThanThree) {
   EXPECT_LT(counts[1], counts[0]);
 }
 
-TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
+// With a distorted sensor the fast carver tests voxel by voxel; with pinholes only it tests
+// four voxels of a column at once where the CPU can (TestFourVoxels): both must agree with
+// the reference.
+class FastCarver : public ::testing::TestWithParam<bool> {};
+
+TEST_P(FastCarver, MatchesReferenceWithEveryPolicy) {
   Rig rig = RingRig(3, 2.0);
-  rig.sensors[1].intrinsics.distortion = {0.08, -0.15, 0.002, -0.001, 0.03};
+  if (GetParam()) rig.sensors[1].intrinsics.distortion = {0.08, -0.15, 0.002, -0.001, 0.03};
   AnalyticScene scene{Room()};
   scene.solids.push_back(Solid::Sphere({0.1, 0, 1.0}, 0.3, 1));
   scene.solids.push_back(Solid::Box({-0.2, 0.6, 1.0}, {0.1, 0.1, 0.4}, Eigen::Matrix3d::Identity(), 2));
@@ -215,6 +220,9 @@ TEST(Carve, FastMatchesReferenceWithDistortionAndEveryPolicy) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(DistortedOrNot, FastCarver, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "distorted" : "pinholes"; });
 
 TEST(Carve, PoliciesDecideUntestableVoxels) {
   const Rig rig = RingRig(3);
