@@ -11,18 +11,17 @@ namespace voxmocap {
 
 namespace {
 
-// Fills out->occupancy and out->indices for out->grid (same voxel size and z extent as
-// `source`): each z column of the output is a copy of the source column that
-// source_of(ix, iy, &sx, &sy) names, empty where that lies outside the source grid. The
-// indices are written from the copied columns, in linear order, instead of by a scan of the
-// whole output grid, most of which is empty.
+// The columns of `out` (same voxel size and z extent as `source`): each z column of the
+// output is a copy of the source column that source_of(ix, iy, &sx, &sy) names, empty where
+// that lies outside the source grid or holds nothing.
 template <typename SourceOf>
-void FillColumns(const CarveResult& source, CarveResult* out, const SourceOf& source_of) {
+void MapColumns(const CarveResult& source, const ColumnRuns& runs, TurnedColumns* out, const SourceOf& source_of) {
   const GridSpec& g = source.grid;
   const Eigen::Vector3i n = out->grid.size_vox;
-  out->occupancy.assign(out->grid.NumVoxels(), 0);
-  std::vector<int64_t> source_column(static_cast<size_t>(n.x()) * n.y(), -1);  // -1: nothing to copy
-  std::vector<int64_t> slab_start(n.x() + 1, 0);
+  out->source = &source;
+  out->runs = &runs;
+  out->column_start.assign(static_cast<size_t>(n.x()) * n.y(), -1);
+  out->slab_voxels.assign(n.x(), 0);
 #pragma omp parallel for schedule(static)
   for (int ix = 0; ix < n.x(); ++ix) {
     int64_t count = 0;
@@ -30,28 +29,54 @@ void FillColumns(const CarveResult& source, CarveResult* out, const SourceOf& so
       int sx = 0, sy = 0;
       source_of(ix, iy, &sx, &sy);
       if (sx < 0 || sy < 0 || sx >= g.size_vox.x() || sy >= g.size_vox.y()) continue;
-      const int64_t from = g.Linear(sx, sy, 0);
-      const uint8_t* column = &source.occupancy[from];
-      const int64_t occupied = std::count_if(column, column + n.z(), [](uint8_t v) { return v != 0; });
+      const int32_t occupied = runs.count[static_cast<size_t>(sx) * g.size_vox.y() + sy];
       if (occupied == 0) continue;
-      source_column[static_cast<size_t>(ix) * n.y() + iy] = from;
+      out->column_start[static_cast<size_t>(ix) * n.y() + iy] = g.Linear(sx, sy, 0);
       count += occupied;
     }
-    slab_start[ix + 1] = count;
+    out->slab_voxels[ix] = count;
   }
-  for (int ix = 0; ix < n.x(); ++ix) slab_start[ix + 1] += slab_start[ix];
+}
+
+// out->indices: each column's run of the source's indices with the column's own (ix, iy),
+// in the output's linear order, slabs shared between the cores.
+void ListOccupied(TurnedColumns* out) {
+  const Eigen::Vector3i n = out->grid.size_vox;
+  const int nz = n.z();
+  std::vector<int64_t> slab_start(n.x() + 1, 0);
+  for (int ix = 0; ix < n.x(); ++ix) slab_start[ix + 1] = slab_start[ix] + out->slab_voxels[ix];
   out->indices.resize(3 * slab_start[n.x()]);
+  const int32_t* source = out->source->indices.data();
+  const ColumnRuns& runs = *out->runs;
 #pragma omp parallel for schedule(static)
   for (int ix = 0; ix < n.x(); ++ix) {
     int32_t* indices = out->indices.data() + 3 * slab_start[ix];
     for (int iy = 0; iy < n.y(); ++iy) {
-      const int64_t from = source_column[static_cast<size_t>(ix) * n.y() + iy];
+      const int64_t from = out->column_start[static_cast<size_t>(ix) * n.y() + iy];
       if (from < 0) continue;
-      uint8_t* to = &out->occupancy[out->grid.Linear(ix, iy, 0)];
-      std::copy(&source.occupancy[from], &source.occupancy[from] + n.z(), to);
-      indices = AppendOccupiedOfColumn(to, n.z(), ix, iy, indices);
+      const size_t column = static_cast<size_t>(from / nz);
+      const int32_t* run = source + 3 * static_cast<int64_t>(runs.first[column]);
+      for (int32_t k = 0; k < runs.count[column]; ++k) {
+        *indices++ = ix;
+        *indices++ = iy;
+        *indices++ = run[3 * k + 2];
+      }
     }
   }
+}
+
+// The half turn's grid: voxel (ix, iy) of the result is voxel (nx-1-ix, ny-1-iy) of the
+// turned grid mirrored through the pivot; with 2 * pivot on the lattice the result's origin
+// is on it too.
+GridSpec HalfTurnedGrid(const GridSpec& g, const Eigen::Vector2d& pivot_m) {
+  g.Validate();
+  const double s = g.voxel_size_m;
+  VOXMOCAP_CHECK(pivot_m.allFinite() && (2 * pivot_m / s - (2 * pivot_m / s).array().round().matrix()).cwiseAbs().maxCoeff() < 1e-6,
+                 "half_turn: the pivot (" << pivot_m.transpose() << ") must lie on the half-voxel lattice (PivotOnHalfVoxels)");
+  GridSpec out = g;
+  out.origin_m.head<2>() = 2 * pivot_m - g.origin_m.head<2>() - g.size_vox.head<2>().cast<double>() * s;
+  for (int a = 0; a < 2; ++a) out.origin_m[a] = std::round(out.origin_m[a] / s) * s;
+  return out;
 }
 
 }  // namespace
@@ -123,30 +148,57 @@ Heading EstimateHeading(const CarveResult& carved) {
   return h;
 }
 
-Eigen::Vector3i PositionReference(const CarveResult& carved) {
-  const GridSpec& g = carved.grid;
-  const int64_t n = carved.NumOccupied();
+Eigen::Vector3i PositionReference(const CarveResult& carved) { return PositionReference(carved.grid, carved.indices); }
+
+Eigen::Vector3i PositionReference(const GridSpec& g, const std::vector<int32_t>& indices) {
+  const int64_t n = static_cast<int64_t>(indices.size() / 3);
   double sx = 0, sy = 0;
   for (int64_t i = 0; i < n; ++i) {
-    sx += carved.indices[3 * i];
-    sy += carved.indices[3 * i + 1];
+    sx += indices[3 * i];
+    sy += indices[3 * i + 1];
   }
   const int floor_z = static_cast<int>(std::lround(-g.origin_m.z() / g.voxel_size_m));
   if (n == 0) return {0, 0, floor_z};
   return {static_cast<int>(std::floor(sx / n + 0.5)), static_cast<int>(std::floor(sy / n + 0.5)), floor_z};
 }
 
-CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
+ColumnRuns RunsOfColumns(const CarveResult& carved) {
+  const Eigen::Vector3i n = carved.grid.size_vox;
+  ColumnRuns runs;
+  runs.first.assign(static_cast<size_t>(n.x()) * n.y(), 0);
+  runs.count.assign(static_cast<size_t>(n.x()) * n.y(), 0);
+  const int64_t voxels = carved.NumOccupied();
+  for (int64_t v = 0; v < voxels; ++v) {
+    const int32_t* i = &carved.indices[3 * v];
+    VOXMOCAP_CHECK(i[0] >= 0 && i[0] < n.x() && i[1] >= 0 && i[1] < n.y(),
+                   "turn_to_heading: voxel " << v << " lies outside the grid");
+    const size_t column = static_cast<size_t>(i[0]) * n.y() + i[1];
+    if (runs.count[column] == 0) runs.first[column] = static_cast<int32_t>(v);
+    VOXMOCAP_CHECK(runs.first[column] + runs.count[column] == v,
+                   "turn_to_heading: the carving's indices are not in linear order");
+    ++runs.count[column];
+  }
+  return runs;
+}
+
+TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& h) {
   const GridSpec& g = carved.grid;
   g.Validate();
   VOXMOCAP_CHECK(std::isfinite(h.yaw_rad) && h.pivot_m.allFinite(), "turn_to_heading: heading must be finite");
-  CarveResult out;
-  out.grid.voxel_size_m = g.voxel_size_m;
+  VOXMOCAP_CHECK(carved.occupancy.size() == static_cast<size_t>(g.NumVoxels()),
+                 "turn_to_heading: the occupancy does not match the grid");
+  VOXMOCAP_CHECK(runs.count.size() == static_cast<size_t>(g.size_vox.x()) * g.size_vox.y(),
+                 "turn_to_heading: the column runs are not the carving's");
+  TurnedColumns out;
+  out.source = &carved;
+  out.runs = &runs;
   if (carved.NumOccupied() == 0) {
     out.grid = g;
-    out.occupancy.assign(g.NumVoxels(), 0);
+    out.column_start.assign(static_cast<size_t>(g.size_vox.x()) * g.size_vox.y(), -1);
+    out.slab_voxels.assign(g.size_vox.x(), 0);
     return out;
   }
+  out.grid.voxel_size_m = g.voxel_size_m;
   // The turned grid covers the turned corners of the source grid, on the same lattice.
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
   for (int corner = 0; corner < 4; ++corner) {
@@ -164,14 +216,57 @@ CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
   out.grid.Validate();
   // FromTurned's expression with its cosine and sine taken once, not once a column.
   const double c = std::cos(h.yaw_rad), sn = std::sin(h.yaw_rad);
-  FillColumns(carved, &out, [&](int ix, int iy, int* sx, int* sy) {
+  MapColumns(carved, runs, &out, [&](int ix, int iy, int* sx, int* sy) {
     const Eigen::Vector3d centre = out.grid.Centre(ix, iy, 0);
     const double x = centre.x() - h.pivot_m.x(), y = centre.y() - h.pivot_m.y();
     const double src_x = c * x - sn * y + h.pivot_m.x(), src_y = sn * x + c * y + h.pivot_m.y();
     *sx = static_cast<int>(std::floor((src_x - g.origin_m.x()) / s));
     *sy = static_cast<int>(std::floor((src_y - g.origin_m.y()) / s));
   });
+  ListOccupied(&out);
   return out;
+}
+
+TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m) {
+  VOXMOCAP_CHECK(turned.source != nullptr, "half_turn: the turned columns have no source");
+  TurnedColumns out;
+  out.grid = HalfTurnedGrid(turned.grid, pivot_m);
+  out.source = turned.source;
+  out.runs = turned.runs;
+  const int nx = turned.grid.size_vox.x(), ny = turned.grid.size_vox.y();
+  out.column_start.resize(turned.column_start.size());
+  for (int ix = 0; ix < nx; ++ix) {
+    const int64_t* from = &turned.column_start[static_cast<size_t>(nx - 1 - ix) * ny];
+    int64_t* to = &out.column_start[static_cast<size_t>(ix) * ny];
+    for (int iy = 0; iy < ny; ++iy) to[iy] = from[ny - 1 - iy];
+  }
+  out.slab_voxels.assign(turned.slab_voxels.rbegin(), turned.slab_voxels.rend());
+  ListOccupied(&out);
+  return out;
+}
+
+CarveResult Materialize(const TurnedColumns& turned) {
+  VOXMOCAP_CHECK(turned.source != nullptr, "materialize: the turned columns have no source");
+  CarveResult out;
+  out.grid = turned.grid;
+  out.indices = turned.indices;
+  const Eigen::Vector3i n = turned.grid.size_vox;
+  out.occupancy.assign(turned.grid.NumVoxels(), 0);
+  const uint8_t* source = turned.source->occupancy.data();
+#pragma omp parallel for schedule(static)
+  for (int ix = 0; ix < n.x(); ++ix) {
+    if (turned.slab_voxels[ix] == 0) continue;
+    for (int iy = 0; iy < n.y(); ++iy) {
+      const int64_t from = turned.column_start[static_cast<size_t>(ix) * n.y() + iy];
+      if (from >= 0) std::copy(source + from, source + from + n.z(), &out.occupancy[out.grid.Linear(ix, iy, 0)]);
+    }
+  }
+  return out;
+}
+
+CarveResult TurnToHeading(const CarveResult& carved, const Heading& h) {
+  const ColumnRuns runs = RunsOfColumns(carved);
+  return Materialize(TurnColumns(carved, runs, h));
 }
 
 Eigen::Vector2d PivotOnHalfVoxels(const Eigen::Vector2d& pivot_m, double voxel_size_m) {
@@ -182,24 +277,18 @@ Eigen::Vector2d PivotOnHalfVoxels(const Eigen::Vector2d& pivot_m, double voxel_s
 }
 
 CarveResult HalfTurn(const CarveResult& turned, const Eigen::Vector2d& pivot_m) {
-  const GridSpec& g = turned.grid;
-  g.Validate();
-  const double s = g.voxel_size_m;
-  VOXMOCAP_CHECK(pivot_m.allFinite() && (2 * pivot_m / s - (2 * pivot_m / s).array().round().matrix()).cwiseAbs().maxCoeff() < 1e-6,
-                 "half_turn: the pivot (" << pivot_m.transpose() << ") must lie on the half-voxel lattice (PivotOnHalfVoxels)");
-  CarveResult out;
-  out.grid = g;
-  // Voxel (ix, iy) of the result is voxel (nx-1-ix, ny-1-iy) of `turned` mirrored through
-  // the pivot; with 2 * pivot on the lattice the result's origin is on it too.
-  out.grid.origin_m.head<2>() =
-      2 * pivot_m - g.origin_m.head<2>() - g.size_vox.head<2>().cast<double>() * s;
-  for (int a = 0; a < 2; ++a) out.grid.origin_m[a] = std::round(out.grid.origin_m[a] / s) * s;
-  const int nx = g.size_vox.x(), ny = g.size_vox.y();
-  FillColumns(turned, &out, [nx, ny](int ix, int iy, int* sx, int* sy) {
+  VOXMOCAP_CHECK(turned.occupancy.size() == static_cast<size_t>(turned.grid.NumVoxels()),
+                 "half_turn: the occupancy does not match the grid");
+  const ColumnRuns runs = RunsOfColumns(turned);
+  TurnedColumns out;
+  out.grid = HalfTurnedGrid(turned.grid, pivot_m);
+  const int nx = turned.grid.size_vox.x(), ny = turned.grid.size_vox.y();
+  MapColumns(turned, runs, &out, [nx, ny](int ix, int iy, int* sx, int* sy) {
     *sx = nx - 1 - ix;
     *sy = ny - 1 - iy;
   });
-  return out;
+  ListOccupied(&out);
+  return Materialize(out);
 }
 
 }  // namespace voxmocap

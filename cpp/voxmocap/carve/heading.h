@@ -4,6 +4,9 @@
 // data costs far more training than this resampling costs at run time.
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "voxmocap/carve/carver.h"
@@ -26,6 +29,37 @@ Heading EstimateHeading(const CarveResult& carved);
 // in the result the shoulder axis runs along x.
 CarveResult TurnToHeading(const CarveResult& carved, const Heading& heading);
 
+// A carving turned to a heading with its voxels not copied: each column of the turned grid
+// names the column of the source carving it is a copy of, and the occupied voxels are listed
+// as the copy would list them. What the heading's search turns and measures several times a
+// frame, where each copy would write a grid mostly empty; Materialize makes the copy. A view:
+// the source carving must outlive it, unchanged.
+// Where each column's voxels lie in a carving's indices, which list them column by column:
+// what lets a turn list its voxels without reading the grid.
+struct ColumnRuns {
+  std::vector<int32_t> first, count;  // per column ix * ny + iy, in voxels of the indices
+};
+ColumnRuns RunsOfColumns(const CarveResult& carved);
+
+struct TurnedColumns {
+  GridSpec grid;                       // the turned grid (same voxel size and z extent)
+  const CarveResult* source = nullptr;
+  const ColumnRuns* runs = nullptr;    // the source's
+  std::vector<int64_t> column_start;   // per column ix * ny + iy: source.grid.Linear(sx, sy, 0), or -1 (empty)
+  std::vector<int64_t> slab_voxels;    // per x slab: its occupied voxels
+  std::vector<int32_t> indices;        // occupied voxels (ix, iy, iz) in the turned grid's linear order
+  int64_t NumOccupied() const { return static_cast<int64_t>(indices.size() / 3); }
+};
+
+// TurnToHeading's result as columns of `carved`, whose runs are `runs` (both must outlive it).
+TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& heading);
+
+// HalfTurn's result as columns of the same source.
+TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m);
+
+// The turned carving with its voxels copied out.
+CarveResult Materialize(const TurnedColumns& turned);
+
 // The pivot moved to the nearest point of the half-voxel lattice (multiples of half a voxel
 // in x and y), about which a turned grid's half turn is an exact mirror of its voxels.
 Eigen::Vector2d PivotOnHalfVoxels(const Eigen::Vector2d& pivot_m, double voxel_size_m);
@@ -41,6 +75,7 @@ CarveResult HalfTurn(const CarveResult& turned, const Eigen::Vector2d& pivot_m);
 // it from the grid the forest sees, so that it means the same in both. (0, 0, floor) for an
 // empty carving.
 Eigen::Vector3i PositionReference(const CarveResult& carved);
+Eigen::Vector3i PositionReference(const GridSpec& grid, const std::vector<int32_t>& indices);
 
 // World point of a point in the turned frame, and back.
 Eigen::Vector3d FromTurned(const Eigen::Vector3d& p, const Heading& h);

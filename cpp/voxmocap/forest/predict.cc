@@ -117,12 +117,13 @@ struct BitGrid {
   }
   static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
     buf.assign(static_cast<size_t>(f.Volume() / 8 + kSpareBytes), 0);
-    const int ny = g.size_vox.y(), nz = g.size_vox.z();
     const int len = f.cz1 - f.cz0;
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (int x = f.cx0; x < f.cx1; ++x) {
       for (int y = f.cy0; y < f.cy1; ++y) {
-        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz + f.cz0;
+        const uint8_t* column = g.Column(x, y);
+        if (column == nullptr) continue;  // left empty
+        const uint8_t* src = column + f.cz0;
         uint8_t* dst = buf.data() + f.Index(x, y, f.cz0) / 8;  // byte aligned (Frame)
         int z = 0;
         for (; z + 16 <= len; z += 16) {
@@ -146,12 +147,13 @@ struct ByteGrid {
   int Probe(int64_t base, int32_t off) const { return bytes[base + off]; }
   static void Fill(const OccupancyView& g, const Frame& f, std::vector<uint8_t>& buf, int threads) {
     buf.assign(static_cast<size_t>(f.Volume() + kSpareBytes), 0);
-    const int ny = g.size_vox.y(), nz = g.size_vox.z();
     const int len = f.cz1 - f.cz0;
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (int x = f.cx0; x < f.cx1; ++x) {
       for (int y = f.cy0; y < f.cy1; ++y) {
-        const uint8_t* src = g.data + (static_cast<int64_t>(x) * ny + y) * nz + f.cz0;
+        const uint8_t* column = g.Column(x, y);
+        if (column == nullptr) continue;  // left empty
+        const uint8_t* src = column + f.cz0;
         uint8_t* dst = buf.data() + f.Index(x, y, f.cz0);
         for (int z = 0; z < len; ++z) dst[z] = src[z] != 0;
       }
@@ -778,6 +780,7 @@ void VoxelForestPredictor::Run(const OccupancyView& grid, const int32_t* indices
   const Frame frame(grid, indices, n, pad_);
   // Linear offsets are int32: a frame too large for them (never a person) probes in place.
   if (frame.Volume() >= (int64_t{1} << 31)) layout = GridLayout::kDirect;
+  if (layout == GridLayout::kDirect) grid.Validate("predict in place", true);
   const int trees = options.num_trees == 0 ? num_trees() : std::min(options.num_trees, num_trees());
   const RangeJob job{&frame, splits_.data(), roots_.data(), trees, table, indices, posteriors, labels,
                      grid.reference_vox};

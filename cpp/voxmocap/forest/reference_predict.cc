@@ -33,6 +33,8 @@ void PredictVoxelsReference(const Forest& forest, const OccupancyView& grid, con
   forest.Validate();
   VOXMOCAP_CHECK(forest.feature_kind == FeatureKind::kVoxelOccupancy5, "predict: not a voxel-feature forest");
   CheckPredictInputs(grid, indices, n);
+  grid.Validate("reference predict", true);
+  VOXMOCAP_CHECK(n == 0 || (posteriors != nullptr && labels != nullptr), "reference predict: needs both output buffers");
   CheckPositionReference(forest.UsesPosition(), grid);
   const int C = forest.num_classes;
   const int P = forest.params_per_node;

@@ -9,8 +9,10 @@
 
 namespace voxmocap::forest {
 
-void OccupancyView::Validate(const char* what) const {
+void OccupancyView::Validate(const char* what, bool dense_only) const {
   VOXMOCAP_CHECK(data != nullptr, what << ": no occupancy data");
+  VOXMOCAP_CHECK(!dense_only || columns == nullptr,
+                 what << ": needs the occupancy in one block, got a view of mapped columns");
   VOXMOCAP_CHECK((size_vox.array() > 0).all(), what << ": grid size must be positive, got " << size_vox.transpose());
   VOXMOCAP_CHECK(static_cast<int64_t>(size_vox.x()) * size_vox.y() * size_vox.z() <= kMaxVoxels,
                  what << ": grid " << size_vox.transpose() << " is larger than " << kMaxVoxels << " voxels");
@@ -47,6 +49,7 @@ void ValidateTrainingFrames(const std::vector<VoxelTrainingFrame>& frames, int n
 
 OccupancyBits::OccupancyBits(const OccupancyView& grid, bool mirror_x)
     : size_(grid.size_vox), words_per_column_((grid.size_vox.z() + 63) / 64) {
+  grid.Validate("occupancy bits", true);
   words_.assign(static_cast<size_t>(size_.x()) * size_.y() * words_per_column_, 0);
   const int64_t columns = static_cast<int64_t>(size_.x()) * size_.y();
   for (int64_t c = 0; c < columns; ++c) {

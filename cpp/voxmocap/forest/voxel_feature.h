@@ -31,6 +31,12 @@ struct OccupancyView {
   // Only a model with position tests reads it, and it refuses a view without one.
   bool has_reference = false;
   Eigen::Vector3i reference_vox = Eigen::Vector3i::Zero();
+  // When set, the columns are not laid out in order: column (x, y)'s nz bytes start at
+  // data + columns[x * ny + y], or the column is empty where that is negative (a turned
+  // carving read from the carving it was turned from, TurnedColumns in carve/heading.h).
+  // Only the predictor's copied layouts read such a view; Occupied does not (Validate's
+  // `dense_only` refuses it where that is read).
+  const int64_t* columns = nullptr;
 
   bool Occupied(int x, int y, int z) const {
     // One unsigned compare per axis also rejects negative coordinates. Branch-free: whether
@@ -42,8 +48,16 @@ struct OccupancyView {
     const int64_t i = (static_cast<int64_t>(x) * size_vox.y() + y) * size_vox.z() + z;
     return inside & (data[inside ? i : 0] != 0);
   }
-  // Throws std::invalid_argument for a null pointer or a non-positive size.
-  void Validate(const char* what) const;
+  // Throws std::invalid_argument for a null pointer or a non-positive size, and with
+  // dense_only for a view of mapped columns.
+  void Validate(const char* what, bool dense_only = false) const;
+
+  // The first byte of column (x, y), or nullptr for an empty mapped column.
+  const uint8_t* Column(int x, int y) const {
+    const int64_t c = static_cast<int64_t>(x) * size_vox.y() + y;
+    if (columns == nullptr) return data + c * size_vox.z();
+    return columns[c] < 0 ? nullptr : data + columns[c];
+  }
 };
 
 // The feature's definition, used by training and by the reference inference (the fast

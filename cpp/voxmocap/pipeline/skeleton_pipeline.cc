@@ -39,6 +39,17 @@ forest::OccupancyView ForestView(const CarveResult& c, bool position) {
   return v;
 }
 
+// The same of a carving turned without copying, read through its columns.
+forest::OccupancyView ForestView(const TurnedColumns& c, bool position) {
+  forest::OccupancyView v{c.source->occupancy.data(), c.grid.size_vox};
+  v.columns = c.column_start.data();
+  if (position) {
+    v.has_reference = true;
+    v.reference_vox = PositionReference(c.grid, c.indices);
+  }
+  return v;
+}
+
 // The parts that feed some joint: all that mean shift reads of the posteriors.
 forest::ClassSubset JointParts(const forest::VoxelForestPredictor& f) {
   std::vector<int> parts;
@@ -194,7 +205,7 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 namespace {
 
 // Every `every`-th occupied voxel of a turned carving (indices, 3 a voxel).
-std::vector<int32_t> EveryNth(const CarveResult& turned, int every) {
+std::vector<int32_t> EveryNth(const TurnedColumns& turned, int every) {
   std::vector<int32_t> sample;
   const int64_t n = turned.NumOccupied();
   for (int64_t v = 0; v < n; v += every) sample.insert(sample.end(), &turned.indices[3 * v], &turned.indices[3 * v + 3]);
@@ -202,7 +213,7 @@ std::vector<int32_t> EveryNth(const CarveResult& turned, int every) {
 }
 
 // The forest's posteriors at those voxels: every class, or a subset's.
-std::vector<float> PredictAt(const forest::VoxelForestPredictor& forest, const CarveResult& turned,
+std::vector<float> PredictAt(const forest::VoxelForestPredictor& forest, const TurnedColumns& turned,
                              const std::vector<int32_t>& sample, const forest::ClassSubset* subset,
                              const forest::PredictOptions& options) {
   const int64_t m = static_cast<int64_t>(sample.size() / 3);
@@ -235,7 +246,7 @@ double SignScore(const std::vector<float>& posteriors) {
 // correction that would turn the carving as training turned it (by the true axis). False
 // when a joint is missing. Only the four joints: each joint's mean shift is its own, so they
 // come out the same as among all thirteen, at a third of the cost.
-bool SideAxisCorrection(const CarveResult& turned, const std::vector<int32_t>& sample,
+bool SideAxisCorrection(const TurnedColumns& turned, const std::vector<int32_t>& sample,
                         const std::vector<float>& columns, const std::vector<int>& parts,
                         const MeanShiftConfig& mean_shift, double* correction) {
   const int64_t m = static_cast<int64_t>(sample.size() / 3);
@@ -271,13 +282,15 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
   options.num_threads = config_.num_threads;
   options.num_trees = config_.heading_trees;
   Heading heading = axis;
-  CarveResult turned = TurnToHeading(carved, axis);
+  // The candidates are read through their columns; only the one chosen is copied out.
+  const ColumnRuns runs = RunsOfColumns(carved);
+  TurnedColumns turned = TurnColumns(carved, runs, axis);
   std::vector<int32_t> sample = EveryNth(turned, every);
   std::vector<float> posteriors = PredictAt(*forest_, turned, sample, nullptr, options);
   {
     Heading flipped = axis;
     flipped.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
-    CarveResult half_turned = HalfTurn(turned, axis.pivot_m);
+    TurnedColumns half_turned = HalfTurnColumns(turned, axis.pivot_m);
     std::vector<int32_t> other_sample = EveryNth(half_turned, every);
     std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
     if (SignScore(other) > SignScore(posteriors)) {
@@ -287,7 +300,7 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
       posteriors = std::move(other);
     }
   }
-  if (!config_.refine_heading) return {heading, std::move(turned)};
+  if (!config_.refine_heading) return {heading, Materialize(turned)};
   // A twisted trunk's first correction falls short: each pass turns by the corrected axis
   // and measures again, until the correction is small (then it is left) or the passes end.
   // After the sign, only the side axis's parts are read.
@@ -302,13 +315,13 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
     }
     if (pass > 0 && std::abs(correction) < stop_rad) break;
     heading.yaw_rad = std::remainder(heading.yaw_rad + correction, 2 * M_PI);
-    turned = TurnToHeading(carved, heading);
+    turned = TurnColumns(carved, runs, heading);
     if (pass + 1 < config_.refine_heading_passes) {
       sample = EveryNth(turned, every);
       columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
     }
   }
-  return {heading, std::move(turned)};
+  return {heading, Materialize(turned)};
 }
 
 PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const {

@@ -102,6 +102,45 @@ TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
   EXPECT_THROW(HalfTurn(body, Eigen::Vector2d(0.1234, 0.0)), std::invalid_argument);
 }
 
+// The turned columns read through the source are the copy: every column's bytes, the listed
+// voxels, and their half turn is the copy's half turn.
+TEST(CanonicalPose, TurnedColumnsReadAsTheTurnedCopy) {
+  for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
+    const CarveResult body = Body(yaw);
+    Heading h = EstimateHeading(body);
+    h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+    const ColumnRuns runs = RunsOfColumns(body);
+    const TurnedColumns columns = TurnColumns(body, runs, h);
+    const CarveResult copy = Materialize(columns);
+    EXPECT_EQ(copy.indices, OccupiedInLinearOrder(copy)) << yaw;
+    EXPECT_EQ(columns.indices, copy.indices) << yaw;
+    const Eigen::Vector3i n = copy.grid.size_vox;
+    int64_t mapped = 0;
+    for (int x = 0; x < n.x(); ++x) {
+      for (int y = 0; y < n.y(); ++y) {
+        const int64_t from = columns.column_start[static_cast<size_t>(x) * n.y() + y];
+        const uint8_t* want = &copy.occupancy[copy.grid.Linear(x, y, 0)];
+        if (from < 0) {
+          EXPECT_EQ(std::count(want, want + n.z(), 0), n.z()) << yaw << ": column " << x << ", " << y;
+          continue;
+        }
+        ++mapped;
+        EXPECT_TRUE(std::equal(want, want + n.z(), &body.occupancy[from])) << yaw << ": column " << x << ", " << y;
+      }
+    }
+    EXPECT_GT(mapped, 0);
+    const CarveResult half = Materialize(HalfTurnColumns(columns, h.pivot_m));
+    const CarveResult half_of_copy = HalfTurn(copy, h.pivot_m);
+    EXPECT_EQ(half.grid.origin_m, half_of_copy.grid.origin_m) << yaw;
+    EXPECT_EQ(half.occupancy, half_of_copy.occupancy) << yaw;
+    EXPECT_EQ(half.indices, half_of_copy.indices) << yaw;
+  }
+  // Runs of a carving whose indices are out of order are refused.
+  CarveResult shuffled = Body(0.3);
+  std::swap_ranges(shuffled.indices.begin(), shuffled.indices.begin() + 3, shuffled.indices.end() - 3);
+  EXPECT_THROW(RunsOfColumns(shuffled), std::invalid_argument);
+}
+
 TEST(CanonicalPose, EmptyPersonStaysEmpty) {
   CarveResult empty;
   empty.grid = GridSpec{{0, 0, 0}, {4, 4, 4}, 0.01};

@@ -142,6 +142,51 @@ TEST(ForestPredict, FastEqualsReferenceAroundWhereTheCoresShareTheVoxels) {
   }
 }
 
+// A view of mapped columns (OccupancyView::columns, as a turned carving is read) predicts
+// what the same grid copied out does, in every copied layout, kernel and thread count; the
+// direct layout and the reference refuse it.
+TEST(ForestPredict, MappedColumnsPredictAsTheCopiedGrid) {
+  SplitMix64 rng(41);
+  const SyntheticScene s = MakeBodyScene(7);
+  const Eigen::Vector3i n = s.size_vox;
+  // The grid mirrored in x and y, read from the scene's bytes; a band of columns left empty.
+  std::vector<int64_t> columns(static_cast<size_t>(n.x()) * n.y());
+  std::vector<uint8_t> copied(s.occupancy.size(), 0);
+  for (int x = 0; x < n.x(); ++x) {
+    for (int y = 0; y < n.y(); ++y) {
+      const int64_t from = (static_cast<int64_t>(n.x() - 1 - x) * n.y() + (n.y() - 1 - y)) * n.z();
+      const bool empty = x % 7 == 3;
+      columns[static_cast<size_t>(x) * n.y() + y] = empty ? -1 : from;
+      if (!empty) std::copy(&s.occupancy[from], &s.occupancy[from] + n.z(), &copied[(int64_t{x} * n.y() + y) * n.z()]);
+    }
+  }
+  std::vector<int32_t> idx;
+  for (int x = 0; x < n.x(); x += 3) {
+    for (int y = 0; y < n.y(); y += 2) {
+      for (int z = 0; z < n.z(); z += 2) idx.insert(idx.end(), {x, y, z});
+    }
+  }
+  const int64_t m = static_cast<int64_t>(idx.size() / 3);
+  const Forest f = RandomForest(3, 9, 70, 9, rng);
+  const VoxelForestPredictor predictor(f);
+  const OccupancyView dense{copied.data(), n};
+  OccupancyView mapped{s.occupancy.data(), n};
+  mapped.columns = columns.data();
+  std::vector<float> want(m * f.num_classes);
+  std::vector<uint8_t> labels(m);
+  PredictVoxelsReference(f, dense, idx.data(), m, want.data(), labels.data());
+  for (const PredictOptions& options : EveryPredictOption()) {
+    std::vector<float> got(m * f.num_classes, -1.0f);
+    if (options.layout == GridLayout::kDirect) {
+      EXPECT_THROW(predictor.Predict(mapped, idx.data(), m, got.data(), nullptr, options), std::invalid_argument);
+      continue;
+    }
+    predictor.Predict(mapped, idx.data(), m, got.data(), nullptr, options);
+    EXPECT_EQ(0, std::memcmp(got.data(), want.data(), got.size() * sizeof(float))) << Describe(options);
+  }
+  EXPECT_THROW(PredictVoxelsReference(f, mapped, idx.data(), m, want.data(), labels.data()), std::invalid_argument);
+}
+
 // The first k trees of a forest (PredictOptions::num_trees) give the same bits as a forest of
 // those k trees, in every layout and kernel; 0 and more than the forest has mean every tree.
 TEST(ForestPredict, FirstTreesEqualAForestOfThoseTrees) {
