@@ -49,7 +49,7 @@ struct PipelineConfig {
   // Passes of that correction: after the first, each turns by the corrected axis and
   // measures again; a correction under refine_heading_stop_deg after the first ends them
   // (python/voxmocap/tracking/heading.py says why). One pass is the single correction.
-  int refine_heading_passes = 3;
+  int refine_heading_passes = 2;
   double refine_heading_stop_deg = 2.0;
   // The heading's predictions (both half turns and every pass) walk the model's first
   // heading_trees trees only; 0 walks every tree (docs/decisions.md has the figures: 2 of

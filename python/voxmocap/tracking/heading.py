@@ -68,7 +68,7 @@ def sign_score(posteriors: np.ndarray) -> float:
 
 
 def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = None, refine: bool = True,
-                   mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 3,
+                   mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 2,
                    refine_stop_deg: float = 2.0, heading_trees: int | None = None):
     """Capture: (turned grid, yaw, pivot, scores), as the one-call pipeline turns
     (SkeletonPipeline::TurnByForest, the reference for it).
