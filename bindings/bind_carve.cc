@@ -161,7 +161,7 @@ void BindCarve(py::module_& m) {
         py::gil_scoped_release release;
         return CarvePersons(rig, images, num_persons, voxel_size_m, padding_m, config);
       },
-      "rig"_a, "depths"_a, "labels"_a, "num_persons"_a, "voxel_size_m"_a = 0.01, "padding_m"_a = 0.05,
+      "rig"_a, "depths"_a, "labels"_a, "num_persons"_a, "voxel_size_m"_a = 0.01, "padding_m"_a = 0.0,
       "config"_a = CarveConfig{}, "One grid per person 1..num_persons, around its fused points, carved.");
 }
 

@@ -1870,7 +1870,7 @@ def carve(rig: Rig, depths: list, labels: list, person: typing.SupportsInt | typ
     """
     Carves `grid` for label `person` from per-sensor (H, W) uint16 depths and uint8 labels (views, not copied). reference=True runs the slow reference carver.
     """
-def carve_persons(rig: Rig, depths: list, labels: list, num_persons: typing.SupportsInt | typing.SupportsIndex, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.05, config: CarveConfig = ...) -> list[CarveResult]:
+def carve_persons(rig: Rig, depths: list, labels: list, num_persons: typing.SupportsInt | typing.SupportsIndex, voxel_size_m: typing.SupportsFloat | typing.SupportsIndex = 0.01, padding_m: typing.SupportsFloat | typing.SupportsIndex = 0.0, config: CarveConfig = ...) -> list[CarveResult]:
     """
     One grid per person 1..num_persons, around its fused points, carved.
     """

@@ -28,7 +28,9 @@ struct PipelineConfig {
   SegmentConfig segment;
   CarveConfig carve;
   double voxel_size_m = 0.01;  // must be the model's
-  double padding_m = 0.05;     // around each person's fused points
+  // Around each person's fused points: none by default. What a few views carve beyond the
+  // points' box is the visual hull's ghost, not the person (docs/decisions.md has the figures).
+  double padding_m = 0.0;
   MeanShiftConfig mean_shift;
   // Limb joints repaired before the learnt corrections (joints/limb_repair.h): knees and
   // feet that mean shift put on one limb, feet on the wrong knee, arm joints out of reach.

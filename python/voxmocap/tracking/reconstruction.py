@@ -16,7 +16,7 @@ from voxmocap.skeleton import JOINT_NAMES
 @dataclass
 class ReconstructionConfig:
     voxel_size_m: float = 0.01
-    padding_m: float = 0.05
+    padding_m: float = 0.0  # as PipelineConfig.padding_m: the points' box, unpadded
     segment: _core.SegmentConfig = field(default_factory=_core.SegmentConfig)
     carve: _core.CarveConfig = field(default_factory=_core.CarveConfig)
 
