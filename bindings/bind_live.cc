@@ -94,7 +94,8 @@ void BindLive(py::module_& m) {
          const std::string& background, const std::string& record, const std::string& out, const std::string& udp,
          double seconds, int64_t max_frame_sets, bool realtime, double voxel_size_m, int threads,
          int status_interval_ms, std::optional<py::function> on_status, std::optional<py::function> on_log,
-         std::optional<py::function> on_line, std::optional<py::function> on_frame_set, bool keep_voxels) {
+         std::optional<py::function> on_line, std::optional<py::function> on_frame_set, bool keep_voxels,
+         int pipeline_workers) {
         live::CaptureSessionOptions o;
         o.model_path = model;
         o.rig_path = rig;
@@ -111,6 +112,7 @@ void BindLive(py::module_& m) {
         o.loop.seconds = seconds;
         o.loop.max_frame_sets = max_frame_sets;
         o.loop.status_interval_ms = status_interval_ms;
+        o.loop.pipeline_workers = pipeline_workers;
 
         // Called on this thread with the GIL released: Python's signal handlers run here
         // (KeyboardInterrupt from Ctrl-C, or a SIGTERM handler that raises), and end the loop.
@@ -187,6 +189,7 @@ void BindLive(py::module_& m) {
       "out"_a = "", "udp"_a = "", "seconds"_a = 0.0, "max_frame_sets"_a = 0, "realtime"_a = true,
       "voxel_size_m"_a = 0.0, "threads"_a = 0, "status_interval_ms"_a = 1000, "on_status"_a = py::none(),
       "on_log"_a = py::none(), "on_line"_a = py::none(), "on_frame_set"_a = py::none(), "keep_voxels"_a = false,
+      "pipeline_workers"_a = 1,
       "Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from "
       "'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or "
       "`udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, "

@@ -84,14 +84,15 @@ def simulated_sensors(dataset: Path, work: Path) -> None:
 
 
 def run_executable(model: Path, dataset: Path, work: Path, seconds: float, fast: bool, sample_rss_at: float = 60.0,
-                   exe: str | None = None):
+                   exe: str | None = None, workers: int = 1):
     exe = exe or shutil.which("voxmocap-capture")
     if exe is None:
         sys.exit("voxmocap-capture is not on PATH (bash tools/setup.sh installs it)")
     summary = work / "summary.json"
     cmd = [exe, "--model", str(model), "--rig", str(dataset / "rig.json"), "--source", "devices", "--background",
            str(dataset), "--out", str(work / "skeletons.jsonl"), "--seconds", str(seconds), "--quiet",
-           "--summary-json", str(summary), "--as-fast-as-possible" if fast else "--realtime"]
+           "--summary-json", str(summary), "--as-fast-as-possible" if fast else "--realtime",
+           "--pipeline-workers", str(workers)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     start, rss_early, rss_last = time.monotonic(), None, None
     while proc.poll() is None:
@@ -147,6 +148,10 @@ def main() -> int:
     ap.add_argument("--json", help="write the figures here")
     ap.add_argument("--executable", help="the voxmocap-capture to run (default: the one on PATH; a build tree's "
                                          "bin/voxmocap-capture loads that tree's simulated driver)")
+    ap.add_argument("--pipeline-workers", type=int, nargs="+", default=[1], metavar="N",
+                    help="voxmocap-capture's --pipeline-workers; several values run one after another, "
+                         "--rounds times, alternated")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of the --pipeline-workers values")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_capture_"))
     model, dataset = material(args, work)
@@ -161,16 +166,22 @@ def main() -> int:
         print(f"soak {args.soak:.0f} s as fast as possible: {s['processed']} frame sets ({s['output_fps']:.1f}/s); "
               f"resident memory {early:.1f} MB after 60 s, {last:.1f} MB at the end ({growth:+.2f}%)")
     else:
-        s, _, _ = run_executable(model, dataset, work, args.seconds, fast=False, exe=args.executable)
-        report["voxmocap_capture"] = s
-        lat, st = s["latency_ms"], s["stage_ms"]
         print(f"{report['machine']}")
-        print(f"voxmocap-capture, 3 simulated Xtions at 30 Hz for {args.seconds:.0f} s: {s['frame_sets']} frame sets, "
-              f"{s['processed']} processed ({s['output_fps']:.1f}/s), {s['skipped']} skipped; latency median "
-              f"{lat['median']:.1f} ms, p99 {lat['p99']:.1f} ms; per frame set " +
-              ", ".join(f"{k} {v:.1f}" for k, v in st.items()) + " ms")
-        met = s["skipped"] == 0 and lat["median"] is not None and lat["median"] < 50
-        print(f"target (0 skipped, median latency < 50 ms): {'met' if met else 'not met'}")
+        report["voxmocap_capture"] = []
+        for _ in range(args.rounds):
+            for workers in args.pipeline_workers:
+                s, _, _ = run_executable(model, dataset, work, args.seconds, fast=False, exe=args.executable,
+                                         workers=workers)
+                s["pipeline_workers"] = workers
+                report["voxmocap_capture"].append(s)
+                lat, st = s["latency_ms"], s["stage_ms"]
+                print(f"voxmocap-capture --pipeline-workers {workers}, 3 simulated Xtions at 30 Hz for "
+                      f"{args.seconds:.0f} s: {s['frame_sets']} frame sets, {s['processed']} processed "
+                      f"({s['output_fps']:.1f}/s), {s['skipped']} skipped; latency median {lat['median']:.1f} ms, "
+                      f"p99 {lat['p99']:.1f} ms; per frame set " + ", ".join(f"{k} {v:.1f}" for k, v in st.items()) +
+                      " ms")
+                met = s["skipped"] == 0 and lat["median"] is not None and lat["median"] < 50
+                print(f"target (0 skipped, median latency < 50 ms): {'met' if met else 'not met'}")
         if not args.no_python:
             p = run_python_loop(model, dataset, args.seconds)
             report["python_loop"] = p

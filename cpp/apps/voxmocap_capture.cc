@@ -34,6 +34,7 @@ constexpr char kUsage[] =
     "                        [--sequence NAME] [--background N_FRAME_SETS|DIR] [--record DIR]\n"
     "                        [--out SKELETONS.jsonl|-] [--udp HOST:PORT] [--seconds N] [--frames N]\n"
     "                        [--realtime | --as-fast-as-possible] [--voxel-size M] [--threads N]\n"
+    "                        [--pipeline-workers N]\n"
     "                        [--status-interval MS] [--quiet] [--summary-json FILE]\n"
     "                        [--rerun | --save FILE.rrd] [--view-every N]\n"
     "\n"
@@ -59,7 +60,9 @@ constexpr char kUsage[] =
     "  --as-fast-as-possible  every frame set processed: recordings, folders and the simulated\n"
     "                         sensors wait for the pipeline\n"
     "  --voxel-size M         the grid to carve, which must be the model's (default: the model's)\n"
-    "  --threads N            the forest's threads (default: every core)\n"
+    "  --threads N            the forest's threads (default: every core, or a worker's share)\n"
+    "  --pipeline-workers N   frame sets processed side by side, each on cores / N threads\n"
+    "                         (default 1; on two cores 2 did not pay: README)\n"
     "  --status-interval MS   the status line's period (default 1000)\n"
     "  --quiet                no status line (the summary is still printed)\n"
     "  --summary-json FILE    write the run's summary as JSON\n"
@@ -172,6 +175,8 @@ int main(int argc, char** argv) {
       o.voxel_size_m = ParseNumber(a, value());
     } else if (a == "--threads") {
       o.threads = static_cast<int>(ParseInteger(a, value()));
+    } else if (a == "--pipeline-workers") {
+      o.loop.pipeline_workers = static_cast<int>(ParseInteger(a, value()));
     } else if (a == "--status-interval") {
       o.loop.status_interval_ms = static_cast<int>(ParseInteger(a, value()));
     } else if (a == "--quiet") {

@@ -162,6 +162,13 @@ def test_python_capture_is_the_same_loop_and_sends_udp_on_request(scene, tmp_pat
     assert run.returncode == 0, run.stderr
     assert exe_out.read_text() == py_out.read_text()
     assert len(py_out.read_text().splitlines()) == FRAMES
+    # Two pipeline threads, from Python too: the same lines, in order.
+    two_out = tmp_path / "two.jsonl"
+    run = subprocess.run([shutil.which("voxmocap") or "voxmocap", "capture", "--model", str(scene["model"]),
+                          "--source", str(scene["ds"]), "--as-fast-as-possible", "--out", str(two_out),
+                          "--pipeline-workers", "2"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert two_out.read_text() == py_out.read_text()
 
 
 def test_the_python_tracker_reads_the_settings_the_engine_reads(scene):

@@ -1,5 +1,7 @@
 #include "voxmocap/live/live_capture.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -7,6 +9,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -50,6 +53,8 @@ void LiveCaptureOptions::Validate() const {
   VOXMOCAP_CHECK(frame_set_queue >= 1 && frame_set_queue <= 64,
                  "capture.frame_set_queue: must be in 1..64, got " << frame_set_queue);
   VOXMOCAP_CHECK(line_queue >= 1 && line_queue <= 1 << 16, "capture.line_queue: must be in 1..65536, got " << line_queue);
+  VOXMOCAP_CHECK(pipeline_workers >= 1 && pipeline_workers <= 16,
+                 "capture.pipeline_workers: must be in 1..16, got " << pipeline_workers);
   VOXMOCAP_CHECK(std::isfinite(seconds) && seconds >= 0, "capture.seconds: must be >= 0, got " << seconds);
   VOXMOCAP_CHECK(max_frame_sets >= 0, "capture.max_frame_sets: must be >= 0, got " << max_frame_sets);
   VOXMOCAP_CHECK(status_interval_ms >= 10 && status_interval_ms <= 3600000,
@@ -98,9 +103,16 @@ struct LiveCapture::State {
   bool source_done = false;
   bool limit_reached = false;
 
+  // Which frame set a pipeline thread took (in order), and which may hand its line on next.
+  int64_t next_taken = 0;         // under sets_mutex
+  std::mutex order_mutex;
+  std::condition_variable order_changed;
+  int64_t next_handed = 0;        // under order_mutex
+
   std::mutex lines_mutex;
   std::condition_variable lines_changed;
   std::deque<PendingLine> lines;
+  int pipelines_running = 0;      // under lines_mutex
   bool pipeline_done = false;
   bool writer_done = false;
 
@@ -142,7 +154,9 @@ struct LiveCapture::State {
   }
 
   void SourceLoop();
-  void PipelineLoop();
+  void PipelineLoop(int omp_threads);
+  // Runs `hand_on` once every earlier frame set taken has been handed on.
+  void InOrder(int64_t taken, const std::function<void()>& hand_on);
   void WriterLoop();
 };
 
@@ -223,10 +237,22 @@ void LiveCapture::State::SourceLoop() {
   sets_changed.notify_all();
 }
 
-void LiveCapture::State::PipelineLoop() {
+void LiveCapture::State::InOrder(int64_t taken, const std::function<void()>& hand_on) {
+  std::unique_lock<std::mutex> lock(order_mutex);
+  order_changed.wait(lock, [&] { return next_handed == taken; });
+  hand_on();
+  ++next_handed;
+  lock.unlock();
+  order_changed.notify_all();
+}
+
+void LiveCapture::State::PipelineLoop(int omp_threads) {
+  // This thread's parallel regions (segmentation, carving, the forest) get its share.
+  if (omp_threads > 0) omp_set_num_threads(omp_threads);
   const int n = static_cast<int>(names.size());
   for (;;) {
     capture::FrameSet set;
+    int64_t taken = 0;
     {
       std::unique_lock<std::mutex> lock(sets_mutex);
       sets_changed.wait(lock, [&] { return !sets.empty() || source_done || stopping.load(); });
@@ -239,6 +265,7 @@ void LiveCapture::State::PipelineLoop() {
       if (sets.empty()) break;  // the source is done and everything was taken
       set = std::move(sets.front());
       sets.pop_front();
+      taken = next_taken++;
     }
     sets_changed.notify_all();
 
@@ -260,46 +287,55 @@ void LiveCapture::State::PipelineLoop() {
         header.missing_sensors.push_back(names[s]);
       }
     }
-    if (header.sensors.empty()) continue;
+    if (header.sensors.empty()) {
+      InOrder(taken, [] {});
+      continue;
+    }
     PipelineResult result;
+    std::string error;
     try {
       result = pipeline->Process(views, present);
     } catch (const std::exception& e) {
+      error = e.what();
+    }
+    InOrder(taken, [&] {
+      if (!error.empty()) {
+        {
+          std::lock_guard<std::mutex> stats(stats_mutex);
+          ++pipeline_errors;
+        }
+        Warn("frame set " + std::to_string(set.index) + ": " + error);
+        return;
+      }
       {
         std::lock_guard<std::mutex> stats(stats_mutex);
-        ++pipeline_errors;
+        ++processed;
+        ++processed_interval;
+        if (!header.missing_sensors.empty()) ++incomplete;
+        AddStages(result.timings, &stage_sum_total);
+        AddStages(result.timings, &stage_sum_interval);
       }
-      Warn("frame set " + std::to_string(set.index) + ": " + e.what());
-      continue;
-    }
-    {
-      std::lock_guard<std::mutex> stats(stats_mutex);
-      ++processed;
-      ++processed_interval;
-      if (!header.missing_sensors.empty()) ++incomplete;
-      AddStages(result.timings, &stage_sum_total);
-      AddStages(result.timings, &stage_sum_interval);
-    }
-    if (options.on_frame_set) options.on_frame_set({set.index, set.timestamp_us, &views, &present, &result});
-    PendingLine pending{SkeletonLine(header, result.skeletons), last_arrival};
-    {
-      std::unique_lock<std::mutex> lock(lines_mutex);
-      const size_t capacity = static_cast<size_t>(options.line_queue);
-      if (options.process_every_frame_set) {
-        lines_changed.wait(lock, [&] { return lines.size() < capacity || writer_done; });
+      if (options.on_frame_set) options.on_frame_set({set.index, set.timestamp_us, &views, &present, &result});
+      PendingLine pending{SkeletonLine(header, result.skeletons), last_arrival};
+      {
+        std::unique_lock<std::mutex> lock(lines_mutex);
+        const size_t capacity = static_cast<size_t>(options.line_queue);
+        if (options.process_every_frame_set) {
+          lines_changed.wait(lock, [&] { return lines.size() < capacity || writer_done; });
+        }
+        if (lines.size() >= capacity || writer_done) {
+          std::lock_guard<std::mutex> stats(stats_mutex);
+          ++lines_dropped;
+        } else {
+          lines.push_back(std::move(pending));
+        }
       }
-      if (lines.size() >= capacity || writer_done) {
-        std::lock_guard<std::mutex> stats(stats_mutex);
-        ++lines_dropped;
-      } else {
-        lines.push_back(std::move(pending));
-      }
-    }
-    lines_changed.notify_all();
+      lines_changed.notify_all();
+    });
   }
   {
     std::lock_guard<std::mutex> lock(lines_mutex);
-    pipeline_done = true;
+    pipeline_done = --pipelines_running == 0;
   }
   lines_changed.notify_all();
 }
@@ -398,8 +434,12 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
     st->pipeline_errors = s.pipeline_errors;
   };
 
+  const int workers = s.options.pipeline_workers;
+  const int omp_threads = workers > 1 ? std::max(1, omp_get_max_threads() / workers) : 0;
+  s.pipelines_running = workers;
   std::thread source_thread([&] { s.SourceLoop(); });
-  std::thread pipeline_thread([&] { s.PipelineLoop(); });
+  std::vector<std::thread> pipeline_threads;
+  for (int w = 0; w < workers; ++w) pipeline_threads.emplace_back([&s, omp_threads] { s.PipelineLoop(omp_threads); });
   std::thread writer_thread([&] { s.WriterLoop(); });
 
   LiveSummary summary;
@@ -467,7 +507,7 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
   if (summary.stop_reason != "source ended" && summary.stop_reason != "frame limit") s.stopping = true;
   s.sets_changed.notify_all();
   source_thread.join();
-  pipeline_thread.join();
+  for (std::thread& t : pipeline_threads) t.join();
   writer_thread.join();
 
   bool ok = true;

@@ -4,7 +4,8 @@
 //   source thread    Source::Next() -> [frame-set queue] (full: the oldest whole set is
 //                    skipped and counted, so the pipeline always gets the newest complete
 //                    moment and latency stays bounded; as-fast-as-possible waits instead)
-//   pipeline thread  SkeletonPipeline::Process over the sensors present -> [line queue]
+//   pipeline threads SkeletonPipeline::Process over the sensors present -> [line queue], in
+//                    the order of the frame sets (one thread, or several side by side)
 //   writer thread    each line to the file and the UDP peer; the latency of a line is
 //                    measured from the arrival of its set's last frame to its write
 //   caller's thread  Run(): the status once a second, the stop conditions
@@ -49,6 +50,11 @@ struct LiveCaptureOptions {
   int frame_set_queue = 1;
   // Lines kept waiting for the outputs (a slow disk); beyond, a line is dropped and counted.
   int line_queue = 256;
+  // Pipeline threads, each running whole frame sets on its share of the cores (cores /
+  // workers OpenMP threads): with two, consecutive frame sets are processed side by side, so
+  // the stages that keep only one core busy (each sensor's pieces, the heading's search)
+  // no longer bound the throughput. Lines still leave in the order of their frame sets.
+  int pipeline_workers = 1;
   // true: every frame set is processed, the source waiting for the pipeline (recordings
   // and folders read as fast as the pipeline goes); false: frame sets the pipeline has no
   // time for are skipped.

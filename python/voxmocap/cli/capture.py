@@ -32,7 +32,11 @@ def add_parser(subparsers) -> None:
     pace.add_argument("--as-fast-as-possible", action="store_true",
                       help="every frame set processed; recordings, folders and simulated sensors wait")
     p.add_argument("--voxel-size", type=float, default=0.0, help="the grid to carve: must be the model's")
-    p.add_argument("--threads", type=int, default=0, help="the forest's threads (default: every core)")
+    p.add_argument("--threads", type=int, default=0,
+                   help="the forest's threads (default: every core, or a worker's share)")
+    p.add_argument("--pipeline-workers", type=int, default=1, metavar="N",
+                   help="frame sets processed side by side, each on cores / N threads (default 1; on two "
+                        "cores 2 did not pay: README)")
     p.add_argument("--status-interval", type=int, default=1000, help="ms between status lines")
     p.add_argument("--summary-json", help="write the run's summary as JSON")
     view = p.add_mutually_exclusive_group()
@@ -87,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
                                     threads=args.threads, status_interval_ms=args.status_interval,
                                     on_status=on_status, on_log=on_log,
                                     on_frame_set=viewer.frame_set if viewer is not None else None,
-                                    keep_voxels=viewer is not None)
+                                    keep_voxels=viewer is not None, pipeline_workers=args.pipeline_workers)
     finally:
         signal.signal(signal.SIGTERM, previous)
         if viewer is not None:

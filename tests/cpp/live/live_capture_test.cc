@@ -160,6 +160,43 @@ TEST(LiveCapture, FromADatasetEveryFrameSetGivesTheOfflineLine) {
   EXPECT_EQ(summary["sensors"].size(), 3u);
 }
 
+// Two pipeline threads side by side: every frame set still gives the offline line, and the
+// lines leave in the order of the frame sets; a stop mid-run still closes on a whole line.
+TEST(LiveCapture, TwoPipelineWorkersGiveTheOfflineLinesInOrder) {
+  const std::string out = Scene().path + "/two_workers.jsonl";
+  CaptureSessionOptions o = DatasetOptions(out);
+  o.loop.pipeline_workers = 2;
+  CaptureSession session(o, nullptr, nullptr);
+  const LiveSummary s = session.Run(nullptr, nullptr);
+  EXPECT_EQ(s.stop_reason, "source ended");
+  EXPECT_EQ(s.totals.processed, Scene().num_frames);
+  EXPECT_EQ(s.totals.skipped, 0);
+  const std::vector<std::string> lines = ReadLines(out);
+  ASSERT_EQ(static_cast<int>(lines.size()), Scene().num_frames);
+  for (int f = 0; f < Scene().num_frames; ++f) EXPECT_EQ(lines[f] + "\n", OfflineLine(session.pipeline(), f)) << f;
+
+  const std::string stopped = Scene().path + "/two_workers_stopped.jsonl";
+  CaptureSessionOptions paced = DatasetOptions(stopped);
+  paced.realtime = true;
+  paced.loop.pipeline_workers = 2;
+  CaptureSession paced_session(paced, nullptr, nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  const LiveSummary t = paced_session.Run(
+      [&] { return std::chrono::steady_clock::now() - start > std::chrono::milliseconds(150); }, nullptr);
+  EXPECT_EQ(t.stop_reason, "stop requested");
+  const std::vector<std::string> kept = ReadLines(stopped);
+  EXPECT_EQ(static_cast<int64_t>(kept.size()), t.totals.lines_written);
+  int64_t previous = -1;
+  for (const std::string& l : kept) {
+    const int64_t frame = json::parse(l)["frame"];
+    EXPECT_GT(frame, previous);
+    previous = frame;
+  }
+  LiveCaptureOptions bad;
+  bad.pipeline_workers = 0;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(LiveCapture, AStopRequestClosesTheFileOnAWholeLine) {
   const std::string out = Scene().path + "/stopped.jsonl";
   CaptureSessionOptions o = DatasetOptions(out);
