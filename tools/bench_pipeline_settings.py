@@ -14,8 +14,9 @@ faster setting may be the default.
 with its own rig): the figures pool every frame set of every folder, and a line a folder
 gives each variant's mAP@10cm there.
 
-A variant is "NAME: field=value, field=value" (values are Python literals; NAME alone runs the
-model's settings).
+A variant is "NAME: field=value, field=value" (values are Python literals; a dotted field such
+as carve.free_space_tolerance_m reaches into a nested config; NAME alone runs the model's
+settings).
 """
 
 from __future__ import annotations
@@ -100,9 +101,15 @@ def main(argv=None) -> int:
         for name, settings in variants:
             config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
             for key, value in settings.items():
-                if not hasattr(config, key):
-                    raise SystemExit(f"bench_pipeline_settings: PipelineConfig has no field '{key}'")
-                setattr(config, key, value)
+                # A dotted key reaches into a nested config (carve.free_space_tolerance_m).
+                *owners, field = key.split(".")
+                target = config
+                for part in owners + [field]:
+                    if not hasattr(target, part):
+                        raise SystemExit(f"bench_pipeline_settings: PipelineConfig has no field '{key}'")
+                    if part != field:
+                        target = getattr(target, part)
+                setattr(target, field, value)
             pipelines[name] = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
         first = len(truths)
         sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names

@@ -15,17 +15,22 @@ def test_bench_pipeline_settings_times_and_scores_each_variant(tmp_path, rig3, c
     ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=4)
     model = write_any_model(tmp_path / "model.vxf")
     args = ["--dataset", str(ds), "--model", str(model), "--sequences", "0", "--frame-step", "2",
-            "--variant", "every tree: heading_trees=0", "--variant", "one tree: heading_trees=1, refine_heading_passes=2"]
+            "--variant", "every tree: heading_trees=0", "--variant", "one tree: heading_trees=1, refine_heading_passes=2",
+            "--variant", "no carving: carve.free_space_tolerance_m=100.0"]
     assert bench_pipeline_settings.main(args) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("2 frame sets of ") and "2 with true joints" in out[0]
     rows = {line[:24].strip(): line[24:].split() for line in out[2:]}
-    assert set(rows) == {"every tree", "one tree"}
+    assert set(rows) == {"every tree", "one tree", "no carving"}
     for cells in rows.values():
         # six stage medians, the ratio, mAP@10cm, mAP@5cm, MPJPE
         assert len(cells) == 10 and cells[6].endswith("x")
         assert 0.0 <= float(cells[7]) <= 1.0 and 0.0 <= float(cells[8]) <= float(cells[7])
     assert rows["every tree"][6] == "1.00x"
+    # A dotted field reaches the nested config; one that is not there is refused by name.
+    bad = args[:8] + ["--variant", "typo: carve.free_space_tolerance=0.1"]
+    with pytest.raises(SystemExit, match="carve.free_space_tolerance'"):
+        bench_pipeline_settings.main(bad)
 
 
 def test_bench_pipeline_settings_pools_several_datasets(tmp_path, rig3, capsys):
