@@ -90,6 +90,11 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("refine_heading_passes", &PipelineConfig::refine_heading_passes)
       .def_readwrite("refine_heading_stop_deg", &PipelineConfig::refine_heading_stop_deg)
       .def_readwrite("heading_trees", &PipelineConfig::heading_trees)
+      .def_readwrite("heading_evidence_keep", &PipelineConfig::heading_evidence_keep,
+                     "With earlier headings: the share of a person's earlier evidence for its half turn that the "
+                     "next frame set adds to its own (0: each frame set decides afresh).")
+      .def_readwrite("heading_follow_radius_m", &PipelineConfig::heading_follow_radius_m,
+                     "How near (pivot to pivot, horizontal metres) an earlier heading must be to be the person's.")
       .def_property(
           "turned_joint_constant_m",
           [](const PipelineConfig& c) {
@@ -147,6 +152,9 @@ void BindPipeline(py::module_& m) {
       })
       .def_property_readonly("yaw_rad", [](const PersonSkeleton& s) { return s.heading.yaw_rad; })
       .def_property_readonly("pivot_m", [](const PersonSkeleton& s) { return Eigen::Vector2d(s.heading.pivot_m); })
+      .def_property_readonly("heading_evidence", [](const PersonSkeleton& s) { return s.heading_evidence; },
+                             "How much surer (sign score) the forest was of this half turn than of the other, with "
+                             "the earlier frame sets' evidence it followed.")
       .def_property_readonly(
           "carved",
           [](py::object self) -> py::object {
@@ -176,6 +184,17 @@ void BindPipeline(py::module_& m) {
             return out;
           },
           "The people's skeletons, in the segmentation's order (views into this result, not copies).")
+      .def(
+          "headings",
+          [](const PipelineResult& r) {
+            py::list out;
+            for (const EarlierHeading& e : HeadingsOf(r)) {
+              out.append(py::make_tuple(e.heading.yaw_rad, Eigen::Vector2d(e.heading.pivot_m), e.evidence));
+            }
+            return out;
+          },
+          "Each person's heading and the evidence for its half turn, (yaw_rad, pivot_m, evidence): what "
+          "SkeletonPipeline.process takes as `earlier` next.")
       .def_property_readonly("timings_ms", [](const PipelineResult& r) { return TimingsDict(r.timings); },
                              "Milliseconds of segment, carve, turn, classify, joints (summed over people) and total.");
 
@@ -245,14 +264,24 @@ void BindPipeline(py::module_& m) {
            "(ForestModel.to_bytes()). ValueError for any mismatch (sizes, voxel size, part count).")
       .def(
           "process",
-          [](const SkeletonPipeline& p, const py::list& depths) {
+          [](const SkeletonPipeline& p, const py::list& depths, const py::object& earlier) {
             const RigDepths d = RigDepthsOf(p.rig(), depths, "SkeletonPipeline.process");
+            EarlierHeadings headings;
+            if (!earlier.is_none()) {
+              for (const py::handle& item : earlier) {
+                const auto t = item.cast<std::tuple<double, Eigen::Vector2d, double>>();
+                headings.push_back({{std::get<0>(t), std::get<1>(t)}, std::get<2>(t)});
+              }
+            }
             py::gil_scoped_release release;
-            return p.Process(d.views);
+            return p.Process(d.views, std::vector<bool>(d.views.size(), true), headings);
           },
-          "depths"_a,
+          "depths"_a, "earlier"_a = py::none(),
           "Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). "
-          "The GIL is released while it runs.")
+          "earlier: the people's headings in the frame set before, (yaw_rad, pivot_m, evidence) each "
+          "(PipelineResult.headings), which the half turns follow (PipelineConfig.heading_evidence_keep); None decides "
+          "each frame set afresh. "
+          "ValueError for a heading that is not finite. The GIL is released while it runs.")
       .def_property_readonly("config", &SkeletonPipeline::config);
 }
 

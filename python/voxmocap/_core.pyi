@@ -1188,6 +1188,22 @@ class PipelineConfig:
     def classify_block_vox(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> None:
         ...
     @property
+    def heading_evidence_keep(self) -> float:
+        """
+        With earlier headings: the share of a person's earlier evidence for its half turn that the next frame set adds to its own (0: each frame set decides afresh).
+        """
+    @heading_evidence_keep.setter
+    def heading_evidence_keep(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def heading_follow_radius_m(self) -> float:
+        """
+        How near (pivot to pivot, horizontal metres) an earlier heading must be to be the person's.
+        """
+    @heading_follow_radius_m.setter
+    def heading_follow_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def heading_sign(self) -> str:
         """
         How the half turn of the shoulder axis is decided: 'feet' or 'forest' (see heading.py).
@@ -1287,6 +1303,11 @@ class PersonSkeleton:
     def found(self) -> typing.Any:
         ...
     @property
+    def heading_evidence(self) -> float:
+        """
+        How much surer (sign score) the forest was of this half turn than of the other, with the earlier frame sets' evidence it followed.
+        """
+    @property
     def joints_m(self) -> numpy.ndarray:
         """
         (13, 3) world metres, NaN where missing (new array).
@@ -1315,6 +1336,10 @@ class PipelineResult:
     """
     One frame set's skeletons and stage timings.
     """
+    def headings(self) -> list:
+        """
+        Each person's heading and the evidence for its half turn, (yaw_rad, pivot_m, evidence): what SkeletonPipeline.process takes as `earlier` next.
+        """
     @property
     def skeletons(self) -> list:
         """
@@ -1333,9 +1358,9 @@ class SkeletonPipeline:
         """
         backgrounds: a (H, W) uint16 array a sensor (copied); model: the model file's bytes (ForestModel.to_bytes()). ValueError for any mismatch (sizes, voxel size, part count).
         """
-    def process(self, depths: list) -> PipelineResult:
+    def process(self, depths: list, earlier: typing.Any = None) -> PipelineResult:
         """
-        Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). The GIL is released while it runs.
+        Skeletons of one frame set: a (H, W) uint16 depth image a sensor, in rig order (views, not copied). earlier: the people's headings in the frame set before, (yaw_rad, pivot_m, evidence) each (PipelineResult.headings), which the half turns follow (PipelineConfig.heading_evidence_keep); None decides each frame set afresh. ValueError for a heading that is not finite. The GIL is released while it runs.
         """
     @property
     def config(self) -> PipelineConfig:

@@ -243,3 +243,53 @@ def test_mean_shift_runs_on_the_blocks_each_weighing_its_voxels(rig3, two_people
     bad[3] = -2.0
     with pytest.raises(ValueError, match=r"cell_voxels\[3\] must be a count > 0"):
         _core.estimate_joints(cells_m, rows, ms, None, bad)
+
+
+def _within_quarter_turn(a: float, b: float) -> bool:
+    return abs(np.remainder(a - b + np.pi, 2 * np.pi) - np.pi) < np.pi / 2
+
+
+def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, two_people_frame_set, models):
+    """Each frame set's half turn adds its evidence to the earlier frame sets' (kept by
+    heading_evidence_keep); the sum's sign decides. No earlier heading decides afresh."""
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
+    afresh = tracker.process(fs["depths"])
+    assert len(afresh.headings) == len(afresh.skeletons) == 2
+    for s, (yaw, pivot, evidence) in zip(afresh.skeletons, afresh.headings):
+        assert yaw == s.yaw_rad and evidence >= 0
+        np.testing.assert_array_equal(pivot, s.pivot_m)
+    for earlier in ([], afresh.headings):   # nothing to follow, or the same half turns
+        again = tracker.process(fs["depths"], earlier)
+        assert [s.yaw_rad for s in again.skeletons] == [s.yaw_rad for s in afresh.skeletons]
+        for s, t in zip(again.skeletons, afresh.skeletons):
+            np.testing.assert_array_equal(s.joints_m, t.joints_m)
+    keep = tracker._settings.heading_evidence_keep
+    assert 0 < keep < 1
+    # The opposite half turn a frame set before, held strongly: each person follows it, and
+    # its evidence is the earlier's kept share less this frame set's own.
+    opposite = [(yaw + np.pi, pivot, 1.0) for yaw, pivot, _ in afresh.headings]
+    followed = tracker.process(fs["depths"], opposite)
+    for s, (yaw, _, evidence), t in zip(followed.skeletons, followed.headings, afresh.headings):
+        assert _within_quarter_turn(s.yaw_rad, t[0] + np.pi)
+        assert evidence == pytest.approx(keep * 1.0 - t[2], abs=1e-9)
+    # Held weakly, the frame set's own evidence wins; far from the person, it is not its own.
+    weak = [(yaw + np.pi, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
+    far = [(yaw + np.pi, pivot + 1.0, 1.0) for yaw, pivot, _ in afresh.headings]
+    for earlier in (weak, far):
+        r = tracker.process(fs["depths"], earlier)
+        assert [s.yaw_rad for s in r.skeletons] == [s.yaw_rad for s in afresh.skeletons]
+    with pytest.raises(ValueError, match="an earlier heading is not finite"):
+        tracker.process(fs["depths"], [(float("nan"), np.zeros(2), 0.0)])
+    bad = tracker._pipeline_config()
+    bad.heading_evidence_keep = 1.0
+    with pytest.raises(ValueError, match="heading_evidence_keep: must be in \\[0, 1\\)"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+
+
+def test_follows_only_a_recent_earlier_frame_set():
+    from voxmocap.tracking.skeleton_tracker import FOLLOW_MAX_GAP_US, follows
+
+    assert not follows(None, 0)
+    assert follows(0, 33_333) and follows(0, FOLLOW_MAX_GAP_US)
+    assert not follows(0, FOLLOW_MAX_GAP_US + 1) and not follows(33_333, 33_333) and not follows(66_666, 33_333)

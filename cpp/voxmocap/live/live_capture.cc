@@ -109,6 +109,14 @@ struct LiveCapture::State {
   std::condition_variable order_changed;
   int64_t next_handed = 0;        // under order_mutex
 
+  // The people's headings in the latest frame set processed, which the next one follows
+  // when it comes at most kFollowMaxGapUs after it (python/voxmocap/tracking/skeleton_tracker.py's
+  // follows() is the offline path's same rule).
+  std::mutex headings_mutex;
+  EarlierHeadings last_headings;
+  int64_t last_headings_us = -1;
+  static constexpr int64_t kFollowMaxGapUs = 500000;
+
   std::mutex lines_mutex;
   std::condition_variable lines_changed;
   std::deque<PendingLine> lines;
@@ -293,8 +301,20 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
     }
     PipelineResult result;
     std::string error;
+    EarlierHeadings earlier;
+    {
+      std::lock_guard<std::mutex> lock(headings_mutex);
+      const int64_t gap = set.timestamp_us - last_headings_us;
+      if (last_headings_us >= 0 && gap > 0 && gap <= kFollowMaxGapUs) earlier = last_headings;
+    }
     try {
-      result = pipeline->Process(views, present);
+      result = pipeline->Process(views, present, earlier);
+      std::lock_guard<std::mutex> lock(headings_mutex);
+      // With two pipeline threads the sets finish out of order: only a later set replaces.
+      if (set.timestamp_us > last_headings_us) {
+        last_headings = HeadingsOf(result);
+        last_headings_us = set.timestamp_us;
+      }
     } catch (const std::exception& e) {
       error = e.what();
     }

@@ -120,6 +120,10 @@ void PipelineConfig::Validate() const {
                  "pipeline.refine_heading_passes: must be in [1, 10], got " << refine_heading_passes);
   VOXMOCAP_CHECK(std::isfinite(refine_heading_stop_deg) && refine_heading_stop_deg >= 0,
                  "pipeline.refine_heading_stop_deg: must be >= 0, got " << refine_heading_stop_deg);
+  VOXMOCAP_CHECK(std::isfinite(heading_evidence_keep) && heading_evidence_keep >= 0 && heading_evidence_keep < 1,
+                 "pipeline.heading_evidence_keep: must be in [0, 1), got " << heading_evidence_keep);
+  VOXMOCAP_CHECK(std::isfinite(heading_follow_radius_m) && heading_follow_radius_m >= 0,
+                 "pipeline.heading_follow_radius_m: must be >= 0, got " << heading_follow_radius_m);
   VOXMOCAP_CHECK(heading_trees >= 0, "pipeline.heading_trees: must be >= 0 (0: every tree), got " << heading_trees);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
@@ -154,6 +158,11 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) c
 }
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present) const {
+  return Process(depths, present, {});
+}
+
+PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
+                                         const EarlierHeadings& earlier) const {
   VOXMOCAP_CHECK(depths.size() == rig_.sensors.size(),
                  "pipeline: got " << depths.size() << " depth frames for " << rig_.sensors.size() << " sensors");
   VOXMOCAP_CHECK(present.size() == rig_.sensors.size(),
@@ -168,16 +177,21 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, c
     backgrounds.push_back({backgrounds_mm_[s].data(), k.width, k.height});
   }
   VOXMOCAP_CHECK(!views.empty(), "pipeline: no sensor present in the frame set");
-  if (views.size() == rig_.sensors.size()) return ProcessSensors(rig_, views, backgrounds);
+  for (const EarlierHeading& e : earlier) {
+    VOXMOCAP_CHECK(std::isfinite(e.heading.yaw_rad) && e.heading.pivot_m.allFinite() && std::isfinite(e.evidence),
+                   "pipeline: an earlier heading is not finite");
+  }
+  if (views.size() == rig_.sensors.size()) return ProcessSensors(rig_, views, backgrounds, earlier);
   Rig subset;
   for (size_t s = 0; s < rig_.sensors.size(); ++s) {
     if (present[s]) subset.sensors.push_back(rig_.sensors[s]);
   }
-  return ProcessSensors(subset, views, backgrounds);
+  return ProcessSensors(subset, views, backgrounds, earlier);
 }
 
 PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
-                                                const std::vector<DepthView>& backgrounds) const {
+                                                const std::vector<DepthView>& backgrounds,
+                                                const EarlierHeadings& earlier) const {
   const Clock::time_point start = Clock::now();
   PipelineResult out;
 
@@ -196,7 +210,7 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 
   for (size_t p = 0; p < seg.persons.size(); ++p) {
     if (carved[p].NumOccupied() == 0) continue;  // seen, but nothing survived carving
-    out.skeletons.push_back(ProcessPerson(seg.persons[p].id, std::move(carved[p]), &out.timings));
+    out.skeletons.push_back(ProcessPerson(seg.persons[p].id, std::move(carved[p]), earlier, &out.timings));
   }
   out.timings.total_ms = MillisecondsSince(start);
   return out;
@@ -272,16 +286,43 @@ std::vector<float> ColumnsOf(const std::vector<float>& posteriors, const std::ve
 
 }  // namespace
 
-std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult& carved) const {
+namespace {
+
+// The earlier heading whose pivot is nearest `pivot_m` and within `radius_m`; null if none.
+const EarlierHeading* NearestEarlier(const EarlierHeadings& earlier, const Eigen::Vector2d& pivot_m, double radius_m) {
+  const EarlierHeading* best = nullptr;
+  double best_d = radius_m;
+  for (const EarlierHeading& e : earlier) {
+    const double d = (e.heading.pivot_m - pivot_m).norm();
+    if (d <= best_d) {
+      best_d = d;
+      best = &e;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+EarlierHeadings HeadingsOf(const PipelineResult& result) {
+  EarlierHeadings out;
+  for (const PersonSkeleton& s : result.skeletons) out.push_back({s.heading, s.heading_evidence});
+  return out;
+}
+
+std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const CarveResult& carved,
+                                                               const EarlierHeadings& earlier_headings) const {
   // About a pivot on the half-voxel lattice the second candidate is the first one's columns
   // mirrored, not a second resampling of the carving.
   Heading axis = EstimateHeading(carved);
   axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
+  const EarlierHeading* earlier = NearestEarlier(earlier_headings, axis.pivot_m, config_.heading_follow_radius_m);
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
   options.num_trees = config_.heading_trees;
   Heading heading = axis;
+  double evidence = 0;
   // The candidates are read through their columns; only the one chosen is copied out.
   const ColumnRuns runs = RunsOfColumns(carved);
   TurnedColumns turned = TurnColumns(carved, runs, axis);
@@ -293,14 +334,24 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
     TurnedColumns half_turned = HalfTurnColumns(turned, axis.pivot_m);
     std::vector<int32_t> other_sample = EveryNth(half_turned, every);
     std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
-    if (SignScore(other) > SignScore(posteriors)) {
+    // The evidence for the flipped half turn: this frame set's, plus the earlier frame sets'
+    // (kept in part) when the flipped turn is the one that follows them.
+    double for_flip = SignScore(other) - SignScore(posteriors);
+    if (earlier != nullptr) {
+      const bool flipped_follows =
+          std::abs(std::remainder(flipped.yaw_rad - earlier->heading.yaw_rad, 2 * M_PI)) < M_PI / 2;
+      for_flip += (flipped_follows ? 1 : -1) * config_.heading_evidence_keep * earlier->evidence;
+    }
+    const bool flip = for_flip > 0;
+    evidence = std::abs(for_flip);
+    if (flip) {
       heading = flipped;
       turned = std::move(half_turned);
       sample = std::move(other_sample);
       posteriors = std::move(other);
     }
   }
-  if (!config_.refine_heading) return {heading, Materialize(turned)};
+  if (!config_.refine_heading) return {heading, Materialize(turned), evidence};
   // A twisted trunk's first correction falls short: each pass turns by the corrected axis
   // and measures again, until the correction is small (then it is left) or the passes end.
   // After the sign, only the side axis's parts are read.
@@ -321,10 +372,12 @@ std::pair<Heading, CarveResult> SkeletonPipeline::TurnByForest(const CarveResult
       columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
     }
   }
-  return {heading, Materialize(turned)};
+  return {heading, Materialize(turned), evidence};
 }
 
-PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const {
+
+PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
+                                               StageTimings* timings) const {
   PersonSkeleton out;
   out.person_id = person_id;
   out.num_voxels = carved.NumOccupied();
@@ -332,8 +385,9 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
   if (config_.canonical_heading) {
     const Clock::time_point t = Clock::now();
     if (config_.heading_sign == PipelineConfig::HeadingSign::kForest) {
-      auto [heading, turned] = TurnByForest(carved);
+      auto [heading, turned, evidence] = TurnByForest(carved, earlier);
       out.heading = heading;
+      out.heading_evidence = evidence;
       carved = std::move(turned);
     } else {
       out.heading = EstimateHeading(carved);

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -57,6 +58,16 @@ struct PipelineConfig {
   // heading_trees trees only; 0 walks every tree (docs/decisions.md has the figures: 2 of
   // the demo's 3 trees turn as well).
   int heading_trees = 2;
+  // Following a person's heading over frame sets (Process with `earlier`): the forest's
+  // choice of half turn flips on frames where both look alike to it (twisted trunks, two
+  // views), while a person turns a few degrees between frame sets at 30 Hz. Each frame set's
+  // evidence for the half turn that follows the earlier heading (its sign score less the
+  // other's) is added to the earlier evidence times heading_evidence_keep; the sum's sign
+  // picks the half turn. 0 decides every frame set afresh; near 1, one doubtful frame no
+  // longer flips a person, and a wrong start is undone by the frames after it. An earlier
+  // heading belongs to the person whose pivot is nearest and within heading_follow_radius_m.
+  double heading_evidence_keep = 0.7;
+  double heading_follow_radius_m = 0.4;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
   // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).
@@ -89,6 +100,9 @@ struct PersonSkeleton {
   std::array<JointEstimate, kNumJoints> joints;  // positions in world metres, NaN when not found
   int64_t num_voxels = 0;                        // occupied voxels carved for the person
   Heading heading;  // the turn from the world to the forest's grid (zero when not turned)
+  // How much surer the forest was of that half turn than of the other (sign scores), with
+  // the earlier frame sets' evidence followed (PipelineConfig.heading_evidence_keep).
+  double heading_evidence = 0.0;
   // With keep_voxels only: the turned carving the forest saw and its posteriors (N x kNumParts).
   std::optional<CarveResult> turned_carving;
   std::vector<float> posteriors;
@@ -104,6 +118,18 @@ struct PipelineResult {
   std::vector<PersonSkeleton> skeletons;  // in the segmentation's person order
   StageTimings timings;
 };
+
+// A person's heading in an earlier frame set and the evidence for its half turn, which the
+// next frame set's half turn follows (PipelineConfig.heading_evidence_keep). The caller says
+// which frame set is recent enough (live capture: the last one processed, when under half a
+// second old; offline: the frame before in the same sequence).
+struct EarlierHeading {
+  Heading heading;
+  double evidence = 0.0;
+};
+using EarlierHeadings = std::vector<EarlierHeading>;
+// Each turned person's heading and evidence: what the next frame set's Process takes.
+EarlierHeadings HeadingsOf(const PipelineResult& result);
 
 class SkeletonPipeline {
  public:
@@ -121,16 +147,22 @@ class SkeletonPipeline {
   // others take no part in segmentation or carving, as if the rig had never had them;
   // their entries in `depths` are not read. At least one sensor must be present.
   PipelineResult Process(const std::vector<DepthView>& depths, const std::vector<bool>& present) const;
+  // Either of the above following the headings of an earlier frame set (none: as above).
+  PipelineResult Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
+                         const EarlierHeadings& earlier) const;
 
   const Rig& rig() const { return rig_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
   PipelineResult ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
-                                const std::vector<DepthView>& backgrounds) const;
-  PersonSkeleton ProcessPerson(int person_id, CarveResult carved, StageTimings* timings) const;
-  // The heading rule "forest": the heading and the grid turned by it.
-  std::pair<Heading, CarveResult> TurnByForest(const CarveResult& carved) const;
+                                const std::vector<DepthView>& backgrounds, const EarlierHeadings& earlier) const;
+  PersonSkeleton ProcessPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
+                               StageTimings* timings) const;
+  // The heading rule "forest": the heading and the grid turned by it, following the person's
+  // heading among `earlier` where there is one.
+  // The third member is PersonSkeleton::heading_evidence.
+  std::tuple<Heading, CarveResult, double> TurnByForest(const CarveResult& carved, const EarlierHeadings& earlier) const;
 
   Rig rig_;
   std::vector<std::vector<uint16_t>> backgrounds_mm_;

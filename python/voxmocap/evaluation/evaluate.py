@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
 from voxmocap.export.stream import person_from_arrays
 from voxmocap.io.dataset import Dataset, DatasetError
 from voxmocap.io.files import write_json_atomic
@@ -35,6 +36,7 @@ class FrameRecord:
     confidence: np.ndarray | None = None     # (13,) of the estimate, 0 where not found
     timestamp_us: int = 0
     persons: list = field(default_factory=list)   # every skeleton of the frame set (export.PersonSkeleton)
+    followed: list | None = None    # the earlier headings its half turns followed (SkeletonTracker.process)
 
 
 @dataclass
@@ -108,19 +110,19 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
     tracker = SkeletonTracker(dataset.rig, dataset.backgrounds(), model, keep_voxels=with_confusion,
                               limb_repair=limb_repair)
     seqs = [dataset.sequence(n) for n in (sequences or dataset.sequence_names)]
-    jobs = [(s, f) for s in seqs if s.joints_m is not None for f in range(0, s.num_frames, frame_step)]
-    bar = Progress(len(jobs), "evaluate", enabled=progress)
+    seqs = [s for s in seqs if s.joints_m is not None]
+    bar = Progress(sum(len(range(0, s.num_frames, frame_step)) for s in seqs), "evaluate", enabled=progress)
+    bar_lock = threading.Lock()
 
-    def one(job) -> FrameRecord | SkippedFrame:
-        seq, f = job
+    def one(seq, f: int, earlier: list | None) -> tuple[FrameRecord | SkippedFrame, list | None]:
         truth = seq.joints_m[f]
         try:
             depths = seq.depth(f)
         except DatasetError as e:
             if strict:
                 raise
-            return SkippedFrame(seq.name, f, str(e))
-        result = tracker.process(depths)
+            return SkippedFrame(seq.name, f, str(e)), None
+        result = tracker.process(depths, earlier)
         estimate = np.full((NUM_JOINTS, 3), np.nan)
         confidence = np.zeros(NUM_JOINTS)
         confusion = None
@@ -136,14 +138,29 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
                 truth_grid = to_turned(truth, best.yaw_rad, best.pivot_m) if tracker.canonical_heading else truth
                 parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
                 confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
-        return FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion, confidence,
-                           int(seq.frame_times_us[f]), persons)
+        record = FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion, confidence,
+                             int(seq.frame_times_us[f]), persons, earlier)
+        return record, result.headings
+
+    def run_sequence(seq) -> list:
+        # In frame order: each frame set follows the headings of the one before it, as live
+        # capture does (tracking.skeleton_tracker.follows).
+        out, earlier, previous_us = [], None, None
+        for f in range(0, seq.num_frames, frame_step):
+            timestamp_us = int(seq.frame_times_us[f])
+            record, headings = one(seq, f, earlier if follows(previous_us, timestamp_us) else None)
+            if headings is not None:
+                earlier, previous_us = headings, timestamp_us
+            out.append(record)
+            with bar_lock:
+                bar.update()
+        return out
 
     records, skipped = [], []
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        for r in pool.map(one, jobs):
-            (skipped if isinstance(r, SkippedFrame) else records).append(r)
-            bar.update()
+        for rs in pool.map(run_sequence, seqs):
+            for r in rs:
+                (skipped if isinstance(r, SkippedFrame) else records).append(r)
     bar.close()
     for k in skipped:
         log.warning("skipped %s frame %d: %s", k.sequence, k.frame, k.error)
@@ -191,7 +208,7 @@ def worst_frames(evaluation: Evaluation, model: ForestModel, dataset: Dataset, c
     out = []
     for i in picked:
         r = evaluation.records[i]
-        result = tracker.process(dataset.sequence(r.sequence).depth(r.frame))
+        result = tracker.process(dataset.sequence(r.sequence).depth(r.frame), r.followed)
         frame = {"estimate_m": r.estimate_m, "truth_m": r.truth_m,
                  "title": f"{r.sequence} frame {r.frame}: {1000 * score[i]:.0f} mm"}
         if result.skeletons:

@@ -6,7 +6,7 @@ released); the per-stage times it returns are what a live capture would spend.""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,6 +34,20 @@ class Skeleton:
 class FrameSetSkeletons:
     skeletons: list[Skeleton]
     timings_ms: dict
+    # Each person's heading and the evidence for its half turn, (yaw_rad, pivot_m, evidence):
+    # what process takes as `earlier` for the next frame set of the same capture.
+    headings: list = field(default_factory=list)
+
+
+# A frame set follows the headings of the one before only when it comes at most this long
+# after it (the live executable's rule too): a person turns little in half a second, and
+# across a longer gap (a frame step, a new sequence) the frame set decides afresh.
+FOLLOW_MAX_GAP_US = 500_000
+
+
+def follows(previous_us: int | None, timestamp_us: int) -> bool:
+    """Whether a frame set at timestamp_us follows the headings of one at previous_us."""
+    return previous_us is not None and 0 < timestamp_us - previous_us <= FOLLOW_MAX_GAP_US
 
 
 class SkeletonTracker:
@@ -78,18 +92,22 @@ class SkeletonTracker:
         c.keep_voxels = self.keep_voxels
         return c
 
-    def process(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
-        """Skeletons of one frame set (a (H, W) uint16 depth image a sensor). ValueError for a
-        wrong number of images or a wrong size; nobody in view gives no skeletons."""
-        result = self._pipeline.process(list(depths))
+    def process(self, depths: list[np.ndarray], earlier: list | None = None) -> FrameSetSkeletons:
+        """Skeletons of one frame set (a (H, W) uint16 depth image a sensor). earlier: the
+        headings of the frame set before in the same capture (its FrameSetSkeletons.headings,
+        when follows() says so), which each person's half turn follows; None decides afresh.
+        ValueError for a wrong number of images or a wrong size; nobody in view gives no
+        skeletons."""
+        result = self._pipeline.process(list(depths), earlier)
         skeletons = [Skeleton(s.person_id, s.joints_m, s.found, s.confidence, s.num_voxels, s.carved, s.posteriors,
                               s.yaw_rad, np.asarray(s.pivot_m)) for s in result.skeletons]
-        return FrameSetSkeletons(skeletons, result.timings_ms)
+        return FrameSetSkeletons(skeletons, result.timings_ms, result.headings())
 
     def process_by_stages(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
         """The same skeletons composed from the Python-visible stages, one crossing a stage
         (what process did before the one-call pipeline): the reference that tests and
-        tools/bench_pipeline.py compare it with. Slower; total is the sum of the stages."""
+        tools/bench_pipeline.py compare it with, for a frame set decided afresh (process
+        without `earlier`). Slower; total is the sum of the stages."""
         rec = reconstruct(self.rig, self.backgrounds, depths, self.reconstruction)
         timings = dict(rec.timings_ms, turn=0.0, classify=0.0, joints=0.0)
         skeletons = []

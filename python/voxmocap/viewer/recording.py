@@ -147,7 +147,7 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
     else sent to a viewer spawned for it. With a model, the carved voxels by predicted part
     and the estimated skeletons; without, the carved voxels in grey. `picture`: the first
     of the frames also drawn with matplotlib as a PNG (for pages that cannot embed rerun)."""
-    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
     from voxmocap.terminal import Progress
@@ -171,13 +171,17 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
     log = RigLogger(rec, ds.rig, point_stride)
     bar = Progress(len(picked), "view", enabled=progress)
     truth = seq.joints_m
+    earlier, previous_us = None, None   # the headings the next frame set follows, as evaluation does
     for f in picked:
         depths = seq.depth(f)
-        log.set_frame(f, int(seq.frame_times_us[f]))
+        timestamp_us = int(seq.frame_times_us[f])
+        log.set_frame(f, timestamp_us)
         log.depths(depths)
         shown = []   # (voxel centres, parts, joints) a person
         if tracker is not None:
-            for s in tracker.process(depths).skeletons:
+            result = tracker.process(depths, earlier if follows(previous_us, timestamp_us) else None)
+            earlier, previous_us = result.headings, timestamp_us
+            for s in result.skeletons:
                 centres = parts = None
                 if s.carved is not None:
                     centres = s.carved.centres_m.astype(np.float64)

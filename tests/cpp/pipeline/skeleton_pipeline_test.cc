@@ -219,6 +219,17 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   bad.heading_trees = -2;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_trees: must be >= 0 (0: every tree), got -2");
+  bad = {};
+  bad.heading_evidence_keep = 1.0;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_evidence_keep: must be in [0, 1), got 1");
+  {
+    EarlierHeadings earlier(1);
+    earlier[0].evidence = std::nan("");
+    const auto all = scene.Views(scene.depths);
+    ExpectInvalidArgument([&] { pipeline.Process(all, std::vector<bool>(all.size(), true), earlier); },
+                          "an earlier heading is not finite");
+  }
   // A model of another voxel size, or of another part table.
   auto coarse = std::make_shared<const VoxelForestPredictor>(LeaningForest(0.02));
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, coarse, {}); },
