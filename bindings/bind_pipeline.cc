@@ -93,6 +93,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("heading_evidence_keep", &PipelineConfig::heading_evidence_keep,
                      "With earlier headings: the share of a person's earlier evidence for its half turn that the "
                      "next frame set adds to its own (0: each frame set decides afresh).")
+      .def_readwrite("heading_axis_from_earlier", &PipelineConfig::heading_axis_from_earlier,
+                     "With earlier headings: turn by the earlier heading's two half turns, not by the shoulder "
+                     "band's axis.")
       .def_readwrite("heading_follow_radius_m", &PipelineConfig::heading_follow_radius_m,
                      "How near (pivot to pivot, horizontal metres) an earlier heading must be to be the person's.")
       .def_property(

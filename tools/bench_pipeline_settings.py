@@ -10,6 +10,10 @@ faster setting may be the default.
         --variant "every tree: heading_trees=0" --variant "two trees: heading_trees=2" \\
         [--sequences 3] [--frame-step 2]
 
+Each sequence's frames run in order and each frame set follows the headings of the one before
+(as evaluation and live capture do: tracking.skeleton_tracker.follows); --afresh decides every
+frame set alone.
+
 --dataset may be repeated (the unseen-motion folders of tools/bench_generalization.py, each
 with its own rig): the figures pool every frame set of every folder, and a line a folder
 gives each variant's mAP@10cm there.
@@ -77,13 +81,14 @@ def main(argv=None) -> int:
     parser.add_argument("--variant", action="append", required=True, help='"NAME: field=value, ..." (repeat)')
     parser.add_argument("--sequences", type=int, default=3, help="each dataset's first N sequences (0: all)")
     parser.add_argument("--frame-step", type=int, default=2)
+    parser.add_argument("--afresh", action="store_true", help="no frame set follows the headings of the one before")
     args = parser.parse_args(argv)
 
     from voxmocap import _core
     from voxmocap.evaluation.metrics import joint_errors, map_curve, mean_average_precision, mpjpe_m
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
-    from voxmocap.tracking.skeleton_tracker import SkeletonTracker
+    from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
 
     model = load_forest(args.model)
     variants = [parse_variant(v) for v in args.variant]
@@ -115,14 +120,20 @@ def main(argv=None) -> int:
         sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names
         for seq_name in sequences:
             seq = ds.sequence(seq_name)
+            earlier = {name: None for name in names}   # the headings each variant's next frame set follows
+            previous_us = None
             for f in range(0, seq.num_frames, args.frame_step):
                 depths = list(seq.depth(f))
+                timestamp_us = int(seq.frame_times_us[f])
+                follow = not args.afresh and follows(previous_us, timestamp_us)
+                previous_us = timestamp_us
                 truth = None if seq.joints_m is None else seq.joints_m[f]
                 if truth is not None:
                     truths.append(truth)
                 order = names if n % 2 == 0 else names[::-1]   # none always goes first
                 for name in order:
-                    result = pipelines[name].process(depths)
+                    result = pipelines[name].process(depths, earlier[name] if follow else None)
+                    earlier[name] = result.headings()
                     timings[name].append(result.timings_ms)
                     if truth is not None:
                         estimates[name].append(nearest_estimate(result.skeletons, truth))

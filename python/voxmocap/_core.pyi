@@ -1188,6 +1188,14 @@ class PipelineConfig:
     def classify_block_vox(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> None:
         ...
     @property
+    def heading_axis_from_earlier(self) -> bool:
+        """
+        With earlier headings: turn by the earlier heading's two half turns, not by the shoulder band's axis.
+        """
+    @heading_axis_from_earlier.setter
+    def heading_axis_from_earlier(self, arg0: bool) -> None:
+        ...
+    @property
     def heading_evidence_keep(self) -> float:
         """
         With earlier headings: the share of a person's earlier evidence for its half turn that the next frame set adds to its own (0: each frame set decides afresh).

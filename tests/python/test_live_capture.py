@@ -32,7 +32,8 @@ EXECUTABLE = shutil.which("voxmocap-capture")
 def scene(tmp_path_factory, rig3):
     root = tmp_path_factory.mktemp("live")
     ds = write_stand_in_dataset(root / "ds", rig3, frames=FRAMES)
-    return {"root": root, "ds": ds, "model": write_any_model(root / "m.vxf")}
+    return {"root": root, "ds": ds, "model": write_any_model(root / "m.vxf"),
+            "forest_heading_model": write_any_model(root / "forest_heading.vxf", heading_sign="forest")}
 
 
 def simulated_sensors(scene, tmp_path, monkeypatch, **config) -> None:
@@ -42,19 +43,22 @@ def simulated_sensors(scene, tmp_path, monkeypatch, **config) -> None:
     monkeypatch.setenv("VOXMOCAP_SIMXTION_CONFIG", str(path))
 
 
-def capture(scene, out, *extra, timeout=120):
+def capture(scene, out, *extra, timeout=120, model="model"):
     assert EXECUTABLE, "voxmocap-capture is not on PATH: tools/setup.sh installs it with the package"
-    cmd = [EXECUTABLE, "--model", str(scene["model"]), "--rig", str(scene["ds"] / "rig.json"), "--source", "devices",
+    cmd = [EXECUTABLE, "--model", str(scene[model]), "--rig", str(scene["ds"] / "rig.json"), "--source", "devices",
            "--background", str(scene["ds"]), "--out", str(out), "--summary-json", str(out) + ".summary.json", *extra]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     assert run.returncode == 0, run.stderr
     return json.loads(Path(str(out) + ".summary.json").read_text()), run.stderr
 
 
-def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch):
+@pytest.mark.parametrize("model", ["model", "forest_heading_model"])
+def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch, model):
+    """Also where each frame set follows the headings of the one before (the forest's
+    heading rule): live capture and evaluation follow alike."""
     simulated_sensors(scene, tmp_path, monkeypatch)
     out = tmp_path / "skeletons.jsonl"
-    summary, stderr = capture(scene, out, "--as-fast-as-possible")
+    summary, stderr = capture(scene, out, "--as-fast-as-possible", model=model)
     assert summary["processed"] == FRAMES and summary["skipped"] == 0 and summary["incomplete"] == 0
     assert "xtion1 <- simxtion://xtion1" in stderr  # the device mapping is shown
 
@@ -63,7 +67,7 @@ def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch
     assert len(stream.frames) == FRAMES and not stream.truncated
     live = score_stream(stream, ds)
     assert live.unmatched == 0 and sum(live.coverage()["frames_without_line"].values()) == 0
-    offline = evaluate_fused(load_forest(scene["model"]), ds, progress=False, with_confusion=False)
+    offline = evaluate_fused(load_forest(scene[model]), ds, progress=False, with_confusion=False)
     assert live.evaluation.summary()["overall"]["map_10cm"] == offline.summary()["overall"]["map_10cm"]
     for a, b in zip(sorted(live.evaluation.records, key=lambda r: r.frame), offline.records):
         assert a.frame == b.frame

@@ -259,11 +259,15 @@ def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, tw
     for s, (yaw, pivot, evidence) in zip(afresh.skeletons, afresh.headings):
         assert yaw == s.yaw_rad and evidence >= 0
         np.testing.assert_array_equal(pivot, s.pivot_m)
-    for earlier in ([], afresh.headings):   # nothing to follow, or the same half turns
-        again = tracker.process(fs["depths"], earlier)
-        assert [s.yaw_rad for s in again.skeletons] == [s.yaw_rad for s in afresh.skeletons]
-        for s, t in zip(again.skeletons, afresh.skeletons):
-            np.testing.assert_array_equal(s.joints_m, t.joints_m)
+    again = tracker.process(fs["depths"], [])   # nothing to follow: the same bytes
+    assert [s.yaw_rad for s in again.skeletons] == [s.yaw_rad for s in afresh.skeletons]
+    for s, t in zip(again.skeletons, afresh.skeletons):
+        np.testing.assert_array_equal(s.joints_m, t.joints_m)
+    # Following its own headings, each person starts from them (heading_axis_from_earlier)
+    # and keeps its half turn, refined again to within a few degrees.
+    again = tracker.process(fs["depths"], afresh.headings)
+    for s, t in zip(again.skeletons, afresh.skeletons):
+        assert abs(np.remainder(s.yaw_rad - t.yaw_rad + np.pi, 2 * np.pi) - np.pi) < np.radians(5)
     keep = tracker._settings.heading_evidence_keep
     assert 0 < keep < 1
     # The opposite half turn a frame set before, held strongly: each person follows it, and
@@ -274,11 +278,17 @@ def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, tw
         assert _within_quarter_turn(s.yaw_rad, t[0] + np.pi)
         assert evidence == pytest.approx(keep * 1.0 - t[2], abs=1e-9)
     # Held weakly, the frame set's own evidence wins; far from the person, it is not its own.
-    weak = [(yaw + np.pi, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
-    far = [(yaw + np.pi, pivot + 1.0, 1.0) for yaw, pivot, _ in afresh.headings]
-    for earlier in (weak, far):
-        r = tracker.process(fs["depths"], earlier)
-        assert [s.yaw_rad for s in r.skeletons] == [s.yaw_rad for s in afresh.skeletons]
+    weak = tracker.process(fs["depths"], [(yaw + np.pi, pivot, 0.0) for yaw, pivot, _ in afresh.headings])
+    for s, t in zip(weak.skeletons, afresh.skeletons):
+        assert _within_quarter_turn(s.yaw_rad, t.yaw_rad)
+    far = tracker.process(fs["depths"], [(yaw + np.pi, pivot + 1.0, 1.0) for yaw, pivot, _ in afresh.headings])
+    assert [s.yaw_rad for s in far.skeletons] == [s.yaw_rad for s in afresh.skeletons]
+    # Without the earlier axis, the shoulder band's: the same half turns as afresh, same bytes.
+    config = tracker._pipeline_config()
+    config.heading_axis_from_earlier = False
+    plain = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), config)
+    r = plain.process(list(fs["depths"]), afresh.headings)
+    assert [s.yaw_rad for s in r.skeletons] == [s.yaw_rad for s in afresh.skeletons]
     with pytest.raises(ValueError, match="an earlier heading is not finite"):
         tracker.process(fs["depths"], [(float("nan"), np.zeros(2), 0.0)])
     bad = tracker._pipeline_config()

@@ -317,6 +317,10 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   Heading axis = EstimateHeading(carved);
   axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
   const EarlierHeading* earlier = NearestEarlier(earlier_headings, axis.pivot_m, config_.heading_follow_radius_m);
+  // Followed, the candidates are the earlier heading's two half turns: the shoulder band's
+  // major axis is lost whenever the arms reach forward or the trunk twists, while the earlier
+  // heading, refined again below, is a few degrees off at most.
+  if (earlier != nullptr && config_.heading_axis_from_earlier) axis.yaw_rad = earlier->heading.yaw_rad;
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;

@@ -63,11 +63,15 @@ struct PipelineConfig {
   // views), while a person turns a few degrees between frame sets at 30 Hz. Each frame set's
   // evidence for the half turn that follows the earlier heading (its sign score less the
   // other's) is added to the earlier evidence times heading_evidence_keep; the sum's sign
-  // picks the half turn. 0 decides every frame set afresh; near 1, one doubtful frame no
-  // longer flips a person, and a wrong start is undone by the frames after it. An earlier
+  // picks the half turn. 0 keeps no evidence (each frame set's half turn is its own); near 1,
+  // one doubtful frame no longer flips a person, and a wrong start is undone by the frames
+  // after it (docs/decisions.md has the figures). An earlier
   // heading belongs to the person whose pivot is nearest and within heading_follow_radius_m.
   double heading_evidence_keep = 0.7;
   double heading_follow_radius_m = 0.4;
+  // Followed, the two half turns are those of the earlier heading rather than of the
+  // shoulder band's major axis (EstimateHeading).
+  bool heading_axis_from_earlier = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
   // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).
