@@ -1,8 +1,11 @@
 #include "voxmocap/segment/foreground.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+
+#include <immintrin.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -30,37 +33,159 @@ void SegmentConfig::Validate() const {
                  "segment.no_surface_margin_px: must be in 0..100, got " << no_surface_margin_px);
 }
 
-std::vector<uint8_t> ForegroundMask(const Sensor& sensor, const DepthView& depth,
-                                    const DepthView& background, const SegmentConfig& c) {
+namespace {
+
+// What the mask's pixel test reads of the sensor and the config, in the order it reads it.
+struct MaskTest {
+  double margin_m, margin_per_m2;
+  // A reading within this many mm of a background that read is never nearer than it by the
+  // margin (the margin is at least margin_m): eight such pixels are passed over at once.
+  // 0 turns the shortcut off.
+  int surely_background_mm;
+  double r[3][3], t[3];  // world_from_camera
+  double lo[3], hi[3];   // the working volume
+};
+
+MaskTest MaskTestOf(const Sensor& sensor, const SegmentConfig& c) {
+  MaskTest m;
+  m.margin_m = c.margin_m;
+  m.margin_per_m2 = c.margin_per_m2;
+  // One millimetre short of margin_m: the doubles' rounding cannot reach across it.
+  m.surely_background_mm = static_cast<int>(std::min(std::floor(c.margin_m * 1000.0) - 1.0, 60000.0));
+  if (m.surely_background_mm < 1) m.surely_background_mm = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m.r[i][j] = sensor.world_from_camera(i, j);
+    m.t[i] = sensor.world_from_camera(i, 3);
+    m.lo[i] = c.volume_min_m[i];
+    m.hi[i] = c.volume_max_m[i];
+  }
+  return m;
+}
+
+// The pixel test: a reading nearer than the background by the margin (any reading where the
+// background never read), whose world point lies in the working volume. x_over_z and
+// y_over_z are the pixel's normalised camera coordinates. The vector path below evaluates
+// the same double expressions in the same order, so both give the same mask.
+inline bool IsForeground(const MaskTest& m, uint16_t d, uint16_t bg, double x_over_z, double y_over_z) {
+  if (d == 0) return false;
+  const double z = d * 1e-3;
+  if (bg != 0 && z > bg * 1e-3 - (m.margin_m + m.margin_per_m2 * z * z)) return false;
+  const double x = x_over_z * z, y = y_over_z * z;
+  for (int i = 0; i < 3; ++i) {
+    const double p = ((m.r[i][0] * x + m.r[i][1] * y) + m.r[i][2] * z) + m.t[i];
+    if (p < m.lo[i] || p > m.hi[i]) return false;
+  }
+  return true;
+}
+
+// Four pixels of a row at once (pinhole sensors): mask bytes for cols col .. col + 3.
+__attribute__((target("avx"))) void FourForeground(const MaskTest& m, const uint16_t* d, const uint16_t* bg,
+                                                   const double* x_over_z, double y_over_z, uint8_t* out) {
+  const __m256d scale = _mm256_set1_pd(1e-3);
+  const __m128i d16 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(d));
+  const __m128i bg16 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(bg));
+  const __m256d dz = _mm256_cvtepi32_pd(_mm_cvtepu16_epi32(d16));
+  const __m256d bgd = _mm256_cvtepi32_pd(_mm_cvtepu16_epi32(bg16));
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d z = _mm256_mul_pd(dz, scale);
+  const __m256d margin =
+      _mm256_add_pd(_mm256_set1_pd(m.margin_m), _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(m.margin_per_m2), z), z));
+  const __m256d behind = _mm256_cmp_pd(z, _mm256_sub_pd(_mm256_mul_pd(bgd, scale), margin), _CMP_GT_OQ);
+  __m256d ok = _mm256_cmp_pd(dz, zero, _CMP_NEQ_OQ);
+  ok = _mm256_andnot_pd(_mm256_and_pd(_mm256_cmp_pd(bgd, zero, _CMP_NEQ_OQ), behind), ok);
+  // Most pixels read the background: nothing to project.
+  if (_mm256_movemask_pd(ok) == 0) {
+    std::memset(out, 0, 4);
+    return;
+  }
+  const __m256d x = _mm256_mul_pd(_mm256_loadu_pd(x_over_z), z);
+  const __m256d y = _mm256_mul_pd(_mm256_set1_pd(y_over_z), z);
+  for (int i = 0; i < 3; ++i) {
+    const __m256d p = _mm256_add_pd(
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(m.r[i][0]), x), _mm256_mul_pd(_mm256_set1_pd(m.r[i][1]), y)),
+                      _mm256_mul_pd(_mm256_set1_pd(m.r[i][2]), z)),
+        _mm256_set1_pd(m.t[i]));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(p, _mm256_set1_pd(m.lo[i]), _CMP_GE_OQ));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(p, _mm256_set1_pd(m.hi[i]), _CMP_LE_OQ));
+  }
+  const unsigned bits = static_cast<unsigned>(_mm256_movemask_pd(ok));
+  // Lane k's bit to byte k.
+  const uint32_t bytes = (bits & 1u) | ((bits & 2u) << 7) | ((bits & 4u) << 14) | ((bits & 8u) << 21);
+  std::memcpy(out, &bytes, 4);
+}
+
+bool HasAvx() {
+  static const bool has = __builtin_cpu_supports("avx");
+  return has;
+}
+
+std::vector<uint8_t> Mask(const Sensor& sensor, const DepthView& depth, const DepthView& background,
+                          const SegmentConfig& c, bool vector_path) {
   CheckImageSize(sensor, depth.width, depth.height, "segment depth");
   CheckImageSize(sensor, background.width, background.height, "segment background");
   const Intrinsics& k = sensor.intrinsics;
   const bool distorted = k.HasDistortion();
-  const Eigen::Matrix3d r = sensor.world_from_camera.block<3, 3>(0, 0);
-  const Eigen::Vector3d t = sensor.world_from_camera.block<3, 1>(0, 3);
-  std::vector<uint8_t> mask(static_cast<size_t>(depth.width) * depth.height, 0);
+  const MaskTest m = MaskTestOf(sensor, c);
+  const int w = depth.width;
+  std::vector<uint8_t> mask(static_cast<size_t>(w) * depth.height, 0);
   // Raw pointers: a byte stored through the vector would make the compiler reload the views'.
   uint8_t* out = mask.data();
   const uint16_t* depth_mm = depth.data;
   const uint16_t* background_mm = background.data;
+  // A pinhole sensor's normalised x depends on the column only.
+  std::vector<double> x_over_z(w);
+  for (int col = 0; col < w; ++col) x_over_z[col] = (col - k.cx) / k.fx;
+  const bool four = vector_path && !distorted && HasAvx();
   for (int row = 0; row < depth.height; ++row) {
-    for (int col = 0; col < depth.width; ++col) {
-      const size_t i = static_cast<size_t>(row) * depth.width + col;
-      const uint16_t d = depth_mm[i];
-      if (d == 0) continue;
-      const double z = d * 1e-3;
-      const uint16_t bg = background_mm[i];
-      // Where the background never read, any reading is new.
-      if (bg != 0 && z > bg * 1e-3 - (c.margin_m + c.margin_per_m2 * z * z)) continue;
-      const Eigen::Vector2d xy =
-          distorted ? k.Unproject(col, row) : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
-      const Eigen::Vector3d p = r * Eigen::Vector3d(xy.x() * z, xy.y() * z, z) + t;
-      if ((p.array() < c.volume_min_m.array()).any() || (p.array() > c.volume_max_m.array()).any()) continue;
-      out[i] = 1;
+    const size_t base = static_cast<size_t>(row) * w;
+    const double y_over_z = (row - k.cy) / k.fy;
+    int col = 0;
+    if (four) {
+      const __m128i near = _mm_set1_epi16(static_cast<int16_t>(m.surely_background_mm));
+      const __m128i zero = _mm_setzero_si128();
+      for (; col + 8 <= w; col += 8) {
+        const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(depth_mm + base + col));
+        const __m128i bg = _mm_loadu_si128(reinterpret_cast<const __m128i*>(background_mm + base + col));
+        // Not foreground: no reading, or a background that read with this reading within
+        // surely_background_mm in front of it (or behind it: the difference saturates at 0).
+        const __m128i closer = _mm_subs_epu16(bg, d);
+        const __m128i near_bg = _mm_andnot_si128(_mm_cmpeq_epi16(bg, zero),
+                                                 _mm_cmpeq_epi16(_mm_subs_epu16(closer, near), zero));
+        const __m128i background_pixel = _mm_or_si128(_mm_cmpeq_epi16(d, zero), near_bg);
+        if (m.surely_background_mm > 0 && _mm_movemask_epi8(background_pixel) == 0xFFFF) continue;  // mask is 0
+        FourForeground(m, depth_mm + base + col, background_mm + base + col, &x_over_z[col], y_over_z, out + base + col);
+        FourForeground(m, depth_mm + base + col + 4, background_mm + base + col + 4, &x_over_z[col + 4], y_over_z,
+                       out + base + col + 4);
+      }
+    }
+    for (; col < w; ++col) {
+      const size_t i = base + col;
+      if (distorted) {
+        const Eigen::Vector2d xy = k.Unproject(col, row);
+        out[i] = IsForeground(m, depth_mm[i], background_mm[i], xy.x(), xy.y());
+      } else {
+        out[i] = IsForeground(m, depth_mm[i], background_mm[i], x_over_z[col], y_over_z);
+      }
     }
   }
   return mask;
 }
+
+}  // namespace
+
+std::vector<uint8_t> ForegroundMask(const Sensor& sensor, const DepthView& depth,
+                                    const DepthView& background, const SegmentConfig& c) {
+  return Mask(sensor, depth, background, c, true);
+}
+
+namespace segment_detail {
+
+std::vector<uint8_t> ForegroundMaskOnePixelAtATime(const Sensor& sensor, const DepthView& depth,
+                                                   const DepthView& background, const SegmentConfig& c) {
+  return Mask(sensor, depth, background, c, false);
+}
+
+}  // namespace segment_detail
 
 std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthView& depth,
                                             std::vector<uint8_t> mask, const SegmentConfig& c,

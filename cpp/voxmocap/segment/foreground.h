@@ -40,9 +40,16 @@ struct SegmentConfig {
   void Validate() const;
 };
 
-// Raw foreground mask (1 = foreground) of one depth image against its background.
+// Raw foreground mask (1 = foreground) of one depth image against its background. Four
+// pixels at once where the CPU has AVX and the sensor is a pinhole, with the same result.
 std::vector<uint8_t> ForegroundMask(const Sensor& sensor, const DepthView& depth,
                                     const DepthView& background, const SegmentConfig& config);
+
+namespace segment_detail {
+// The same mask one pixel at a time: what the four-pixel path is tested against.
+std::vector<uint8_t> ForegroundMaskOnePixelAtATime(const Sensor& sensor, const DepthView& depth,
+                                                   const DepthView& background, const SegmentConfig& config);
+}  // namespace segment_detail
 
 struct Component {
   int id = 0;                                        // 1-based within its image

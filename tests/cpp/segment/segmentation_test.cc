@@ -143,6 +143,47 @@ TEST(Segmentation, UnknownBackgroundPixelsAndTheWorkingVolume) {
   EXPECT_EQ(mask[50 * 640 + 50], 0);
 }
 
+TEST(Segmentation, TheFourPixelMaskIsTheOnePixelMask) {
+  // Readings around the background's margin and across the working volume's faces, on a
+  // rendered room and on noise; a width that leaves a tail of 3 pixels after the fours.
+  Rig rig = RingRig(3);
+  std::mt19937 rng(11);
+  SegmentConfig config;
+  config.volume_max_m.z() = 1.2;  // a face through the people's height
+  const auto frames = RenderScene(rig, AnalyticScene{RoomWithChair()});
+  const auto people = RenderScene(rig, [] {
+    auto solids = RoomWithChair();
+    for (const Solid& p : Person(0.2, -0.1, 1)) solids.push_back(p);
+    return AnalyticScene{solids};
+  }());
+  for (size_t s = 0; s < rig.sensors.size(); ++s) {
+    const std::vector<uint16_t>& bg = frames.depth[s];
+    std::vector<uint16_t> depth = people.depth[s];
+    std::uniform_int_distribution<int> jitter(-80, 80), pick(0, 9);
+    for (size_t i = 0; i < depth.size(); ++i) {
+      const int k = pick(rng);
+      if (k == 0) depth[i] = 0;
+      if (k == 1 && bg[i] != 0) depth[i] = static_cast<uint16_t>(std::max(1, bg[i] + jitter(rng)));
+    }
+    const Sensor& sensor = rig.sensors[s];
+    const DepthView d{depth.data(), 640, 480}, b{bg.data(), 640, 480};
+    const auto fast = ForegroundMask(sensor, d, b, config);
+    EXPECT_EQ(fast, segment_detail::ForegroundMaskOnePixelAtATime(sensor, d, b, config)) << s;
+    EXPECT_GT(std::count(fast.begin(), fast.end(), 1), 1000) << s;
+    // 637 columns of the same pixels.
+    Sensor narrow = sensor;
+    narrow.intrinsics.width = 637;
+    std::vector<uint16_t> depth_n, bg_n;
+    for (int row = 0; row < 480; ++row) {
+      depth_n.insert(depth_n.end(), depth.begin() + row * 640, depth.begin() + row * 640 + 637);
+      bg_n.insert(bg_n.end(), bg.begin() + row * 640, bg.begin() + row * 640 + 637);
+    }
+    const DepthView dn{depth_n.data(), 637, 480}, bn{bg_n.data(), 637, 480};
+    EXPECT_EQ(ForegroundMask(narrow, dn, bn, config),
+              segment_detail::ForegroundMaskOnePixelAtATime(narrow, dn, bn, config)) << s;
+  }
+}
+
 TEST(Segmentation, EmptySceneHasNobody) {
   const Rig rig = RingRig(3);
   AnalyticScene empty{RoomWithChair()};
