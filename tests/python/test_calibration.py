@@ -102,6 +102,21 @@ def test_a_sensor_that_never_saw_the_ball_is_named(three_sensors, tmp_path):
     assert not (tmp_path / "rig.json").exists()
 
 
+def test_frames_a_sensor_lacks_are_left_out_and_said(three_sensors, three_sensors_calibrated, tmp_path):
+    """A sensor that dropped out for a moment of the take (its frames missing, one damaged):
+    calibrated from the others' frames and its own remaining ones, with a warning."""
+    damaged = tmp_path / "dropout"
+    shutil.copytree(three_sensors, damaged)
+    frames = sorted((damaged / "calib0000" / "depth" / "xtion2").glob("*.png"))
+    for png in frames[20:24]:
+        png.unlink()
+    frames[30].write_bytes(frames[30].read_bytes()[:100])
+    result = calibrate(damaged, 0.20, out=tmp_path / "rig.json")
+    assert result.warnings == ["sensor 'xtion2': 5 of 60 frames missing or unreadable (left out)"]
+    errors = compare_rigs(result.rig, three_sensors_calibrated[0].rig)
+    assert errors["max_relative_rotation_deg"] < 0.1 and errors["max_relative_translation_mm"] < 3
+
+
 def test_the_wrong_radius_is_refused(three_sensors, tmp_path):
     with pytest.raises(CalibrationError, match=r"radius .*0\.100 m"):
         calibrate(three_sensors, 0.10, out=tmp_path / "rig.json")

@@ -95,6 +95,7 @@ def detect_tracks(dataset, radius_m: float, sequences: list[str] | None = None, 
     Sequences after the first are moved 10 s past the previous one's end, so that tracks
     of different sequences never meet in time."""
     from voxmocap import _core
+    from voxmocap.io.dataset import DatasetError
     from voxmocap.terminal import Progress
 
     config = detector or _core.BallDetectorConfig()
@@ -105,18 +106,26 @@ def detect_tracks(dataset, radius_m: float, sequences: list[str] | None = None, 
         raise CalibrationError(f"{dataset.path}: no sequences to calibrate from")
     backgrounds = dataset.backgrounds()
     names = dataset.sensors
-    per = [{"name": n, "timestamps_us": [], "centres_m": [], "found": [], "fitted_radius_m": [], "frames": 0}
-           for n in names]
+    per = [{"name": n, "timestamps_us": [], "centres_m": [], "found": [], "fitted_radius_m": [], "frames": 0,
+            "unreadable": 0} for n in names]
     shift = 0
     bar = Progress(sum(len(s) for s in seqs), "calibrate: finding the ball", enabled=progress)
     for seq in seqs:
         stamps = seq.timestamps_us.astype(np.int64) + shift
         for start in range(0, len(seq), CHUNK_FRAMES):
             frames = range(start, min(len(seq), start + CHUNK_FRAMES))
-            images = [seq.depth(f) for f in frames]
             for s, name in enumerate(names):
                 k = dataset.rig.sensors[s].intrinsics
-                stack = np.ascontiguousarray(np.stack([im[s] for im in images]))
+                # A frame a sensor lacks (it dropped out while recording) or cannot be read
+                # counts as one where it did not see the ball; calibrate() says how many.
+                images = []
+                for f in frames:
+                    try:
+                        images.append(seq.sensor_depth(f, s))
+                    except DatasetError:
+                        per[s]["unreadable"] += 1
+                        images.append(np.zeros((k.height, k.width), dtype=np.uint16))
+                stack = np.ascontiguousarray(np.stack(images))
                 det = _core.detect_balls(k, stack, backgrounds[s], config)
                 for j, f in enumerate(frames):
                     per[s]["frames"] += 1
@@ -159,7 +168,8 @@ def calibrate(source, target_radius_m: float, reference: str | None = None, *, s
     ref = names.index(ref_name)
 
     tracks = detect_tracks(dataset, target_radius_m, sequences, detector, progress)
-    warnings: list[str] = []
+    warnings: list[str] = [f"sensor '{t['name']}': {t['unreadable']} of {t['frames']} frames missing or unreadable "
+                           "(left out)" for t in tracks if t["unreadable"]]
     # Radius: the free-radius fits against the given one, on the sensors that found the ball.
     # Centres fitted with the wrong radius sit off the true ones along each view: poses
     # computed from them would look plausible and be wrong.

@@ -173,6 +173,11 @@ class Sequence:
         """Per sensor the (H, W) uint16 depth of `frame`, checked against the rig."""
         return [self._read(frame, "depth", s, _core.read_png16) for s in range(len(self.dataset.sensors))]
 
+    def sensor_depth(self, frame: int, sensor: int) -> np.ndarray:
+        """One sensor's (H, W) uint16 depth of `frame` (DatasetError when its file is missing or
+        damaged: a recording whose sensor dropped out lacks that sensor's frames)."""
+        return self._read(frame, "depth", sensor, _core.read_png16)
+
     def labels(self, frame: int) -> list[np.ndarray] | None:
         """Per sensor the (H, W) uint8 body-part ids of `frame`, or None without labels."""
         if not self.info.has_labels:
