@@ -92,7 +92,7 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("heading_trees", &PipelineConfig::heading_trees)
       .def_readwrite("heading_evidence_keep", &PipelineConfig::heading_evidence_keep,
                      "With earlier headings: the share of a person's earlier evidence for its half turn that the "
-                     "next frame set adds to its own (0: each frame set decides afresh).")
+                     "next frame set adds to its own (0: each frame set's half turn is its own).")
       .def_readwrite("heading_axis_from_earlier", &PipelineConfig::heading_axis_from_earlier,
                      "With earlier headings: turn by the earlier heading's two half turns, not by the shoulder "
                      "band's axis.")

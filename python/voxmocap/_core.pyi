@@ -1198,7 +1198,7 @@ class PipelineConfig:
     @property
     def heading_evidence_keep(self) -> float:
         """
-        With earlier headings: the share of a person's earlier evidence for its half turn that the next frame set adds to its own (0: each frame set decides afresh).
+        With earlier headings: the share of a person's earlier evidence for its half turn that the next frame set adds to its own (0: each frame set's half turn is its own).
         """
     @heading_evidence_keep.setter
     def heading_evidence_keep(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
