@@ -379,7 +379,6 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   return {heading, Materialize(turned), evidence};
 }
 
-
 PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
                                                StageTimings* timings) const {
   PersonSkeleton out;

@@ -58,15 +58,15 @@ struct PipelineConfig {
   // heading_trees trees only; 0 walks every tree (docs/decisions.md has the figures: 2 of
   // the demo's 3 trees turn as well).
   int heading_trees = 2;
-  // Following a person's heading over frame sets (Process with `earlier`): the forest's
-  // choice of half turn flips on frames where both look alike to it (twisted trunks, two
-  // views), while a person turns a few degrees between frame sets at 30 Hz. Each frame set's
-  // evidence for the half turn that follows the earlier heading (its sign score less the
-  // other's) is added to the earlier evidence times heading_evidence_keep; the sum's sign
-  // picks the half turn. 0 keeps no evidence (each frame set's half turn is its own); near 1,
-  // one doubtful frame no longer flips a person, and a wrong start is undone by the frames
-  // after it (docs/decisions.md has the figures). An earlier
-  // heading belongs to the person whose pivot is nearest and within heading_follow_radius_m.
+  // Following a person's heading over frame sets (Process with `earlier`; the heading rule
+  // "forest" only): the forest's choice of half turn flips on frames where both look alike to
+  // it (twisted trunks, two views), while a person turns a few degrees between frame sets at
+  // 30 Hz. Each frame set's evidence for the half turn that follows the earlier heading (its
+  // sign score less the other's) is added to the earlier evidence times heading_evidence_keep;
+  // the sum's sign picks the half turn. 0 keeps no evidence (each frame set's half turn is its
+  // own); near 1, one doubtful frame no longer flips a person, and a wrong start is undone by
+  // the frames after it (docs/decisions.md has the figures). An earlier heading belongs to the
+  // person whose pivot is nearest and within heading_follow_radius_m.
   double heading_evidence_keep = 0.7;
   double heading_follow_radius_m = 0.4;
   // Followed, the two half turns are those of the earlier heading rather than of the
