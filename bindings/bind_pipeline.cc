@@ -243,6 +243,16 @@ void BindPipeline(py::module_& m) {
       "float32, how many it holds), in the order of its representatives. ValueError for a block index below 0.");
 
   m.def(
+      "follows_earlier",
+      [](const py::object& previous_us, int64_t timestamp_us) {
+        return FollowsEarlier(previous_us.is_none() ? -1 : previous_us.cast<int64_t>(), timestamp_us);
+      },
+      "previous_us"_a, "timestamp_us"_a,
+      "Whether a frame set at timestamp_us follows the headings of one processed at previous_us (None: none yet): "
+      "only when at most FOLLOW_MAX_GAP_US after it. Live capture's rule, for the offline paths.");
+  m.attr("FOLLOW_MAX_GAP_US") = kFollowMaxGapUs;
+
+  m.def(
       "pipeline_config_of_model",
       [](const py::bytes& model, const PipelineConfig& base) {
         const std::string data = model;

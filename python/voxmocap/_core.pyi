@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'block_cells', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOLLOW_MAX_GAP_US', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'block_cells', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'follows_earlier', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1927,6 +1927,10 @@ def fit_sphere_fixed_radius(points: typing.Any, start: typing.Annotated[numpy.ty
     """
     Least-squares sphere of a known radius through points (N, 3): (centre, rms_m, num_inliers).
     """
+def follows_earlier(previous_us: typing.Any, timestamp_us: typing.SupportsInt | typing.SupportsIndex) -> bool:
+    """
+    Whether a frame set at timestamp_us follows the headings of one processed at previous_us (None: none yet): only when at most FOLLOW_MAX_GAP_US after it. Live capture's rule, for the offline paths.
+    """
 def forest_body_scene(seed: typing.SupportsInt | typing.SupportsIndex) -> tuple:
     """
     A solid body-like stand-in: (occupancy, indices, labels) with 11 limb-segment labels.
@@ -2071,6 +2075,7 @@ def write_png8(path: str, image: typing.Any, compression: typing.SupportsInt | t
     """
     Writes an (H, W) uint8 image as an 8-bit PNG.
     """
+FOLLOW_MAX_GAP_US: int = 500000
 FOREST_FORMAT_VERSION: int = 1
 JOINT_NAMES: list = ['head', 'r_shoulder', 'r_elbow', 'r_wrist', 'l_shoulder', 'l_elbow', 'l_wrist', 'r_hip', 'r_knee', 'r_foot', 'l_hip', 'l_knee', 'l_foot']
 JOINT_PARENTS: list = [-1, -1, 1, 2, -1, 4, 5, -1, 7, 8, -1, 10, 11]

@@ -110,12 +110,10 @@ struct LiveCapture::State {
   int64_t next_handed = 0;        // under order_mutex
 
   // The people's headings in the latest frame set processed, which the next one follows
-  // when it comes at most kFollowMaxGapUs after it (python/voxmocap/tracking/skeleton_tracker.py's
-  // follows() is the offline path's same rule).
+  // (FollowsEarlier).
   std::mutex headings_mutex;
   EarlierHeadings last_headings;
   int64_t last_headings_us = -1;
-  static constexpr int64_t kFollowMaxGapUs = 500000;
 
   std::mutex lines_mutex;
   std::condition_variable lines_changed;
@@ -304,8 +302,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
     EarlierHeadings earlier;
     {
       std::lock_guard<std::mutex> lock(headings_mutex);
-      const int64_t gap = set.timestamp_us - last_headings_us;
-      if (last_headings_us >= 0 && gap > 0 && gap <= kFollowMaxGapUs) earlier = last_headings;
+      if (FollowsEarlier(last_headings_us, set.timestamp_us)) earlier = last_headings;
     }
     try {
       result = pipeline->Process(views, present, earlier);

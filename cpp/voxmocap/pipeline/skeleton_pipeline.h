@@ -135,6 +135,15 @@ using EarlierHeadings = std::vector<EarlierHeading>;
 // Each turned person's heading and evidence: what the next frame set's Process takes.
 EarlierHeadings HeadingsOf(const PipelineResult& result);
 
+// Whether a frame set at timestamp_us follows the headings of one processed at previous_us
+// (-1: none yet): only when it comes after it by at most kFollowMaxGapUs. A person turns
+// little in half a second; across a longer gap (a frame step, a new sequence, a stall) the
+// frame set decides afresh. Live capture and the offline paths (Python) share this rule.
+constexpr int64_t kFollowMaxGapUs = 500000;
+inline bool FollowsEarlier(int64_t previous_us, int64_t timestamp_us) {
+  return previous_us >= 0 && timestamp_us > previous_us && timestamp_us - previous_us <= kFollowMaxGapUs;
+}
+
 class SkeletonPipeline {
  public:
   // Throws std::invalid_argument for an invalid rig or config, backgrounds that do not match

@@ -39,15 +39,14 @@ class FrameSetSkeletons:
     headings: list = field(default_factory=list)
 
 
-# A frame set follows the headings of the one before only when it comes at most this long
-# after it (the live executable's rule too): a person turns little in half a second, and
-# across a longer gap (a frame step, a new sequence) the frame set decides afresh.
-FOLLOW_MAX_GAP_US = 500_000
+# A frame set follows the headings of the one before only when it comes at most
+# FOLLOW_MAX_GAP_US after it: the live executable's rule (pipeline/skeleton_pipeline.h).
+FOLLOW_MAX_GAP_US = int(_core.FOLLOW_MAX_GAP_US)
 
 
 def follows(previous_us: int | None, timestamp_us: int) -> bool:
     """Whether a frame set at timestamp_us follows the headings of one at previous_us."""
-    return previous_us is not None and 0 < timestamp_us - previous_us <= FOLLOW_MAX_GAP_US
+    return bool(_core.follows_earlier(previous_us, int(timestamp_us)))
 
 
 class SkeletonTracker:
