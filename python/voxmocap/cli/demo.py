@@ -52,11 +52,12 @@ def demo_configs(seed: int, quick: bool, sensors: int):
 
     train_clips, test_clips = _clips(TRAIN_MOTIONS), _clips(TEST_MOTIONS)
     # Sized for 15 minutes on two cores: training is N samples x K candidates x depth
-    # evaluations per tree, so the demo keeps N near a million (0.5% of the voxels of ~930
-    # frames and their mirror images) and K at 100; `voxmocap train` defaults to the paper's
-    # 15% and 1500. On the held-out set, more sequences at the same N, mirrored frames,
-    # position tests and a floor of 20 samples a leaf each helped (the last also makes the
-    # trees smaller, so inference faster); see docs/decisions.md.
+    # evaluations per tree, so the demo keeps N near two million (1% of the voxels of ~900
+    # frames and their mirror images; training is most of the demo's time) and K at 100;
+    # `voxmocap train` defaults to the paper's 15% and 1500. On the held-out set, more
+    # sequences, mirrored frames, position tests and a floor of 20 samples a leaf each helped
+    # (the last also makes the trees smaller, so inference faster); on motion of other kinds,
+    # more samples did, more frames at the same samples no longer (docs/decisions.md).
     scale = 0.1 if quick else 1.0
     train = SimulateConfig(sequences=max(3, int(60 * scale)), frames=max(10, int(20 * scale)), frame_stride=4,
                            sensors=sensors, motions=train_clips or ["random"], random_pose_share=0.3,
@@ -65,7 +66,7 @@ def demo_configs(seed: int, quick: bool, sensors: int):
                           sensors=sensors, motions=test_clips or ["random"], random_pose_share=0.0,
                           seed=seed * 1000 + 2)
     forest = ForestConfig(num_trees=3, max_depth=20, num_candidates=100 if not quick else 40,
-                          subsample_fraction=0.005 if not quick else 0.01, min_samples_leaf=20,
+                          subsample_fraction=0.01, min_samples_leaf=20,
                           position_share=0.1, seed=seed)
     return train, test, forest
 
