@@ -189,7 +189,7 @@ void BindLive(py::module_& m) {
       "out"_a = "", "udp"_a = "", "seconds"_a = 0.0, "max_frame_sets"_a = 0, "realtime"_a = true,
       "voxel_size_m"_a = 0.0, "threads"_a = 0, "status_interval_ms"_a = 1000, "on_status"_a = py::none(),
       "on_log"_a = py::none(), "on_line"_a = py::none(), "on_frame_set"_a = py::none(), "keep_voxels"_a = false,
-      "pipeline_workers"_a = 1,
+      "pipeline_workers"_a = 2,
       "Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from "
       "'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or "
       "`udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, "

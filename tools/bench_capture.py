@@ -148,7 +148,7 @@ def main() -> int:
     ap.add_argument("--json", help="write the figures here")
     ap.add_argument("--executable", help="the voxmocap-capture to run (default: the one on PATH; a build tree's "
                                          "bin/voxmocap-capture loads that tree's simulated driver)")
-    ap.add_argument("--pipeline-workers", type=int, nargs="+", default=[1], metavar="N",
+    ap.add_argument("--pipeline-workers", type=int, nargs="+", default=[2], metavar="N",
                     help="voxmocap-capture's --pipeline-workers; several values run one after another, "
                          "--rounds times, alternated")
     ap.add_argument("--rounds", type=int, default=1, help="rounds of the --pipeline-workers values")

@@ -52,13 +52,14 @@ def capture(scene, out, *extra, timeout=120, model="model"):
     return json.loads(Path(str(out) + ".summary.json").read_text()), run.stderr
 
 
-@pytest.mark.parametrize("model", ["model", "forest_heading_model"])
-def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch, model):
+@pytest.mark.parametrize("model,workers", [("model", 2), ("forest_heading_model", 2), ("forest_heading_model", 1)])
+def test_live_lines_score_as_the_offline_evaluation(scene, tmp_path, monkeypatch, model, workers):
     """Also where each frame set follows the headings of the one before (the forest's
-    heading rule): live capture and evaluation follow alike."""
+    heading rule): live capture and evaluation follow alike, with two frame sets in flight
+    (the later waits for the earlier's headings) as with one."""
     simulated_sensors(scene, tmp_path, monkeypatch)
     out = tmp_path / "skeletons.jsonl"
-    summary, stderr = capture(scene, out, "--as-fast-as-possible", model=model)
+    summary, stderr = capture(scene, out, "--as-fast-as-possible", "--pipeline-workers", str(workers), model=model)
     assert summary["processed"] == FRAMES and summary["skipped"] == 0 and summary["incomplete"] == 0
     assert "xtion1 <- simxtion://xtion1" in stderr  # the device mapping is shown
 

@@ -109,11 +109,15 @@ struct LiveCapture::State {
   std::condition_variable order_changed;
   int64_t next_handed = 0;        // under order_mutex
 
-  // The people's headings in the latest frame set processed, which the next one follows
-  // (FollowsEarlier).
+  // The people's headings in the latest frame set that settled them, which the next one
+  // follows (FollowsEarlier). Frame sets settle in the order they were taken: with two
+  // pipeline threads, a set reaching its turn waits until the one before has settled (after
+  // that one's turn, HeadingHandOff), so each follows the set before it, as one thread would.
   std::mutex headings_mutex;
+  std::condition_variable headings_changed;
   EarlierHeadings last_headings;
   int64_t last_headings_us = -1;
+  int64_t headings_settled = 0;   // frame sets taken whose headings are settled
 
   std::mutex lines_mutex;
   std::condition_variable lines_changed;
@@ -161,6 +165,9 @@ struct LiveCapture::State {
 
   void SourceLoop();
   void PipelineLoop(int omp_threads);
+  // Settles the headings of the frame set taken `taken`-th (at timestamp_us), once every set
+  // taken before it has: `headings` become the ones the next set follows (null: unchanged).
+  void Settle(int64_t taken, int64_t timestamp_us, const EarlierHeadings* headings);
   // Runs `hand_on` once every earlier frame set taken has been handed on.
   void InOrder(int64_t taken, const std::function<void()>& hand_on);
   void WriterLoop();
@@ -252,8 +259,22 @@ void LiveCapture::State::InOrder(int64_t taken, const std::function<void()>& han
   order_changed.notify_all();
 }
 
+void LiveCapture::State::Settle(int64_t taken, int64_t timestamp_us, const EarlierHeadings* headings) {
+  {
+    std::unique_lock<std::mutex> lock(headings_mutex);
+    headings_changed.wait(lock, [&] { return headings_settled == taken; });
+    if (headings != nullptr) {
+      last_headings = *headings;
+      last_headings_us = timestamp_us;
+    }
+    headings_settled = taken + 1;
+  }
+  headings_changed.notify_all();
+}
+
 void LiveCapture::State::PipelineLoop(int omp_threads) {
-  // This thread's parallel regions (segmentation, carving, the forest) get its share.
+  // The regions that take no num_threads of the pipeline's config (mean shift, the heading's
+  // axis, each sensor's pieces) follow it too.
   if (omp_threads > 0) omp_set_num_threads(omp_threads);
   const int n = static_cast<int>(names.size());
   for (;;) {
@@ -294,27 +315,30 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
       }
     }
     if (header.sensors.empty()) {
+      Settle(taken, set.timestamp_us, nullptr);
       InOrder(taken, [] {});
       continue;
     }
     PipelineResult result;
     std::string error;
-    EarlierHeadings earlier;
-    {
-      std::lock_guard<std::mutex> lock(headings_mutex);
-      if (FollowsEarlier(last_headings_us, set.timestamp_us)) earlier = last_headings;
-    }
+    bool settled = false;
+    HeadingHandOff hand_off;
+    hand_off.earlier = [&] {
+      std::unique_lock<std::mutex> lock(headings_mutex);
+      headings_changed.wait(lock, [&] { return headings_settled == taken; });
+      return FollowsEarlier(last_headings_us, set.timestamp_us) ? last_headings : EarlierHeadings{};
+    };
+    hand_off.settled = [&](const EarlierHeadings& headings) {
+      settled = true;
+      Settle(taken, set.timestamp_us, &headings);
+    };
     try {
-      result = pipeline->Process(views, present, earlier);
-      std::lock_guard<std::mutex> lock(headings_mutex);
-      // With two pipeline threads the sets finish out of order: only a later set replaces.
-      if (set.timestamp_us > last_headings_us) {
-        last_headings = HeadingsOf(result);
-        last_headings_us = set.timestamp_us;
-      }
+      result = pipeline->Process(views, present, hand_off);
     } catch (const std::exception& e) {
       error = e.what();
     }
+    // A set that failed before its turn leaves the earlier headings for the next one.
+    if (!settled) Settle(taken, set.timestamp_us, nullptr);
     InOrder(taken, [&] {
       if (!error.empty()) {
         {
@@ -452,7 +476,10 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
   };
 
   const int workers = s.options.pipeline_workers;
-  const int omp_threads = workers > 1 ? std::max(1, omp_get_max_threads() / workers) : 0;
+  // Every worker asks for every core (or the pipeline's num_threads): split between them, a
+  // set that runs alone would leave a core idle. The OpenMP teams of two workers then share
+  // the cores; libgomp shortens its spinning when more threads than cores are busy.
+  const int omp_threads = s.pipeline->config().num_threads;
   s.pipelines_running = workers;
   std::thread source_thread([&] { s.SourceLoop(); });
   std::vector<std::thread> pipeline_threads;

@@ -50,11 +50,12 @@ struct LiveCaptureOptions {
   int frame_set_queue = 1;
   // Lines kept waiting for the outputs (a slow disk); beyond, a line is dropped and counted.
   int line_queue = 256;
-  // Pipeline threads, each running whole frame sets on its share of the cores (cores /
-  // workers OpenMP threads): with two, consecutive frame sets are processed side by side, so
-  // the stages that keep only one core busy (each sensor's pieces, the heading's search)
-  // no longer bound the throughput. Lines still leave in the order of their frame sets.
-  int pipeline_workers = 1;
+  // Pipeline threads, each running whole frame sets with every core (the pipeline's
+  // num_threads, when set, for all its parallel regions): a frame set alone has the cores to
+  // itself, and when the pipeline falls behind, the next set starts beside it and takes the
+  // cores that the first one's serial parts (the heading's turns, each person's mean shift)
+  // leave idle. Lines still leave in the order of their frame sets.
+  int pipeline_workers = 2;
   // true: every frame set is processed, the source waiting for the pipeline (recordings
   // and folders read as fast as the pipeline goes); false: frame sets the pipeline has no
   // time for are skipped.

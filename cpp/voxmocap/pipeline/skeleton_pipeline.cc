@@ -158,11 +158,28 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths) c
 }
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present) const {
-  return Process(depths, present, {});
+  return Process(depths, present, EarlierHeadings{});
 }
+
+namespace {
+
+void CheckEarlier(const EarlierHeadings& earlier) {
+  for (const EarlierHeading& e : earlier) {
+    VOXMOCAP_CHECK(std::isfinite(e.heading.yaw_rad) && e.heading.pivot_m.allFinite() && std::isfinite(e.evidence),
+                   "pipeline: an earlier heading is not finite");
+  }
+}
+
+}  // namespace
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
                                          const EarlierHeadings& earlier) const {
+  CheckEarlier(earlier);
+  return Process(depths, present, HeadingHandOff{[&earlier] { return earlier; }, nullptr});
+}
+
+PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
+                                         const HeadingHandOff& hand_off) const {
   VOXMOCAP_CHECK(depths.size() == rig_.sensors.size(),
                  "pipeline: got " << depths.size() << " depth frames for " << rig_.sensors.size() << " sensors");
   VOXMOCAP_CHECK(present.size() == rig_.sensors.size(),
@@ -177,21 +194,17 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, c
     backgrounds.push_back({backgrounds_mm_[s].data(), k.width, k.height});
   }
   VOXMOCAP_CHECK(!views.empty(), "pipeline: no sensor present in the frame set");
-  for (const EarlierHeading& e : earlier) {
-    VOXMOCAP_CHECK(std::isfinite(e.heading.yaw_rad) && e.heading.pivot_m.allFinite() && std::isfinite(e.evidence),
-                   "pipeline: an earlier heading is not finite");
-  }
-  if (views.size() == rig_.sensors.size()) return ProcessSensors(rig_, views, backgrounds, earlier);
+  if (views.size() == rig_.sensors.size()) return ProcessSensors(rig_, views, backgrounds, hand_off);
   Rig subset;
   for (size_t s = 0; s < rig_.sensors.size(); ++s) {
     if (present[s]) subset.sensors.push_back(rig_.sensors[s]);
   }
-  return ProcessSensors(subset, views, backgrounds, earlier);
+  return ProcessSensors(subset, views, backgrounds, hand_off);
 }
 
 PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
                                                 const std::vector<DepthView>& backgrounds,
-                                                const EarlierHeadings& earlier) const {
+                                                const HeadingHandOff& hand_off) const {
   const Clock::time_point start = Clock::now();
   PipelineResult out;
 
@@ -208,10 +221,19 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
                                                  config_.voxel_size_m, config_.padding_m, config_.carve);
   out.timings.carve_ms = MillisecondsSince(t);
 
+  const EarlierHeadings earlier = hand_off.earlier ? hand_off.earlier() : EarlierHeadings{};
+  CheckEarlier(earlier);
+  std::vector<TurnedPerson> turned;
   for (size_t p = 0; p < seg.persons.size(); ++p) {
     if (carved[p].NumOccupied() == 0) continue;  // seen, but nothing survived carving
-    out.skeletons.push_back(ProcessPerson(seg.persons[p].id, std::move(carved[p]), earlier, &out.timings));
+    turned.push_back(TurnPerson(seg.persons[p].id, std::move(carved[p]), earlier, &out.timings));
   }
+  if (hand_off.settled) {
+    EarlierHeadings headings;
+    for (const TurnedPerson& t : turned) headings.push_back({t.skeleton.heading, t.skeleton.heading_evidence});
+    hand_off.settled(headings);
+  }
+  for (TurnedPerson& t : turned) out.skeletons.push_back(JointsOfPerson(std::move(t), &out.timings));
   out.timings.total_ms = MillisecondsSince(start);
   return out;
 }
@@ -379,8 +401,9 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   return {heading, Materialize(turned), evidence};
 }
 
-PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
-                                               StageTimings* timings) const {
+SkeletonPipeline::TurnedPerson SkeletonPipeline::TurnPerson(int person_id, CarveResult carved,
+                                                            const EarlierHeadings& earlier,
+                                                            StageTimings* timings) const {
   PersonSkeleton out;
   out.person_id = person_id;
   out.num_voxels = carved.NumOccupied();
@@ -398,7 +421,12 @@ PersonSkeleton SkeletonPipeline::ProcessPerson(int person_id, CarveResult carved
     }
     timings->turn_ms += MillisecondsSince(t);
   }
+  return {std::move(out), std::move(carved)};
+}
 
+PersonSkeleton SkeletonPipeline::JointsOfPerson(TurnedPerson person, StageTimings* timings) const {
+  PersonSkeleton out = std::move(person.skeleton);
+  CarveResult carved = std::move(person.carving);
   Clock::time_point t = Clock::now();
   const forest::OccupancyView grid = ForestView(carved, forest_->uses_position());
   const int64_t n = carved.NumOccupied();

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <tuple>
@@ -144,6 +145,17 @@ inline bool FollowsEarlier(int64_t previous_us, int64_t timestamp_us) {
   return previous_us >= 0 && timestamp_us > previous_us && timestamp_us - previous_us <= kFollowMaxGapUs;
 }
 
+// The headings handed from one frame set to the next when both are processed at once (live
+// capture's pipeline threads): `earlier` is called once, after carving and before the first
+// person's turn, and may wait there for the frame set before to settle its headings;
+// `settled` is called once with this frame set's headings, after every person's turn and
+// before the forest and mean shift, unless Process throws first. Each frame set then follows
+// the one before it as if they had run one after another.
+struct HeadingHandOff {
+  std::function<EarlierHeadings()> earlier;
+  std::function<void(const EarlierHeadings&)> settled;
+};
+
 class SkeletonPipeline {
  public:
   // Throws std::invalid_argument for an invalid rig or config, backgrounds that do not match
@@ -163,15 +175,27 @@ class SkeletonPipeline {
   // Either of the above following the headings of an earlier frame set (none: as above).
   PipelineResult Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
                          const EarlierHeadings& earlier) const;
+  // The same with the earlier headings asked for, and this frame set's handed on, while it
+  // is processed (HeadingHandOff).
+  PipelineResult Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
+                         const HeadingHandOff& hand_off) const;
 
   const Rig& rig() const { return rig_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
   PipelineResult ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
-                                const std::vector<DepthView>& backgrounds, const EarlierHeadings& earlier) const;
-  PersonSkeleton ProcessPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
-                               StageTimings* timings) const;
+                                const std::vector<DepthView>& backgrounds, const HeadingHandOff& hand_off) const;
+  // A person's heading and turned carving (the turn stage), then its joints from them (the
+  // forest and mean shift): every person is turned before any is classified, so that the
+  // frame set's headings are settled early.
+  struct TurnedPerson {
+    PersonSkeleton skeleton;  // person_id, num_voxels, heading, heading_evidence
+    CarveResult carving;      // turned, where the config turns people
+  };
+  TurnedPerson TurnPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
+                          StageTimings* timings) const;
+  PersonSkeleton JointsOfPerson(TurnedPerson person, StageTimings* timings) const;
   // The heading rule "forest": the heading and the grid turned by it, following the person's
   // heading among `earlier` where there is one.
   // The third member is PersonSkeleton::heading_evidence.

@@ -33,10 +33,10 @@ def add_parser(subparsers) -> None:
                       help="every frame set processed; recordings, folders and simulated sensors wait")
     p.add_argument("--voxel-size", type=float, default=0.0, help="the grid to carve: must be the model's")
     p.add_argument("--threads", type=int, default=0,
-                   help="the forest's threads (default: every core, or a worker's share)")
-    p.add_argument("--pipeline-workers", type=int, default=1, metavar="N",
-                   help="frame sets processed side by side, each on cores / N threads (default 1; on two "
-                        "cores 2 did not pay: README)")
+                   help="each pipeline thread's threads (default: every core)")
+    p.add_argument("--pipeline-workers", type=int, default=2, metavar="N",
+                   help="pipeline threads: when one falls behind the sensors, the next frame set starts beside "
+                        "it on the cores it leaves idle (default 2)")
     p.add_argument("--status-interval", type=int, default=1000, help="ms between status lines")
     p.add_argument("--summary-json", help="write the run's summary as JSON")
     view = p.add_mutually_exclusive_group()

@@ -161,6 +161,61 @@ TEST(SkeletonPipeline, OneCallEqualsComposingTheStages) {
   }
 }
 
+// The hand-off asks for the earlier headings once, after carving, and settles this frame
+// set's once, before the forest: the same skeletons as Process with those headings, and the
+// headings settled are the result's.
+TEST(SkeletonPipeline, TheHeadingHandOffGivesWhatTheEarlierHeadingsGive) {
+  const Scene scene = TwoPeople();
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  PipelineConfig c;
+  c.canonical_heading = true;
+  c.heading_sign = PipelineConfig::HeadingSign::kForest;
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
+  const auto all = scene.Views(scene.depths);
+  const std::vector<bool> present(all.size(), true);
+  const PipelineResult first = pipeline.Process(all, present);
+  ASSERT_EQ(first.skeletons.size(), 2u);
+  EarlierHeadings earlier = HeadingsOf(first);
+  earlier[0].heading.yaw_rad = std::remainder(earlier[0].heading.yaw_rad + 0.2, 2 * M_PI);
+  earlier[0].evidence = 5.0;  // enough to hold the first person's half turn
+  const PipelineResult direct = pipeline.Process(all, present, earlier);
+  // Followed, the first person turns from the earlier axis: not as afresh.
+  ASSERT_EQ(direct.skeletons.size(), 2u);
+  EXPECT_NE(direct.skeletons[0].heading.yaw_rad, first.skeletons[0].heading.yaw_rad);
+
+  int asked = 0, settled = 0;
+  EarlierHeadings handed;
+  HeadingHandOff hand_off;
+  hand_off.earlier = [&] {
+    ++asked;
+    EXPECT_EQ(settled, 0);
+    return earlier;
+  };
+  hand_off.settled = [&](const EarlierHeadings& h) {
+    ++settled;
+    handed = h;
+  };
+  const PipelineResult got = pipeline.Process(all, present, hand_off);
+  EXPECT_EQ(asked, 1);
+  EXPECT_EQ(settled, 1);
+  ExpectSameSkeletons(got, direct, false);
+  const EarlierHeadings expected = HeadingsOf(direct);
+  ASSERT_EQ(handed.size(), expected.size());
+  for (size_t p = 0; p < handed.size(); ++p) {
+    EXPECT_EQ(handed[p].heading.yaw_rad, expected[p].heading.yaw_rad);
+    EXPECT_EQ(handed[p].heading.pivot_m, expected[p].heading.pivot_m);
+    EXPECT_EQ(handed[p].evidence, expected[p].evidence);
+  }
+  // Nobody in view: the earlier headings are still asked for and none are settled.
+  asked = settled = 0;
+  handed = earlier;
+  const PipelineResult empty = pipeline.Process(scene.Views(scene.backgrounds), present, hand_off);
+  EXPECT_TRUE(empty.skeletons.empty());
+  EXPECT_EQ(asked, 1);
+  EXPECT_EQ(settled, 1);
+  EXPECT_TRUE(handed.empty());
+}
+
 TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
   const Scene scene({});
   const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
