@@ -118,13 +118,20 @@ CaptureSession::CaptureSession(CaptureSessionOptions options, const std::functio
                  "--record records the devices' streams; a recording or dataset folder is already on disk");
   o.loop.process_every_frame_set = !o.realtime;
   o.loop.pace_by_timestamps = false;
+  // The empty scene from the sensors themselves, or from a folder.
+  const int background_sets = FrameSetCount(o.background);
+  const bool learn_live = background_sets > 0 || (o.background.empty() && kind != FolderKind::kDataset);
   if (devices) {
     VOXMOCAP_CHECK(rig.has_value(), "--rig: a rig.json is needed to open devices (which sensor is where)");
     // Live devices keep their own pace; as fast as possible asks devices that can (the
     // simulated Xtion, .oni players) for one frame a read, so that none is lost.
     so.playback_speed = o.realtime ? std::nan("") : -1.0;
-    // Held until the recorders are attached, so that the recording starts at the first frame.
-    so.paused = !o.record_folder.empty();
+  }
+  // Held until the recorders are attached, so that the recording starts at the first frame;
+  // and, when the empty scene comes from a folder, until capture asks for the first frame
+  // set, so that none goes stale while the scene loads (they would be skipped at the start).
+  so.paused = !o.record_folder.empty() || !learn_live;
+  if (devices) {
     source_ = capture::OpenDevices(*rig, so);
   } else if (*kind == FolderKind::kRecording) {
     so.playback_speed = o.realtime ? 1.0 : -1.0;
@@ -147,12 +154,11 @@ CaptureSession::CaptureSession(CaptureSessionOptions options, const std::functio
     recording_ = std::make_unique<capture::Recording>(*source_, o.record_folder);
     say("recording the raw streams into " + o.record_folder);
   }
-  source_->Start();
+  if (learn_live || recording_) source_->Start();
 
   Backgrounds backgrounds;
-  const int count = FrameSetCount(o.background);
-  if (count > 0 || (o.background.empty() && kind != FolderKind::kDataset)) {
-    const int n = count > 0 ? count : kDefaultBackgroundFrameSets;
+  if (learn_live) {
+    const int n = background_sets > 0 ? background_sets : kDefaultBackgroundFrameSets;
     say("learning the empty scene from the first " + std::to_string(n) + " frame sets: keep the capture volume empty");
     backgrounds = LearnBackgrounds(*source_, *rig, n, stop);
   } else {
