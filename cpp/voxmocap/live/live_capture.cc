@@ -105,7 +105,6 @@ struct LiveCapture::State {
 
   // Which frame set a pipeline thread took (in order), and which may hand its line on next.
   int64_t next_taken = 0;         // under sets_mutex
-  int busy_workers = 0;           // pipeline threads processing a set, under sets_mutex
   std::mutex order_mutex;
   std::condition_variable order_changed;
   int64_t next_handed = 0;        // under order_mutex
@@ -165,15 +164,6 @@ struct LiveCapture::State {
   }
 
   void SourceLoop();
-  // At the sensors' pace a second pipeline thread takes a set only when one would otherwise
-  // be pushed out of the queue: while one thread keeps up, each set has the cores to itself
-  // (the lowest latency), and a burst of slow sets is absorbed instead of skipped. Frame sets
-  // processed as fast as possible go to any idle thread. Under sets_mutex.
-  bool Takeable() const {
-    if (sets.empty()) return false;
-    return options.process_every_frame_set || busy_workers == 0 ||
-           sets.size() > static_cast<size_t>(options.frame_set_queue);
-  }
   void PipelineLoop(int omp_threads);
   // Settles the headings of the frame set taken `taken`-th (at timestamp_us), once every set
   // taken before it has: `headings` become the ones the next set follows (null: unchanged).
@@ -240,13 +230,9 @@ void LiveCapture::State::SourceLoop() {
         sets_changed.wait(lock, [&] { return sets.size() < capacity || stopping.load(); });
         if (stopping.load()) break;
       } else if (sets.size() >= capacity) {
-        // A set that would be pushed out goes to an idle pipeline thread instead (Takeable).
-        const bool spare = busy_workers < options.pipeline_workers && sets.size() == capacity;
-        if (!spare) {
-          sets.pop_front();
-          std::lock_guard<std::mutex> stats(stats_mutex);
-          ++skipped;
-        }
+        sets.pop_front();
+        std::lock_guard<std::mutex> stats(stats_mutex);
+        ++skipped;
       }
       sets.push_back(std::move(*set));
     }
@@ -296,7 +282,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
     int64_t taken = 0;
     {
       std::unique_lock<std::mutex> lock(sets_mutex);
-      sets_changed.wait(lock, [&] { return Takeable() || source_done || stopping.load(); });
+      sets_changed.wait(lock, [&] { return !sets.empty() || source_done || stopping.load(); });
       if (stopping.load()) {
         std::lock_guard<std::mutex> stats(stats_mutex);
         skipped += static_cast<int64_t>(sets.size());  // formed, never processed
@@ -307,20 +293,8 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
       set = std::move(sets.front());
       sets.pop_front();
       taken = next_taken++;
-      ++busy_workers;
     }
     sets_changed.notify_all();
-    // However the set ends (a line, an error, no sensor), the thread is free again.
-    struct Done {
-      State& s;
-      ~Done() {
-        {
-          std::lock_guard<std::mutex> lock(s.sets_mutex);
-          --s.busy_workers;
-        }
-        s.sets_changed.notify_all();
-      }
-    } done{*this};
 
     std::vector<DepthView> views(n);
     std::vector<bool> present(n, false);

@@ -1,10 +1,9 @@
 // The live capture loop: frame sets from a source in, one skeleton line a frame set out,
 // to a JSON Lines file and/or a UDP peer, with a status once a second.
 //
-//   source thread    Source::Next() -> [frame-set queue] (full: the oldest whole set goes
-//                    to an idle second pipeline thread, else it is skipped and counted, so
-//                    the pipeline always gets the newest complete moment and latency stays
-//                    bounded; as-fast-as-possible waits instead)
+//   source thread    Source::Next() -> [frame-set queue] (full: the oldest whole set is
+//                    skipped and counted, so the pipeline always gets the newest complete
+//                    moment and latency stays bounded; as-fast-as-possible waits instead)
 //   pipeline threads SkeletonPipeline::Process over the sensors present -> [line queue], in
 //                    the order of the frame sets (one thread, or several side by side)
 //   writer thread    each line to the file and the UDP peer; the latency of a line is
@@ -52,11 +51,10 @@ struct LiveCaptureOptions {
   // Lines kept waiting for the outputs (a slow disk); beyond, a line is dropped and counted.
   int line_queue = 256;
   // Pipeline threads, each running whole frame sets with every core (the pipeline's
-  // num_threads, when set, for all its parallel regions). At the sensors' pace a second one
-  // takes a set only when the queue would otherwise push one out: while one thread keeps up,
-  // each set has the cores to itself, and when the pipeline falls behind, the next set runs
-  // beside the first on the cores its serial parts (the heading's turns, each person's mean
-  // shift) leave idle. Lines still leave in the order of their frame sets.
+  // num_threads, when set, for all its parallel regions): a frame set alone has the cores to
+  // itself, and when the pipeline falls behind, the next set starts beside it and takes the
+  // cores that the first one's serial parts (the heading's turns, each person's mean shift)
+  // leave idle. Lines still leave in the order of their frame sets.
   int pipeline_workers = 2;
   // true: every frame set is processed, the source waiting for the pipeline (recordings
   // and folders read as fast as the pipeline goes); false: frame sets the pipeline has no
