@@ -163,6 +163,9 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, c
 
 namespace {
 
+// What the next frame set follows of a turned person.
+EarlierHeading EarlierOf(const PersonSkeleton& s) { return {s.heading, s.heading_evidence}; }
+
 void CheckEarlier(const EarlierHeadings& earlier) {
   for (const EarlierHeading& e : earlier) {
     VOXMOCAP_CHECK(std::isfinite(e.heading.yaw_rad) && e.heading.pivot_m.allFinite() && std::isfinite(e.evidence),
@@ -174,7 +177,6 @@ void CheckEarlier(const EarlierHeadings& earlier) {
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
                                          const EarlierHeadings& earlier) const {
-  CheckEarlier(earlier);
   return Process(depths, present, HeadingHandOff{[&earlier] { return earlier; }, nullptr});
 }
 
@@ -230,7 +232,7 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
   }
   if (hand_off.settled) {
     EarlierHeadings headings;
-    for (const TurnedPerson& t : turned) headings.push_back({t.skeleton.heading, t.skeleton.heading_evidence});
+    for (const TurnedPerson& t : turned) headings.push_back(EarlierOf(t.skeleton));
     hand_off.settled(headings);
   }
   for (TurnedPerson& t : turned) out.skeletons.push_back(JointsOfPerson(std::move(t), &out.timings));
@@ -328,7 +330,7 @@ const EarlierHeading* NearestEarlier(const EarlierHeadings& earlier, const Eigen
 
 EarlierHeadings HeadingsOf(const PipelineResult& result) {
   EarlierHeadings out;
-  for (const PersonSkeleton& s : result.skeletons) out.push_back({s.heading, s.heading_evidence});
+  for (const PersonSkeleton& s : result.skeletons) out.push_back(EarlierOf(s));
   return out;
 }
 
