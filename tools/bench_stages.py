@@ -11,7 +11,7 @@ skeletons for the ratio to mean a speed-up: --check compares their JSON lines (j
 
     python tools/bench_stages.py --candidate build/ctest/bin/voxmocap-capture \\
         --baseline /tmp/base/bin/voxmocap-capture --dataset DEMO/test --model DEMO/model.vxf \\
-        [--sequences 3] [--rounds 3] [--threads 2] [--check] [--atol 0]
+        [--sequences 3] [--rounds 3] [--threads 2] [--pipeline-workers 1] [--check] [--atol 0]
 """
 
 from __future__ import annotations
@@ -27,10 +27,12 @@ from pathlib import Path
 STAGES = ("segment", "carve", "turn", "classify", "joints", "total")
 
 
-def run_once(executable: str, dataset: Path, model: Path, sequence: str, threads: int, work: Path, tag: str):
+def run_once(executable: str, dataset: Path, model: Path, sequence: str, threads: int, workers: int, work: Path,
+             tag: str):
     out, summary = work / f"{tag}-{sequence}.jsonl", work / f"{tag}-{sequence}.json"
     cmd = [executable, "--model", str(model), "--source", str(dataset), "--sequence", sequence,
-           "--as-fast-as-possible", "--quiet", "--out", str(out), "--summary-json", str(summary)]
+           "--as-fast-as-possible", "--quiet", "--out", str(out), "--summary-json", str(summary),
+           "--pipeline-workers", str(workers)]
     if threads:
         cmd += ["--threads", str(threads)]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -70,6 +72,9 @@ def main() -> None:
     ap.add_argument("--sequences", type=int, default=3, help="the dataset's first N sequences")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--threads", type=int, default=0, help="the pipeline's threads (0: every core)")
+    ap.add_argument("--pipeline-workers", type=int, default=1,
+                    help="frame sets in flight (default 1: with two, each set's stages share the cores with "
+                         "another's and its stage times double)")
     ap.add_argument("--check", action="store_true", help="fail unless both give the same skeletons")
     ap.add_argument("--atol", type=float, default=0.0, help="--check's joint tolerance (m)")
     args = ap.parse_args()
@@ -89,7 +94,8 @@ def main() -> None:
                 count = 0
                 lines[tag] = []
                 for seq in sequences:
-                    n, stage_ms, seq_lines = run_once(exe, args.dataset, args.model, seq, args.threads, work, tag)
+                    n, stage_ms, seq_lines = run_once(exe, args.dataset, args.model, seq, args.threads, args.pipeline_workers,
+                                                           work, tag)
                     for k in STAGES:
                         sums[k] += stage_ms[k] * n
                     count += n

@@ -187,9 +187,8 @@ std::vector<uint8_t> ForegroundMaskOnePixelAtATime(const Sensor& sensor, const D
 
 }  // namespace segment_detail
 
-std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthView& depth,
-                                            std::vector<uint8_t> mask, const SegmentConfig& c,
-                                            std::vector<int32_t>* labels) {
+std::vector<Component> ForegroundPieces(const Sensor& sensor, const DepthView& depth, std::vector<uint8_t> mask,
+                                        const SegmentConfig& c, std::vector<std::vector<int32_t>>* pixels) {
   c.Validate();
   CheckImageSize(sensor, depth.width, depth.height, "segment depth");
   const int w = depth.width, h = depth.height;
@@ -199,60 +198,91 @@ std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthVie
     const int size = 2 * c.open_radius_px + 1;
     cv::morphologyEx(m, m, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
   }
-  labels->assign(static_cast<size_t>(w) * h, 0);
+  // The mask doubles as the record of what is taken: a pixel is cleared when a fill takes
+  // it and marked kDropped when its piece is dropped (too small), so that a later fill may
+  // still take it, as from a label image of dropped pieces reset to 0. No fill starts on a
+  // dropped pixel: a fill takes everything reachable from its pixels (the depth test makes
+  // reachability one-way, but a fill follows every way out), and later fills only take
+  // pixels away, so a fill from inside a dropped piece would reach a part of it and be
+  // dropped again; restarting from each of its pixels in turn cost up to 3x the pixels.
+  constexpr uint8_t kDropped = 2;
+  for (uint8_t& m : mask) m = m != 0;  // any nonzero byte is foreground
+  uint8_t* free_fg = mask.data();
+  pixels->clear();
   std::vector<Component> kept;
-  std::vector<int> stack, members;
-  int next_id = 0;
-  const uint8_t* in_mask = mask.data();
+  // The fill's pixels with their column and row, so that no neighbour, centroid or box
+  // needs a division.
+  struct Pixel {
+    int32_t index, col, row;
+  };
+  std::vector<Pixel> stack, members;
+  const int32_t last_row_start = (h - 1) * w;
   for (int start = 0; start < w * h; ++start) {
     // Most of an image is not foreground: eight mask bytes are skipped at once.
     if (start % 8 == 0 && start + 8 <= w * h) {
       uint64_t word;
-      std::memcpy(&word, in_mask + start, 8);
+      std::memcpy(&word, free_fg + start, 8);
       if (word == 0) {
         start += 7;
         continue;
       }
     }
-    if (!in_mask[start] || (*labels)[start] != 0) continue;
-    // Flood fill from `start`; the provisional id is negative until the size is known.
-    const int provisional = -(++next_id);
+    if (free_fg[start] != 1) continue;  // taken, dropped, or not foreground
     members.clear();
-    stack.assign(1, start);
-    (*labels)[start] = provisional;
+    stack.assign(1, Pixel{start, start % w, start / w});
+    free_fg[start] = 0;
     while (!stack.empty()) {
-      const int i = stack.back();
+      const Pixel p = stack.back();
       stack.pop_back();
-      members.push_back(i);
-      const int col = i % w, row = i / w;
-      const double z = depth.data[i] * 1e-3;
+      const int32_t i = p.index;
+      members.push_back(p);
+      const int di = depth.data[i];
+      const double z = di * 1e-3;
       const int jump_mm = static_cast<int>(1000.0 * (c.depth_jump_m + c.depth_jump_per_m2 * z * z));
-      const int neighbours[4][2] = {{col - 1, row}, {col + 1, row}, {col, row - 1}, {col, row + 1}};
-      for (const auto& n : neighbours) {
-        if (n[0] < 0 || n[0] >= w || n[1] < 0 || n[1] >= h) continue;
-        const int j = n[1] * w + n[0];
-        if (!mask[j] || (*labels)[j] != 0) continue;
-        if (std::abs(static_cast<int>(depth.data[j]) - static_cast<int>(depth.data[i])) > jump_mm) continue;
-        (*labels)[j] = provisional;
-        stack.push_back(j);
+      // Left, right, up, down: the order the fill has always taken them in.
+      const Pixel neighbours[4] = {
+          {i - 1, p.col - 1, p.row}, {i + 1, p.col + 1, p.row}, {i - w, p.col, p.row - 1}, {i + w, p.col, p.row + 1}};
+      const bool inside[4] = {p.col > 0, p.col + 1 < w, i >= w, i < last_row_start};
+      for (int k = 0; k < 4; ++k) {
+        const int32_t j = neighbours[k].index;
+        if (!inside[k] || !free_fg[j]) continue;
+        if (std::abs(static_cast<int>(depth.data[j]) - di) > jump_mm) continue;
+        free_fg[j] = 0;
+        stack.push_back(neighbours[k]);
       }
     }
     if (static_cast<int>(members.size()) < c.min_component_px) {
-      for (int i : members) (*labels)[i] = 0;
+      for (const Pixel& m : members) free_fg[m.index] = kDropped;
       continue;
     }
     Component comp;
     comp.id = static_cast<int>(kept.size()) + 1;
     comp.num_pixels = static_cast<int>(members.size());
-    for (int i : members) {
-      (*labels)[i] = comp.id;
-      comp.centroid_m += BackProjectPixel(sensor, i % w, i / w, depth.data[i]);
+    comp.col_lo = comp.row_lo = std::max(w, h);
+    std::vector<int32_t> indices;
+    indices.reserve(members.size());
+    for (const Pixel& m : members) {
+      comp.centroid_m += BackProjectPixel(sensor, m.col, m.row, depth.data[m.index]);
+      indices.push_back(m.index);
+      comp.col_lo = std::min(comp.col_lo, m.col), comp.col_hi = std::max(comp.col_hi, m.col);
+      comp.row_lo = std::min(comp.row_lo, m.row), comp.row_hi = std::max(comp.row_hi, m.row);
     }
     comp.centroid_m /= comp.num_pixels;
     kept.push_back(comp);
+    pixels->push_back(std::move(indices));
   }
-  // A dropped piece's pixels were reset to 0, but a pixel of a dropped piece could only
-  // be reached from that piece, so no provisional id survives.
+  return kept;
+}
+
+std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthView& depth,
+                                            std::vector<uint8_t> mask, const SegmentConfig& c,
+                                            std::vector<int32_t>* labels) {
+  std::vector<std::vector<int32_t>> pixels;
+  std::vector<Component> kept = ForegroundPieces(sensor, depth, std::move(mask), c, &pixels);
+  labels->assign(static_cast<size_t>(depth.width) * depth.height, 0);
+  for (size_t k = 0; k < kept.size(); ++k) {
+    for (const int32_t i : pixels[k]) (*labels)[i] = kept[k].id;
+  }
   return kept;
 }
 

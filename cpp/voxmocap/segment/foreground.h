@@ -55,6 +55,7 @@ struct Component {
   int id = 0;                                        // 1-based within its image
   int num_pixels = 0;
   Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();  // world centroid of its pixels
+  int col_lo = 0, col_hi = -1, row_lo = 0, row_hi = -1;  // its pixels' bounding box, inclusive
 };
 
 // Opens the mask and labels its connected pieces (4-neighbourhood, broken at depth jumps);
@@ -62,5 +63,11 @@ struct Component {
 std::vector<Component> ForegroundComponents(const Sensor& sensor, const DepthView& depth,
                                             std::vector<uint8_t> mask, const SegmentConfig& config,
                                             std::vector<int32_t>* labels);
+
+// The same pieces, each with its pixels listed (row * width + col) instead of a label image:
+// (*pixels)[id - 1] holds piece id's. What segmentation paints from, without a pass over
+// the whole image.
+std::vector<Component> ForegroundPieces(const Sensor& sensor, const DepthView& depth, std::vector<uint8_t> mask,
+                                        const SegmentConfig& config, std::vector<std::vector<int32_t>>* pixels);
 
 }  // namespace voxmocap

@@ -1,6 +1,7 @@
 #include "voxmocap/segment/person_matching.h"
 
 #include <algorithm>
+#include <climits>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
@@ -11,46 +12,91 @@ namespace voxmocap {
 
 namespace {
 
+// The bounding box of the pixels painted with a person (cols [col_lo, col_hi], rows
+// [row_lo, row_hi]); empty when col_hi < col_lo.
+struct PaintedBox {
+  int col_lo = INT_MAX, col_hi = -1, row_lo = INT_MAX, row_hi = -1;
+  void Add(const Component& c) {
+    col_lo = std::min(col_lo, c.col_lo), col_hi = std::max(col_hi, c.col_hi);
+    row_lo = std::min(row_lo, c.row_lo), row_hi = std::max(row_hi, c.row_hi);
+  }
+};
+
+// Whether a person pixel lies under the structuring element centred on (col, row): the
+// dilation of the person mask, asked at one pixel.
+bool NearPerson(const uint8_t* label, int w, int h, int col, int row, const std::vector<cv::Point>& offsets) {
+  for (const cv::Point& o : offsets) {
+    const int c = col + o.x, r = row + o.y;
+    if (c >= 0 && c < w && r >= 0 && r < h && label[static_cast<size_t>(r) * w + c] != 0) return true;
+  }
+  return false;
+}
+
 // Labels kNoSurfaceLabel the pixels that read nothing now and never read in the empty
-// scene, farther than margin_px from any person pixel.
-void MarkNoSurface(const DepthView& depth, const DepthView& background, int margin_px, std::vector<uint8_t>* labels) {
+// scene, farther than margin_px from any person pixel (outside the ellipse of that radius
+// around each). Outside the people's box grown by the margin no person pixel is that near.
+// Inside it, the few pixels that read nothing are asked one at a time; the whole box is
+// dilated (a wide ellipse, the costliest step of segmentation) only when they are many.
+void MarkNoSurface(const DepthView& depth, const DepthView& background, int margin_px, const PaintedBox& painted,
+                   std::vector<uint8_t>* labels) {
   const int w = depth.width, h = depth.height;
-  cv::Mat person(h, w, CV_8U);
-  // Raw pointers and selects instead of branches: the loops below run over every pixel and
-  // vectorise so (a store through the vector would make the compiler reload its data).
   uint8_t* label = labels->data();
-  uint8_t* on = person.data;
-  int col_lo = w, col_hi = -1, row_lo = h, row_hi = -1;
-  for (int row = 0; row < h; ++row) {
-    const uint8_t* l = label + static_cast<size_t>(row) * w;
-    uint8_t* p = on + static_cast<size_t>(row) * w;
-    uint8_t any = 0;
-    for (int col = 0; col < w; ++col) {
-      p[col] = l[col] != 0 ? 255 : 0;
-      any |= l[col];
-    }
-    if (any == 0) continue;
-    int first = 0, last = w - 1;
-    while (l[first] == 0) ++first;
-    while (l[last] == 0) --last;
-    col_lo = std::min(col_lo, first), col_hi = std::max(col_hi, last);
-    row_lo = std::min(row_lo, row), row_hi = row;
-  }
-  if (margin_px > 0 && col_hi >= 0) {
-    // Only the people's box, grown by the margin, can change: the dilation (a wide ellipse,
-    // the costliest step of segmentation over a whole image) runs on that part alone.
-    const cv::Rect box(cv::Point(std::max(0, col_lo - margin_px), std::max(0, row_lo - margin_px)),
-                       cv::Point(std::min(w, col_hi + margin_px + 1), std::min(h, row_hi + margin_px + 1)));
-    cv::Mat region = person(box).clone();
-    const int size = 2 * margin_px + 1;
-    cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
-    region.copyTo(person(box));
-  }
   const uint16_t* d = depth.data;
   const uint16_t* b = background.data;
-  for (int i = 0; i < w * h; ++i) {
-    label[i] = ((d[i] | b[i]) == 0) & (on[i] == 0) ? kNoSurfaceLabel : label[i];
+  cv::Rect box;
+  std::vector<int32_t> far_in_box;  // the box's pixels that read nothing, away from people
+  if (painted.col_hi >= 0) {
+    const int grow = std::max(0, margin_px);
+    box = cv::Rect(cv::Point(std::max(0, painted.col_lo - grow), std::max(0, painted.row_lo - grow)),
+                   cv::Point(std::min(w, painted.col_hi + grow + 1), std::min(h, painted.row_hi + grow + 1)));
+    std::vector<int32_t> blank;
+    for (int row = box.y; row < box.y + box.height; ++row) {
+      for (int col = box.x; col < box.x + box.width; ++col) {
+        const size_t i = static_cast<size_t>(row) * w + col;
+        if ((d[i] | b[i]) == 0 && label[i] == 0) blank.push_back(static_cast<int32_t>(i));
+      }
+    }
+    const int size = 2 * margin_px + 1;
+    const cv::Mat element =
+        margin_px > 0 ? cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}) : cv::Mat::ones(1, 1, CV_8U);
+    std::vector<cv::Point> offsets;
+    for (int r = 0; r < element.rows; ++r) {
+      for (int c = 0; c < element.cols; ++c) {
+        if (element.at<uint8_t>(r, c)) offsets.emplace_back(c - element.cols / 2, r - element.rows / 2);
+      }
+    }
+    // Asking one pixel costs up to |offsets| reads; dilating costs about that per pixel of
+    // the box divided by the row filters' sharing (~8).
+    if (blank.size() * offsets.size() <= static_cast<size_t>(box.area()) * 8) {
+      for (const int32_t i : blank) {
+        if (!NearPerson(label, w, h, i % w, i / w, offsets)) far_in_box.push_back(i);
+      }
+    } else {
+      cv::Mat near_person(box.height, box.width, CV_8U);
+      for (int r = 0; r < box.height; ++r) {
+        const uint8_t* l = label + static_cast<size_t>(box.y + r) * w + box.x;
+        uint8_t* p = near_person.ptr<uint8_t>(r);
+        for (int col = 0; col < box.width; ++col) p[col] = l[col] != 0 ? 255 : 0;
+      }
+      if (margin_px > 0) cv::dilate(near_person, near_person, element);
+      for (const int32_t i : blank) {
+        if (!near_person.at<uint8_t>(i / w - box.y, i % w - box.x)) far_in_box.push_back(i);
+      }
+    }
   }
+  // Raw pointers and selects instead of branches: the loops run over every pixel and
+  // vectorise so (a store through the vector would make the compiler reload its data).
+  for (int row = 0; row < h; ++row) {
+    const size_t base = static_cast<size_t>(row) * w;
+    uint8_t* l = label + base;
+    const uint16_t* dr = d + base;
+    const uint16_t* br = b + base;
+    const bool in_box_rows = box.height > 0 && row >= box.y && row < box.y + box.height;
+    const int skip_lo = in_box_rows ? box.x : w, skip_hi = in_box_rows ? box.x + box.width : w;
+    for (int col = 0; col < skip_lo; ++col) l[col] = (dr[col] | br[col]) == 0 ? kNoSurfaceLabel : l[col];
+    for (int col = skip_hi; col < w; ++col) l[col] = (dr[col] | br[col]) == 0 ? kNoSurfaceLabel : l[col];
+  }
+  for (const int32_t i : far_in_box) label[i] = kNoSurfaceLabel;
 }
 
 int Find(std::vector<int>& parent, int i) {
@@ -75,12 +121,14 @@ Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depth
     CheckImageSize(rig.sensors[s], backgrounds[s].width, backgrounds[s].height, "segment background");
   }
 
-  std::vector<std::vector<int32_t>> pieces(num_sensors);
+  // Each sensor's pieces with their pixels listed: the label images are painted from the
+  // lists, so no pass over a whole image holds piece ids.
+  std::vector<std::vector<std::vector<int32_t>>> pieces(num_sensors);
   std::vector<std::vector<Component>> components(num_sensors);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < num_sensors; ++s) {
     std::vector<uint8_t> mask = ForegroundMask(rig.sensors[s], depths[s], backgrounds[s], config);
-    components[s] = ForegroundComponents(rig.sensors[s], depths[s], std::move(mask), config, &pieces[s]);
+    components[s] = ForegroundPieces(rig.sensors[s], depths[s], std::move(mask), config, &pieces[s]);
   }
 
   // Single-linkage clustering of all pieces by horizontal centroid distance.
@@ -152,12 +200,17 @@ Segmentation SegmentFrameSet(const Rig& rig, const std::vector<DepthView>& depth
   }
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < num_sensors; ++s) {
-    out.labels[s].resize(pieces[s].size());
-    const int32_t* piece = pieces[s].data();
-    const int* person_of = person_of_piece[s].data();
+    const int w = depths[s].width;
+    out.labels[s].assign(static_cast<size_t>(w) * depths[s].height, 0);
     uint8_t* label = out.labels[s].data();
-    for (size_t i = 0; i < pieces[s].size(); ++i) label[i] = static_cast<uint8_t>(person_of[piece[i]]);
-    MarkNoSurface(depths[s], backgrounds[s], config.no_surface_margin_px, &out.labels[s]);
+    PaintedBox painted;
+    for (const Component& c : components[s]) {
+      const uint8_t person = static_cast<uint8_t>(person_of_piece[s][c.id]);
+      if (person == 0) continue;  // a piece of no kept person stays background
+      for (const int32_t i : pieces[s][c.id - 1]) label[i] = person;
+      painted.Add(c);
+    }
+    MarkNoSurface(depths[s], backgrounds[s], config.no_surface_margin_px, painted, &out.labels[s]);
   }
   return out;
 }

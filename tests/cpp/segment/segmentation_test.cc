@@ -240,6 +240,147 @@ TEST(Segmentation, FreeSpaceKeepsTheMarginAllRoundThePerson) {
   EXPECT_GT(near, 1000);  // the margin's band is there
 }
 
+// The plain definitions segmentation is held to: each piece grown from the first
+// foreground pixel in image order not yet in a kept piece (a dropped piece's pixels free
+// again, and a start again), one label image of piece ids; free space by an image-wide
+// dilation of the person pixels.
+std::vector<Component> PlainPieces(const Sensor& sensor, const DepthView& depth, std::vector<uint8_t> mask,
+                                   const SegmentConfig& c, std::vector<int32_t>* labels) {
+  const int w = depth.width, h = depth.height;
+  cv::Mat m(h, w, CV_8U, mask.data());
+  const int size = 2 * c.open_radius_px + 1;
+  cv::morphologyEx(m, m, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {size, size}));
+  labels->assign(static_cast<size_t>(w) * h, 0);
+  std::vector<Component> kept;
+  for (int start = 0; start < w * h; ++start) {
+    if (!mask[start] || (*labels)[start] != 0) continue;
+    std::vector<int> members, stack{start};
+    (*labels)[start] = -1;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      members.push_back(i);
+      const double z = depth.data[i] * 1e-3;
+      const int jump_mm = static_cast<int>(1000.0 * (c.depth_jump_m + c.depth_jump_per_m2 * z * z));
+      const int col = i % w, row = i / w;
+      for (const auto& n : {std::pair{col - 1, row}, {col + 1, row}, {col, row - 1}, {col, row + 1}}) {
+        if (n.first < 0 || n.first >= w || n.second < 0 || n.second >= h) continue;
+        const int j = n.second * w + n.first;
+        if (!mask[j] || (*labels)[j] != 0 || std::abs(depth.data[j] - depth.data[i]) > jump_mm) continue;
+        (*labels)[j] = -1;
+        stack.push_back(j);
+      }
+    }
+    const bool keep = static_cast<int>(members.size()) >= c.min_component_px;
+    Component comp;
+    comp.id = static_cast<int>(kept.size()) + 1;
+    comp.num_pixels = static_cast<int>(members.size());
+    for (const int i : members) {
+      (*labels)[i] = keep ? comp.id : 0;
+      comp.centroid_m += BackProjectPixel(sensor, i % w, i / w, depth.data[i]);
+    }
+    comp.centroid_m /= comp.num_pixels;
+    if (keep) kept.push_back(comp);
+  }
+  return kept;
+}
+
+// Depth and background with what makes segmentation's shortcuts matter: many small pieces
+// (specks of noise in front of the room, dropped, some of them touching the person), holes
+// on the person, and a patch behind and around the person that never read (`patch_px`
+// square, 0 for none; the whole image for a room beyond range).
+void NoisyScene(const Rig& rig, int sensor, int patch_px, std::vector<uint16_t>* depth, std::vector<uint16_t>* bg) {
+  const auto room = RenderScene(rig, AnalyticScene{RoomWithChair()});
+  const auto people = RenderScene(rig, [] {
+    auto solids = RoomWithChair();
+    for (const Solid& p : Person(0.2, -0.1, 1)) solids.push_back(p);
+    for (const Solid& p : Person(-0.9, 0.6, 2)) solids.push_back(p);
+    return AnalyticScene{solids};
+  }());
+  *bg = room.depth[sensor];
+  *depth = people.depth[sensor];
+  std::mt19937 rng(5 + sensor);
+  std::uniform_int_distribution<int> pick(0, 199), speck(150, 400);
+  for (size_t i = 0; i < depth->size(); ++i) {
+    const int k = pick(rng);
+    if (k < 6) (*depth)[i] = 0;
+    if (k == 6 && (*bg)[i] > 1000) {
+      // A speck of 2 x 2 pixels well in front of the room.
+      for (size_t j : {i, i + 1, i + 640, i + 641}) {
+        if (j < depth->size()) (*depth)[j] = static_cast<uint16_t>((*bg)[i] - speck(rng) * 2);
+      }
+    }
+  }
+  if (patch_px <= 0) return;
+  int col_sum = 0, row_sum = 0, n = 0;
+  for (int i = 0; i < 640 * 480; ++i) {
+    if (people.labels[sensor][i] == 1) col_sum += i % 640, row_sum += i / 640, ++n;
+  }
+  if (n == 0) return;
+  for (int row = std::max(0, row_sum / n - patch_px / 2); row < std::min(480, row_sum / n + patch_px / 2); ++row) {
+    for (int col = std::max(0, col_sum / n - patch_px / 2); col < std::min(640, col_sum / n + patch_px / 2); ++col) {
+      (*bg)[row * 640 + col] = 0;
+      if (people.labels[sensor][row * 640 + col] == 0) (*depth)[row * 640 + col] = 0;  // not a person
+    }
+  }
+}
+
+TEST(Segmentation, PiecesAndLabelsAreThoseOfThePlainDefinitions) {
+  const Rig rig = RingRig(3);
+  const SegmentConfig config;
+  for (const int patch_px : {0, 60, 4000}) {
+    std::vector<std::vector<uint16_t>> depth(3), bg(3);
+    std::vector<DepthView> d, b;
+    for (int s = 0; s < 3; ++s) {
+      NoisyScene(rig, s, patch_px, &depth[s], &bg[s]);
+      d.push_back({depth[s].data(), 640, 480});
+      b.push_back({bg[s].data(), 640, 480});
+    }
+    const Segmentation seg = SegmentFrameSet(rig, d, b, config);
+    ASSERT_EQ(seg.persons.size(), 2u) << patch_px;
+    int64_t blank_near = 0, blank_far = 0;
+    for (int s = 0; s < 3; ++s) {
+      const Sensor& sensor = rig.sensors[s];
+      const std::vector<uint8_t> mask = ForegroundMask(sensor, d[s], b[s], config);
+      std::vector<int32_t> plain_ids, ids;
+      const std::vector<Component> plain = PlainPieces(sensor, d[s], mask, config, &plain_ids);
+      const std::vector<Component> pieces = ForegroundComponents(sensor, d[s], mask, config, &ids);
+      ASSERT_EQ(pieces.size(), plain.size()) << patch_px << " " << s;
+      EXPECT_GT(pieces.size(), 2u);
+      for (size_t k = 0; k < pieces.size(); ++k) {
+        EXPECT_EQ(pieces[k].num_pixels, plain[k].num_pixels);
+        EXPECT_EQ(pieces[k].centroid_m, plain[k].centroid_m);  // the same sums in the same order
+      }
+      ASSERT_EQ(ids, plain_ids) << patch_px << " " << s;
+      // Each piece carries one person label (or none); painted, then free space marked.
+      std::vector<int> person_of(plain.size() + 1, -1);
+      person_of[0] = 0;
+      for (int i = 0; i < 640 * 480; ++i) {
+        if (plain_ids[i] == 0) continue;
+        const int label = seg.labels[s][i];
+        ASSERT_TRUE(person_of[plain_ids[i]] == -1 || person_of[plain_ids[i]] == label) << i;
+        person_of[plain_ids[i]] = label;
+      }
+      cv::Mat near(480, 640, CV_8U);
+      for (int i = 0; i < 640 * 480; ++i) near.data[i] = person_of[plain_ids[i]] > 0 ? 255 : 0;
+      const int m = config.no_surface_margin_px;
+      cv::dilate(near, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * m + 1, 2 * m + 1}));
+      for (int i = 0; i < 640 * 480; ++i) {
+        const int painted = person_of[plain_ids[i]];
+        const bool blank = (depth[s][i] | bg[s][i]) == 0 && painted == 0;
+        ASSERT_EQ(seg.labels[s][i], blank && !near.data[i] ? kNoSurfaceLabel : painted)
+            << patch_px << " sensor " << s << " pixel " << i % 640 << ", " << i / 640;
+        blank_near += blank && near.data[i];
+        blank_far += blank && !near.data[i];
+      }
+    }
+    // Both ways of asking about the margin are reached: a few blank pixels near the people
+    // (asked one at a time; patches 0 and 60) and a box full of them (dilated; 4000).
+    EXPECT_GT(blank_near, 20) << patch_px;
+    if (patch_px > 1000) EXPECT_GT(blank_far, 10000) << patch_px;
+  }
+}
+
 TEST(Segmentation, RejectsMismatchedInput) {
   const Rig rig = RingRig(2);
   std::vector<uint16_t> img(640 * 480, 1000);
