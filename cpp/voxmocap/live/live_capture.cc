@@ -18,6 +18,7 @@
 #include "voxmocap/core/check.h"
 #include "voxmocap/live/line_outputs.h"
 #include "voxmocap/live/skeleton_line.h"
+#include "voxmocap/pipeline/warm_up.h"
 
 namespace voxmocap::live {
 
@@ -102,6 +103,7 @@ struct LiveCapture::State {
   std::deque<capture::FrameSet> sets;
   bool source_done = false;
   bool limit_reached = false;
+  int pipelines_warm = 0;  // under sets_mutex: pipeline threads through their warm-up
 
   // Which frame set a pipeline thread took (in order), and which may hand its line on next.
   int64_t next_taken = 0;         // under sets_mutex
@@ -276,6 +278,19 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
   // The regions that take no num_threads of the pipeline's config (mean shift, the heading's
   // axis, each sensor's pieces) follow it too.
   if (omp_threads > 0) omp_set_num_threads(omp_threads);
+  if (options.warm_up) {
+    try {
+      WarmUp(*pipeline);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> stats(stats_mutex);
+      WarnLocked(std::string("warm-up: ") + e.what() + " (capture goes on)");
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(sets_mutex);
+    ++pipelines_warm;
+  }
+  sets_changed.notify_all();
   const int n = static_cast<int>(names.size());
   for (;;) {
     capture::FrameSet set;
@@ -444,8 +459,22 @@ void LiveCapture::State::WriterLoop() {
 LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
                              const std::function<void(const LiveStatus&)>& on_status) {
   State& s = *state_;
-  const Clock::time_point start = Clock::now();
   const int n = static_cast<int>(s.names.size());
+  const int workers = s.options.pipeline_workers;
+  // Every worker asks for every core (or the pipeline's num_threads): split between them, a
+  // set that runs alone would leave a core idle. The OpenMP teams of two workers then share
+  // the cores; libgomp shortens its spinning when more threads than cores are busy.
+  const int omp_threads = s.pipeline->config().num_threads;
+  s.pipelines_running = workers;
+  std::vector<std::thread> pipeline_threads;
+  for (int w = 0; w < workers; ++w) pipeline_threads.emplace_back([&s, omp_threads] { s.PipelineLoop(omp_threads); });
+  // The source is read (a paused one started) once every pipeline thread is warm, so that
+  // no frame set waits on the warm-up; capture's clock starts there.
+  {
+    std::unique_lock<std::mutex> lock(s.sets_mutex);
+    s.sets_changed.wait(lock, [&] { return s.pipelines_warm == workers; });
+  }
+  const Clock::time_point start = Clock::now();
   std::vector<int64_t> received_before(n, 0);
   auto received_now = [&] {
     const std::vector<capture::SensorCounters> c = s.source.counters();
@@ -475,15 +504,7 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
     st->pipeline_errors = s.pipeline_errors;
   };
 
-  const int workers = s.options.pipeline_workers;
-  // Every worker asks for every core (or the pipeline's num_threads): split between them, a
-  // set that runs alone would leave a core idle. The OpenMP teams of two workers then share
-  // the cores; libgomp shortens its spinning when more threads than cores are busy.
-  const int omp_threads = s.pipeline->config().num_threads;
-  s.pipelines_running = workers;
   std::thread source_thread([&] { s.SourceLoop(); });
-  std::vector<std::thread> pipeline_threads;
-  for (int w = 0; w < workers; ++w) pipeline_threads.emplace_back([&s, omp_threads] { s.PipelineLoop(omp_threads); });
   std::thread writer_thread([&] { s.WriterLoop(); });
 
   LiveSummary summary;

@@ -62,6 +62,10 @@ struct LiveCaptureOptions {
   bool process_every_frame_set = false;
   // Release frame sets at the pace of their timestamps (a dataset folder played as if live).
   bool pace_by_timestamps = false;
+  // Each pipeline thread first runs the pipeline twice on a stand-in person in the empty
+  // scene (pipeline/warm_up.h), and the source is read only then: the first frame sets are
+  // processed at full speed instead of being skipped while the caches fill.
+  bool warm_up = true;
   double seconds = 0;        // stop after this long of capture (0: at the source's end)
   int64_t max_frame_sets = 0;  // stop after this many frame sets formed (0: no limit)
   int status_interval_ms = 1000;

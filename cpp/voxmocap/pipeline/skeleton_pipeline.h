@@ -182,6 +182,7 @@ class SkeletonPipeline {
 
   const Rig& rig() const { return rig_; }
   const PipelineConfig& config() const { return config_; }
+  const std::vector<std::vector<uint16_t>>& backgrounds_mm() const { return backgrounds_mm_; }
 
  private:
   PipelineResult ProcessSensors(const Rig& rig, const std::vector<DepthView>& depths,
