@@ -81,7 +81,10 @@ class OpenNIReader : public SensorReader {
         options_(options) {
     openni::OpenNI::addDeviceDisconnectedListener(&unplug_);
     std::string error;
-    if (!Open(&error)) {
+    // A source opened paused starts its streams when its readers start: a live device's
+    // frames (and a simulated one's clock) begin when capture first reads, not while the
+    // empty scene loads and the pipeline warms up.
+    if (!Open(&error, !options_.paused)) {
       Teardown();
       openni::OpenNI::removeDeviceDisconnectedListener(&unplug_);
       throw std::runtime_error(error);
@@ -147,7 +150,9 @@ class OpenNIReader : public SensorReader {
   }
 
  private:
-  bool Open(std::string* error);
+  // Opens the device and its depth stream, and starts the stream unless told not to.
+  bool Open(std::string* error, bool start = true);
+  bool StartStream(std::string* error);
   void Teardown();
   bool Reopen(Source& source);
 
@@ -174,7 +179,16 @@ class OpenNIReader : public SensorReader {
   bool paced_by_read_ = false;  // one frame per read: the reader may wait, nothing is lost
 };
 
-bool OpenNIReader::Open(std::string* error) {
+bool OpenNIReader::StartStream(std::string* error) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (stream_.start() != openni::STATUS_OK) {
+    *error = "sensor '" + rig_sensor_.name + "' (" + binding_.uri + "): cannot start the depth stream: " + OpenNIError();
+    return false;
+  }
+  return true;
+}
+
+bool OpenNIReader::Open(std::string* error, bool start) {
   std::lock_guard<std::mutex> lock(mutex_);
   const std::string& uri = binding_.uri;
   const std::string what = "sensor '" + rig_sensor_.name + "' (" + uri + ")";
@@ -242,7 +256,7 @@ bool OpenNIReader::Open(std::string* error) {
     if (stream_.getProperty(ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES, &n) == openni::STATUS_OK) num_frames_ = n;
   }
   if (is_file_ && num_frames_ == 0) num_frames_ = file_frames_;
-  if (stream_.start() != openni::STATUS_OK) {
+  if (start && stream_.start() != openni::STATUS_OK) {
     *error = what + ": cannot start the depth stream: " + OpenNIError();
     return false;
   }
@@ -302,6 +316,14 @@ void OpenNIReader::Run(Source& source) {
   source.SetBlocking(sensor_, paced_by_read_);
   std::unique_lock<std::mutex> turn(g_paced_read_turn, std::defer_lock);
   bool silent = false;  // marked lost, waiting on the open stream
+  if (options_.paused) {
+    std::string error;
+    if (!StartStream(&error)) {
+      source.ReportError(sensor_, error);
+      source.MarkFinished(sensor_, error);
+      return;
+    }
+  }
   while (!source.stopping()) {
     if (lost) {
       if (is_file_ || !options_.reconnect) {

@@ -38,7 +38,9 @@ struct SourceOptions {
   // NaN leaves the device as it is.
   double playback_speed = -1.0;
   // true: the readers wait for Source::Start() (or the first Next()), so that a recorder
-  // attached meanwhile gets the first frame (devices paced by their reads send none before).
+  // attached meanwhile gets the first frame (devices paced by their reads send none before);
+  // OpenNI2 devices start their depth streams only then, so none of a live sensor's frames
+  // go stale meanwhile (a stream that then fails to start finishes its sensor, reported).
   bool paused = false;
 
   void Validate() const;
