@@ -96,7 +96,7 @@ struct LiveCapture::State {
   std::unique_ptr<JsonlFile> file;
   std::unique_ptr<UdpPeer> udp;
 
-  std::atomic<bool> stopping{false};  // stop now: the loop ends after the set in hand
+  std::atomic<bool> stopping{false};  // stop now: no more sets are formed, those formed finish
 
   std::mutex sets_mutex;
   std::condition_variable sets_changed;
@@ -208,6 +208,7 @@ void LiveCapture::State::SourceLoop() {
       if (source.finished() || OnlyLostSensorsLeft()) break;
       continue;
     }
+    if (stopping.load()) break;  // came after the stop: never formed
     if (options.pace_by_timestamps) {
       if (!paced) {
         paced = true;
@@ -229,8 +230,9 @@ void LiveCapture::State::SourceLoop() {
       std::unique_lock<std::mutex> lock(sets_mutex);
       const size_t capacity = static_cast<size_t>(options.frame_set_queue);
       if (options.process_every_frame_set) {
+        // A stop takes this set too: every set formed is processed or, at the sensors' pace,
+        // skipped for want of time.
         sets_changed.wait(lock, [&] { return sets.size() < capacity || stopping.load(); });
-        if (stopping.load()) break;
       } else if (sets.size() >= capacity) {
         sets.pop_front();
         std::lock_guard<std::mutex> stats(stats_mutex);
@@ -297,13 +299,10 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
     int64_t taken = 0;
     {
       std::unique_lock<std::mutex> lock(sets_mutex);
-      sets_changed.wait(lock, [&] { return !sets.empty() || source_done || stopping.load(); });
-      if (stopping.load()) {
-        std::lock_guard<std::mutex> stats(stats_mutex);
-        skipped += static_cast<int64_t>(sets.size());  // formed, never processed
-        sets.clear();
-        break;
-      }
+      // After a stop the source ends within a read's timeout; the sets it formed until then
+      // are still processed, so that a stop skips none (at most the queue's and the ones in
+      // hand are left to finish).
+      sets_changed.wait(lock, [&] { return !sets.empty() || source_done; });
       if (sets.empty()) break;  // the source is done and everything was taken
       set = std::move(sets.front());
       sets.pop_front();
@@ -567,7 +566,7 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
       if (on_status) on_status(st);
     }
   }
-  // A stop ends the source and the pipeline after the set in hand; the writer then writes
+  // A stop ends the source, the pipeline after the sets already formed; the writer then writes
   // every line already made, so nothing computed is lost.
   if (summary.stop_reason != "source ended" && summary.stop_reason != "frame limit") s.stopping = true;
   s.sets_changed.notify_all();

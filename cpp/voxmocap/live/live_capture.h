@@ -14,7 +14,9 @@
 // sensors present and their lines name the missing ones. A played source ends when every
 // sensor has finished, or when only lost ones are left beside finished ones. A failing output is reported and
 // the others go on; when none is left, capture stops cleanly. A stop request (Ctrl-C,
-// SIGTERM) ends the loop after the frame set in hand: files are closed whole.
+// SIGTERM) forms no more frame sets and ends the loop once those formed are processed (the
+// one waiting, if any, and those in hand): none is skipped by the stop, and files are closed
+// whole.
 #pragma once
 
 #include <array>

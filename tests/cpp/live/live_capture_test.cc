@@ -207,9 +207,24 @@ TEST(LiveCapture, AStopRequestClosesTheFileOnAWholeLine) {
       [&] { return std::chrono::steady_clock::now() - start > std::chrono::milliseconds(150); }, nullptr);
   EXPECT_EQ(s.stop_reason, "stop requested");
   EXPECT_LT(s.totals.frame_sets, Scene().num_frames);
+  EXPECT_EQ(s.totals.processed + s.totals.skipped, s.totals.frame_sets);
   const std::vector<std::string> lines = ReadLines(out);
   EXPECT_EQ(static_cast<int64_t>(lines.size()), s.totals.lines_written);
   for (const std::string& l : lines) EXPECT_NO_THROW(json::parse(l));
+
+  // As fast as possible the source always has the next set formed and waiting when the stop
+  // comes: it is processed too, never counted as skipped nor lost.
+  const std::string fast_out = Scene().path + "/stopped_fast.jsonl";
+  CaptureSessionOptions fo = DatasetOptions(fast_out);
+  std::atomic<int> written{0};
+  fo.loop.on_line = [&](const std::string&) { ++written; };
+  CaptureSession fast(fo, nullptr, nullptr);
+  const LiveSummary f = fast.Run([&] { return written.load() >= 2; }, nullptr);
+  EXPECT_EQ(f.stop_reason, "stop requested");
+  EXPECT_LT(f.totals.frame_sets, Scene().num_frames);
+  EXPECT_EQ(f.totals.skipped, 0);
+  EXPECT_EQ(f.totals.processed, f.totals.frame_sets);
+  EXPECT_EQ(static_cast<int64_t>(ReadLines(fast_out).size()), f.totals.frame_sets);
 }
 
 TEST(LiveCapture, AFailingFileEndsCaptureCleanly) {
