@@ -104,6 +104,7 @@ struct LiveCapture::State {
   bool source_done = false;
   bool limit_reached = false;
   int pipelines_warm = 0;  // under sets_mutex: pipeline threads through their warm-up
+  std::vector<std::vector<uint16_t>> stand_in;  // the warm-up's frame set, drawn once for every thread
 
   // Which frame set a pipeline thread took (in order), and which may hand its line on next.
   int64_t next_taken = 0;         // under sets_mutex
@@ -280,9 +281,9 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
   // The regions that take no num_threads of the pipeline's config (mean shift, the heading's
   // axis, each sensor's pieces) follow it too.
   if (omp_threads > 0) omp_set_num_threads(omp_threads);
-  if (options.warm_up) {
+  if (options.warm_up && !stand_in.empty()) {
     try {
-      WarmUp(*pipeline);
+      WarmUp(*pipeline, stand_in);
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> stats(stats_mutex);
       WarnLocked(std::string("warm-up: ") + e.what() + " (capture goes on)");
@@ -465,6 +466,14 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
   // the cores; libgomp shortens its spinning when more threads than cores are busy.
   const int omp_threads = s.pipeline->config().num_threads;
   s.pipelines_running = workers;
+  if (s.options.warm_up) {
+    try {
+      s.stand_in = StandInFrameSet(s.pipeline->rig(), s.pipeline->backgrounds_mm());
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> stats(s.stats_mutex);
+      s.WarnLocked(std::string("warm-up: ") + e.what() + " (capture goes on)");
+    }
+  }
   std::vector<std::thread> pipeline_threads;
   for (int w = 0; w < workers; ++w) pipeline_threads.emplace_back([&s, omp_threads] { s.PipelineLoop(omp_threads); });
   // The source is read (a paused one started) once every pipeline thread is warm, so that

@@ -65,11 +65,19 @@ std::vector<std::vector<uint16_t>> StandInFrameSet(const Rig& rig,
 }
 
 void WarmUp(const SkeletonPipeline& pipeline, int times) {
-  const std::vector<std::vector<uint16_t>> frames = StandInFrameSet(pipeline.rig(), pipeline.backgrounds_mm());
+  WarmUp(pipeline, StandInFrameSet(pipeline.rig(), pipeline.backgrounds_mm()), times);
+}
+
+void WarmUp(const SkeletonPipeline& pipeline, const std::vector<std::vector<uint16_t>>& stand_in, int times) {
+  const Rig& rig = pipeline.rig();
+  VOXMOCAP_CHECK(stand_in.size() == rig.sensors.size(),
+                 "warm-up: " << stand_in.size() << " images for " << rig.sensors.size() << " sensors");
   std::vector<DepthView> views;
-  for (size_t s = 0; s < frames.size(); ++s) {
-    const Intrinsics& k = pipeline.rig().sensors[s].intrinsics;
-    views.push_back({frames[s].data(), k.width, k.height});
+  for (size_t s = 0; s < stand_in.size(); ++s) {
+    const Intrinsics& k = rig.sensors[s].intrinsics;
+    VOXMOCAP_CHECK(stand_in[s].size() == static_cast<size_t>(k.width) * k.height,
+                   "warm-up: sensor '" << rig.sensors[s].name << "': the image is not of its size");
+    views.push_back({stand_in[s].data(), k.width, k.height});
   }
   for (int i = 0; i < times; ++i) pipeline.Process(views);
 }

@@ -49,6 +49,9 @@ TEST(WarmUp, EverySensorSeesOneStandInPersonInTheEmptyScene) {
   EXPECT_GT(r.skeletons[0].num_voxels, 30000);
   EXPECT_LT(r.skeletons[0].num_voxels, 150000);
   EXPECT_NO_THROW(WarmUp(pipeline));
+  EXPECT_NO_THROW(WarmUp(pipeline, frames, 1));
+  EXPECT_THROW(WarmUp(pipeline, {frames[0], frames[1]}), std::invalid_argument);
+  EXPECT_THROW(WarmUp(pipeline, {frames[0], frames[1], std::vector<uint16_t>(10, 0)}), std::invalid_argument);
 }
 
 TEST(WarmUp, RefusesBackgroundsThatDoNotMatchTheRig) {
