@@ -153,6 +153,7 @@ class OpenNIReader : public SensorReader {
   // Opens the device and its depth stream, and starts the stream unless told not to.
   bool Open(std::string* error, bool start = true);
   bool StartStream(std::string* error);
+  bool StartStreamLocked(std::string* error);  // under mutex_
   void Teardown();
   bool Reopen(Source& source);
 
@@ -181,6 +182,10 @@ class OpenNIReader : public SensorReader {
 
 bool OpenNIReader::StartStream(std::string* error) {
   std::lock_guard<std::mutex> lock(mutex_);
+  return StartStreamLocked(error);
+}
+
+bool OpenNIReader::StartStreamLocked(std::string* error) {
   if (stream_.start() != openni::STATUS_OK) {
     *error = "sensor '" + rig_sensor_.name + "' (" + binding_.uri + "): cannot start the depth stream: " + OpenNIError();
     return false;
@@ -256,11 +261,7 @@ bool OpenNIReader::Open(std::string* error, bool start) {
     if (stream_.getProperty(ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES, &n) == openni::STATUS_OK) num_frames_ = n;
   }
   if (is_file_ && num_frames_ == 0) num_frames_ = file_frames_;
-  if (start && stream_.start() != openni::STATUS_OK) {
-    *error = what + ": cannot start the depth stream: " + OpenNIError();
-    return false;
-  }
-  return true;
+  return !start || StartStreamLocked(error);
 }
 
 void OpenNIReader::Teardown() {

@@ -1,8 +1,5 @@
 #include "voxmocap/pipeline/warm_up.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <Eigen/Dense>
 
 #include "voxmocap/core/check.h"
@@ -62,10 +59,6 @@ std::vector<std::vector<uint16_t>> StandInFrameSet(const Rig& rig,
     }
   }
   return out;
-}
-
-void WarmUp(const SkeletonPipeline& pipeline, int times) {
-  WarmUp(pipeline, StandInFrameSet(pipeline.rig(), pipeline.backgrounds_mm()), times);
 }
 
 void WarmUp(const SkeletonPipeline& pipeline, const std::vector<std::vector<uint16_t>>& stand_in, int times) {

@@ -24,11 +24,10 @@ Eigen::Vector2d WhereTheRigLooks(const Rig& rig);
 std::vector<std::vector<uint16_t>> StandInFrameSet(const Rig& rig,
                                                    const std::vector<std::vector<uint16_t>>& backgrounds_mm);
 
-// Runs `pipeline` on its stand-in frame set `times` times on the calling thread and discards
-// the results: what each thread that will process frame sets calls first. The second form
-// takes the frame set made once (StandInFrameSet of the pipeline's rig and backgrounds) for
-// several threads: drawing it costs about what a frame set does.
-void WarmUp(const SkeletonPipeline& pipeline, int times = 2);
+// Runs `pipeline` `times` times on the calling thread on `stand_in` (StandInFrameSet of the
+// pipeline's rig and backgrounds, drawn once for every thread: drawing it costs about what
+// a frame set does) and discards the results: what each thread that will process frame
+// sets calls first.
 void WarmUp(const SkeletonPipeline& pipeline, const std::vector<std::vector<uint16_t>>& stand_in, int times = 2);
 
 }  // namespace voxmocap

@@ -48,8 +48,7 @@ TEST(WarmUp, EverySensorSeesOneStandInPersonInTheEmptyScene) {
   ASSERT_EQ(r.skeletons.size(), 1u);
   EXPECT_GT(r.skeletons[0].num_voxels, 30000);
   EXPECT_LT(r.skeletons[0].num_voxels, 150000);
-  EXPECT_NO_THROW(WarmUp(pipeline));
-  EXPECT_NO_THROW(WarmUp(pipeline, frames, 1));
+  EXPECT_NO_THROW(WarmUp(pipeline, frames));
   EXPECT_THROW(WarmUp(pipeline, {frames[0], frames[1]}), std::invalid_argument);
   EXPECT_THROW(WarmUp(pipeline, {frames[0], frames[1], std::vector<uint16_t>(10, 0)}), std::invalid_argument);
 }
