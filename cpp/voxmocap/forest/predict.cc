@@ -214,13 +214,59 @@ WalkBuffers<BaseInt>& ThreadWalkBuffers(int64_t m, int T) {
   return w;
 }
 
+// A node that this few voxels reach sends each of them down to its leaf on its own: below
+// the top levels most nodes hold one or two voxels (a few thousand sampled voxels spread over
+// tens of thousands of leaves), and a node's task, its offsets and a partition pass cost more
+// than the voxel's own probes. The same leaves, so the same bits.
+constexpr int64_t kDescendAtMost = 8;
+
+// The voxels of a small node from `node` down to their leaves, the splits tested as the
+// partitions test them, each voxel's leaf row written to rows[id * T + t]. The voxels step
+// down together, one level each a turn: each one's next split is a load that depends on its
+// last test, and stepping several at once lets those loads overlap. Grid: the layout's probes
+// (BitGrid, ByteGrid or DirectGrid).
+template <class Grid, class BaseInt>
+struct Descent {
+  Grid grid;
+  const Frame* frame;
+  const InferenceSplit* splits;
+  const int32_t* indices;  // the range's (position tests)
+  Eigen::Vector3i reference;
+
+  void operator()(int32_t node, const BaseInt* base, const int32_t* id, int64_t count, int32_t* rows, int T,
+                  int t) const {
+    int32_t at[kDescendAtMost];
+    for (int64_t k = 0; k < count; ++k) at[k] = node;
+    for (bool more = true; more;) {
+      more = false;
+      for (int64_t k = 0; k < count; ++k) {
+        if (at[k] < 0) continue;
+        const InferenceSplit& nd = splits[at[k]];
+        int code = 0;
+        if (nd.position) {
+          const int axis = nd.pos[0];
+          code = PositionBin(indices[3 * id[k] + axis], nd.pos[1] + reference[axis], nd.pos[2]);
+        } else {
+          for (int q = 0; q < kVoxelFeatureTests; ++q) {
+            code |= grid.Probe(base[k], Grid::Offset(*frame, nd.d[3 * q], nd.d[3 * q + 1], nd.d[3 * q + 2])) << q;
+          }
+        }
+        at[k] = nd.child[((nd.left_bins >> code) & 1u) ^ 1u];
+        more |= at[k] >= 0;
+      }
+    }
+    for (int64_t k = 0; k < count; ++k) rows[static_cast<int64_t>(id[k]) * T + t] = ~at[k];
+  }
+};
+
 // Walks voxels [0, m) of a range through every tree and writes each one's leaf rows into
 // w.rows. base_of(i): voxel i's base. partition(split, src base, src id, begin, end, dst
 // base, dst id): writes the range's voxels into dst, those that go left first, and returns
-// where the right ones start.
-template <class BaseInt, class BaseOf, class Partition>
+// where the right ones start. descend: Descent's call, for the nodes that kDescendAtMost
+// voxels or fewer reach.
+template <class BaseInt, class BaseOf, class Partition, class Descend>
 void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_t m, WalkBuffers<BaseInt>& w,
-               BaseOf base_of, Partition partition) {
+               BaseOf base_of, Partition partition, Descend descend) {
   for (int t = 0; t < T; ++t) {
     for (int64_t i = 0; i < m; ++i) {
       w.base[0][i] = static_cast<BaseInt>(base_of(i));
@@ -234,6 +280,10 @@ void WalkTrees(const InferenceSplit* splits, const int32_t* roots, int T, int64_
       const int32_t* si = w.id[k.from].data();
       if (k.node < 0) {
         for (int64_t i = k.begin; i < k.end; ++i) w.rows[static_cast<int64_t>(si[i]) * T + t] = ~k.node;
+        continue;
+      }
+      if (k.end - k.begin <= kDescendAtMost) {
+        descend(k.node, sb + k.begin, si + k.begin, k.end - k.begin, w.rows.data(), T, t);
         continue;
       }
       const InferenceSplit& nd = splits[k.node];
@@ -299,6 +349,13 @@ struct RangeJob {
   Eigen::Vector3i reference;  // the grid's position reference (position tests)
 };
 
+// The vector kernels' descent below small nodes, on their padded layout.
+template <bool kBits>
+auto DescentOf(const uint8_t* layout, const Frame& frame, const RangeJob& job, const int32_t* indices) {
+  using Grid = std::conditional_t<kBits, BitGrid, ByteGrid>;
+  return Descent<Grid, int32_t>{Grid{layout}, &frame, job.splits, indices, job.reference};
+}
+
 // The scalar kernel, any layout: a branchless partition (both ends written, one advanced).
 // kPosition: the forest has position tests.
 template <class Grid, bool kPosition>
@@ -344,7 +401,8 @@ void RunRangeScalar(const Grid& grid, const RangeJob& job, int64_t lo, int64_t h
     }
     return l;
   };
-  WalkTrees<BaseInt>(job.splits, job.roots, job.T, m, w, base_of, partition);
+  WalkTrees<BaseInt>(job.splits, job.roots, job.T, m, w, base_of, partition,
+                     Descent<Grid, BaseInt>{grid, &frame, job.splits, indices, job.reference});
   AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
 }
 
@@ -584,7 +642,8 @@ void RunRangeAvx2(const uint8_t* layout, const RangeJob& job, int64_t lo, int64_
     return frame.Index(v[0], v[1], v[2]);
   };
   WalkTrees<int32_t>(job.splits, job.roots, job.T, m, w, base_of,
-                     Avx2Partition<kBits>{layout, &frame, indices, job.reference, &TheAvx2Tables()});
+                     Avx2Partition<kBits>{layout, &frame, indices, job.reference, &TheAvx2Tables()},
+                     DescentOf<kBits>(layout, frame, job, indices));
   AverageLeafRows(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
 }
 
@@ -602,7 +661,8 @@ void RunRangeAvx512(const uint8_t* layout, const RangeJob& job, int64_t lo, int6
     return frame.Index(v[0], v[1], v[2]);
   };
   WalkTrees<int32_t>(job.splits, job.roots, job.T, m, w, base_of,
-                     Avx512Partition<kBits>{layout, &frame, indices, job.reference});
+                     Avx512Partition<kBits>{layout, &frame, indices, job.reference},
+                     DescentOf<kBits>(layout, frame, job, indices));
   AverageLeafRowsAvx512(w.rows.data(), job.T, job.table, lo, m, job.posteriors, job.labels);
 }
 #endif
