@@ -63,8 +63,15 @@ struct SensorContext {
   bool distorted;
   // Integral image ((w + 1) x (h + 1)) of pixels that carve every voxel of the grid projecting
   // on them: background read beyond the grid's far end (or any background, if scenery in
-  // front carves), and what the policies make carving.
+  // front carves), and what the policies make carving. Only its part over `window` is built:
+  // element (col, row) there counts the certain pixels of [window.col0, col) x [window.row0, row),
+  // which gives the same rectangle sums as the whole image's for rectangles inside the window.
   std::vector<int32_t> certain_sum;
+  // Where the grid can project: array columns col0..col1 and rows row0..row1 (inclusive),
+  // pixel rows row0..row1 - 1 built. Blocks' footprints lie inside it (CarveWindow).
+  struct Window {
+    int col0 = 0, col1 = 0, row0 = 0, row1 = 0;
+  } window;
   // What StartCertainSum settles for BuildCertainRow.
   int person = 0;
   bool no_reading_carves = false, occluded_carves = false, scene_carves = false;
@@ -85,10 +92,13 @@ struct SensorContext {
   // Prepares the integral image for BuildCertainRow and SumCertainColumns. far_z_m: the
   // largest camera depth of the grid's corners; a background reading beyond it (plus the
   // tolerance) puts every voxel of the grid in free space.
-  void StartCertainSum(int person_label, const CarveConfig& c, double far_z_m) {
+  void StartCertainSum(int person_label, const CarveConfig& c, double far_z_m, const Window& where) {
     const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
+    window = where;
     certain_sum.resize(static_cast<size_t>(w + 1) * (h + 1));
-    std::fill(certain_sum.begin(), certain_sum.begin() + (w + 1), 0);  // the row above the first
+    // The row above the window's first.
+    std::fill_n(certain_sum.begin() + static_cast<size_t>(window.row0) * (w + 1) + window.col0,
+                window.col1 - window.col0 + 1, 0);
     person = person_label;
     no_reading_carves = c.no_reading == CarvePolicy::kCarve;
     occluded_carves = c.occluded == CarvePolicy::kCarve;
@@ -105,16 +115,16 @@ struct SensorContext {
     }
   }
 
-  // Row `row` of the integral image before the columns are summed: the running count of
-  // certain pixels along the row. Rows are independent (the cores share them).
+  // Pixel row `row` of the integral image before the columns are summed: the running count of
+  // certain pixels along the window's part of the row. Rows are independent (the cores share them).
   void BuildCertainRow(int row) {
     const int w = sensor->intrinsics.width;
     const uint16_t* d = images->depth.data + static_cast<size_t>(row) * w;
     const uint8_t* l = images->labels.data + static_cast<size_t>(row) * w;
     int32_t* out = &certain_sum[static_cast<size_t>(row + 1) * (w + 1)];
-    out[0] = 0;
+    out[window.col0] = 0;
     int32_t run = 0;
-    for (int col = 0; col < w; ++col) {
+    for (int col = window.col0; col < window.col1; ++col) {
       // Branchless: which case holds changes from pixel to pixel along a silhouette.
       const bool certain_without_reading = no_reading_carves | (l[col] == kNoSurfaceLabel);
       const bool certain_scenery = scene_carves | (d[col] >= free_beyond_mm);
@@ -128,11 +138,11 @@ struct SensorContext {
   // Completes the integral image: each row adds the one above it, a row at a time (the
   // compiler vectorises the row).
   void SumCertainColumns() {
-    const int w = sensor->intrinsics.width, h = sensor->intrinsics.height;
-    for (int row = 1; row <= h; ++row) {
+    const int w = sensor->intrinsics.width;
+    for (int row = window.row0 + 1; row <= window.row1; ++row) {
       int32_t* out = &certain_sum[static_cast<size_t>(row) * (w + 1)];
       const int32_t* above = out - (w + 1);
-      for (int col = 0; col <= w; ++col) out[col] += above[col];
+      for (int col = window.col0; col <= window.col1; ++col) out[col] += above[col];
     }
   }
 
@@ -159,6 +169,9 @@ struct SensorContext {
     if (!(u_min >= 0.5 && v_min >= 0.5 && u_max < k.width - 1.5 && v_max < k.height - 1.5)) return false;
     const int c0 = static_cast<int>(u_min + 0.5) - 1, c1 = static_cast<int>(u_max + 0.5) + 1;
     const int r0 = static_cast<int>(v_min + 0.5) - 1, r1 = static_cast<int>(v_max + 0.5) + 1;
+    // Outside the window nothing was counted (never for a block of the grid, whose corners'
+    // projections lie inside the grid's; the check makes rounding harmless).
+    if (c0 < window.col0 || c1 + 1 > window.col1 || r0 < window.row0 || r1 + 1 > window.row1) return false;
     const int w1 = k.width + 1;
     auto at = [&](int col, int row) { return certain_sum[static_cast<size_t>(row) * w1 + col]; };
     const int64_t sum = at(c1 + 1, r1 + 1) - at(c0, r1 + 1) - at(c1 + 1, r0) + at(c0, r0);
@@ -276,23 +289,44 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     sensors[s].camera_from_world = rig.sensors[s].CameraFromWorld().topRows<3>();
     sensors[s].distorted = rig.sensors[s].intrinsics.HasDistortion();
   }
-  // Each sensor's farthest grid corner (voxel centres lie within the corners' box).
+  // Each sensor's farthest grid corner (voxel centres lie within the corners' box), and the
+  // window of its image that the grid projects into: the integral image is needed only there
+  // (a person's grid covers about a quarter of a VGA image).
   std::vector<double> far_z(num_sensors, 0.0);
+  std::vector<SensorContext::Window> windows(num_sensors);
   for (int s = 0; s < num_sensors; ++s) {
+    const Intrinsics& k = rig.sensors[s].intrinsics;
+    double u_min = 1e300, u_max = -1e300, v_min = 1e300, v_max = -1e300;
+    bool in_front = true;
     for (int corner = 0; corner < 8; ++corner) {
       const Eigen::Vector3d c = grid.origin_m + Eigen::Vector3d((corner & 1) ? grid.size_vox.x() : 0,
                                                                 (corner & 2) ? grid.size_vox.y() : 0,
                                                                 (corner & 4) ? grid.size_vox.z() : 0) * grid.voxel_size_m;
-      far_z[s] = std::max(far_z[s], ToCamera(sensors[s].camera_from_world, c).z());
+      const Eigen::Vector3d p = ToCamera(sensors[s].camera_from_world, c);
+      far_z[s] = std::max(far_z[s], p.z());
+      in_front = in_front && p.z() > 1e-3;
+      const double u = k.fx * (p.x() / p.z()) + k.cx, v = k.fy * (p.y() / p.z()) + k.cy;
+      u_min = std::min(u_min, u), u_max = std::max(u_max, u);
+      v_min = std::min(v_min, v), v_max = std::max(v_max, v);
     }
     far_z[s] += grid.voxel_size_m;  // margin for rounding
+    SensorContext::Window& win = windows[s];
+    if (sensors[s].distorted) continue;  // CarvesBlock never asks: nothing to build
+    if (!in_front) {
+      win = {0, k.width, 0, k.height};
+      continue;
+    }
+    // CarvesBlock's rectangles reach a pixel and a rounding beyond the projections.
+    auto clamped = [](double x, int hi) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi))); };
+    win = {clamped(std::floor(u_min) - 3, k.width), clamped(std::ceil(u_max) + 3, k.width),
+           clamped(std::floor(v_min) - 3, k.height), clamped(std::ceil(v_max) + 3, k.height)};
   }
   // The integral images of certain pixels, every row of every sensor shared between the
   // cores: a parallel loop over sensors leaves a core idle with 3 sensors on 2 cores.
   std::vector<std::pair<int, int>> rows;  // (sensor, row)
   for (int s = 0; s < num_sensors; ++s) {
-    sensors[s].StartCertainSum(person, config, far_z[s]);
-    for (int row = 0; row < rig.sensors[s].intrinsics.height; ++row) rows.emplace_back(s, row);
+    sensors[s].StartCertainSum(person, config, far_z[s], windows[s]);
+    for (int row = windows[s].row0; row < windows[s].row1; ++row) rows.emplace_back(s, row);
   }
 #pragma omp parallel num_threads(threads)
   {
