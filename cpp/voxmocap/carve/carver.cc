@@ -147,17 +147,47 @@ struct SensorContext {
   }
 
   // Whether this sensor carves every voxel of the block [lo, hi) by itself.
+  // The projections (u, v) of the corners of the grid's blocks: lattice point (a, b, c) is
+  // voxel corner (min(kBlock a, nx), min(kBlock b, ny), min(kBlock c, nz)), u NaN where the
+  // point is not in front of the camera. Neighbouring blocks share corners, so each is
+  // projected once instead of once for each of the up to 8 blocks and 8 super blocks it bounds.
+  std::vector<Eigen::Vector2d> corners;
+  Eigen::Vector3i lattice = Eigen::Vector3i::Zero();  // lattice points a side
+
+  // The lattice's slab a, from grid corner expressions that CarvesBlock's tests read.
+  void ProjectCornersOfSlab(const GridSpec& grid, int a) {
+    const Intrinsics& k = sensor->intrinsics;
+    const Eigen::Vector3i& n = grid.size_vox;
+    for (int b = 0; b < lattice.y(); ++b) {
+      for (int c = 0; c < lattice.z(); ++c) {
+        const Eigen::Vector3i i(std::min(kBlock * a, n.x()), std::min(kBlock * b, n.y()), std::min(kBlock * c, n.z()));
+        const Eigen::Vector3d corner = grid.origin_m + i.cast<double>() * grid.voxel_size_m;
+        const Eigen::Vector3d p = ToCamera(camera_from_world, corner);
+        Eigen::Vector2d& uv = corners[(static_cast<size_t>(a) * lattice.y() + b) * lattice.z() + c];
+        if (!(p.z() > 1e-3)) {
+          uv = {std::numeric_limits<double>::quiet_NaN(), 0.0};
+        } else {
+          uv = {k.fx * (p.x() / p.z()) + k.cx, k.fy * (p.y() / p.z()) + k.cy};
+        }
+      }
+    }
+  }
+
+  // lo, hi: voxel corners on the lattice (multiples of kBlock, or the grid's size).
   bool CarvesBlock(const GridSpec& grid, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
     if (distorted) return false;  // the convex-hull bound below holds for pinhole projection only
     const Intrinsics& k = sensor->intrinsics;
+    const Eigen::Vector3i& n = grid.size_vox;
+    auto point = [&](int x, int size, int side) { return x == size ? side - 1 : x / kBlock; };
+    const int a[2] = {point(lo.x(), n.x(), lattice.x()), point(hi.x(), n.x(), lattice.x())};
+    const int b[2] = {point(lo.y(), n.y(), lattice.y()), point(hi.y(), n.y(), lattice.y())};
+    const int c[2] = {point(lo.z(), n.z(), lattice.z()), point(hi.z(), n.z(), lattice.z())};
     double u_min = 1e300, u_max = -1e300, v_min = 1e300, v_max = -1e300;
     for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3i i((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
-                              (corner & 4) ? hi.z() : lo.z());
-      const Eigen::Vector3d c = grid.origin_m + i.cast<double>() * grid.voxel_size_m;
-      const Eigen::Vector3d p = ToCamera(camera_from_world, c);
-      if (!(p.z() > 1e-3)) return false;
-      const double u = k.fx * (p.x() / p.z()) + k.cx, v = k.fy * (p.y() / p.z()) + k.cy;
+      const Eigen::Vector2d& uv =
+          corners[(static_cast<size_t>(a[corner & 1]) * lattice.y() + b[(corner >> 1) & 1]) * lattice.z() + c[corner >> 2]];
+      if (std::isnan(uv.x())) return false;
+      const double u = uv.x(), v = uv.y();
       u_min = std::min(u_min, u);
       u_max = std::max(u_max, u);
       v_min = std::min(v_min, v);
@@ -321,6 +351,15 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
     win = {clamped(std::floor(u_min) - 3, k.width), clamped(std::ceil(u_max) + 3, k.width),
            clamped(std::floor(v_min) - 3, k.height), clamped(std::ceil(v_max) + 3, k.height)};
   }
+  // The block corners' projections, slabs of every sensor shared between the cores.
+  const Eigen::Vector3i lattice = (grid.size_vox.array() + kBlock - 1) / kBlock + 1;
+  std::vector<std::pair<int, int>> slabs;  // (sensor, slab)
+  for (int s = 0; s < num_sensors; ++s) {
+    if (sensors[s].distorted) continue;
+    sensors[s].lattice = lattice;
+    sensors[s].corners.resize(static_cast<size_t>(lattice.x()) * lattice.y() * lattice.z());
+    for (int a = 0; a < lattice.x(); ++a) slabs.emplace_back(s, a);
+  }
   // The integral images of certain pixels, every row of every sensor shared between the
   // cores: a parallel loop over sensors leaves a core idle with 3 sensors on 2 cores.
   std::vector<std::pair<int, int>> rows;  // (sensor, row)
@@ -330,6 +369,8 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   }
 #pragma omp parallel num_threads(threads)
   {
+#pragma omp for schedule(static) nowait
+    for (size_t k = 0; k < slabs.size(); ++k) sensors[slabs[k].first].ProjectCornersOfSlab(grid, slabs[k].second);
 #pragma omp for schedule(static)
     for (size_t k = 0; k < rows.size(); ++k) sensors[rows[k].first].BuildCertainRow(rows[k].second);
 #pragma omp for schedule(static, 1)

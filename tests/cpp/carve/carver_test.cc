@@ -189,34 +189,45 @@ TEST_P(FastCarver, MatchesReferenceWithEveryPolicy) {
       frames.depth[2][row * 640 + col] = 0;
       frames.labels[2][row * 640 + col] = kNoSurfaceLabel;
     }
-  // A grid larger than the sensors' views, reaching behind one of them.
-  GridSpec grid;
-  grid.origin_m = {-1.0, -1.0, 0.2};
-  grid.size_vox = {150, 130, 90};
-  grid.voxel_size_m = 0.015;
-  // Reduced: coarser voxels over the same box, and every policy bit still both ways
+  // A grid larger than the sensors' views, reaching behind one of them, and one around the
+  // solids only, which every sensor sees in a part of its image (the windows of the integral
+  // images), its sizes no multiple of the blocks'.
+  GridSpec large;
+  large.origin_m = {-1.0, -1.0, 0.2};
+  large.size_vox = {150, 130, 90};
+  large.voxel_size_m = 0.015;
+  GridSpec tight;
+  tight.origin_m = {-0.31, -0.33, 0.55};
+  tight.size_vox = {47, 69, 61};
+  tight.voxel_size_m = 0.015;
+  // Reduced: coarser voxels over the same boxes, and every policy bit still both ways
   // (0, 5, 10, 15 set and clear each bit; 7 and 11 add the other two floor / min-views cases).
   const bool reduced = testing::ReducedTestSizes();
   if (reduced) {
-    grid.size_vox = {50, 44, 30};
-    grid.voxel_size_m = 0.045;
+    large.size_vox = {50, 44, 30};
+    large.voxel_size_m = 0.045;
+    tight.size_vox = {17, 23, 21};
+    tight.voxel_size_m = 0.045;
   }
-  for (int policies = 0; policies < 16; ++policies) {
-    if (reduced && policies != 0 && policies != 5 && policies != 10 && policies != 15 && policies != 7 &&
-        policies != 11)
-      continue;
-    CarveConfig c;
-    c.outside_image = policies & 1 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
-    c.no_reading = policies & 2 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
-    c.occluded = policies & 4 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
-    c.behind_scene = policies & 8 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
-    if (policies % 3 == 1) c.behind_scene_min_views = 1;
-    if (policies % 3 == 2) c.floor_z_m = 0.6;  // cuts through the grid
-    for (int person : {1, 2}) {
-      const auto fast = Carve(rig, frames.Images(rig), person, grid, c);
-      const auto ref = CarveReference(rig, frames.Images(rig), person, grid, c);
-      EXPECT_EQ(fast.occupancy, ref.occupancy) << "policies " << policies << " person " << person;
-      EXPECT_GT(fast.NumOccupied(), 0);
+  for (const GridSpec& grid : {large, tight}) {
+    for (int policies = 0; policies < 16; ++policies) {
+      if (reduced && policies != 0 && policies != 5 && policies != 10 && policies != 15 && policies != 7 &&
+          policies != 11)
+        continue;
+      CarveConfig c;
+      c.outside_image = policies & 1 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+      c.no_reading = policies & 2 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+      c.occluded = policies & 4 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+      c.behind_scene = policies & 8 ? CarvePolicy::kCarve : CarvePolicy::kKeep;
+      if (policies % 3 == 1) c.behind_scene_min_views = 1;
+      if (policies % 3 == 2) c.floor_z_m = 0.6;  // cuts through the grid
+      for (int person : {1, 2}) {
+        const auto fast = Carve(rig, frames.Images(rig), person, grid, c);
+        const auto ref = CarveReference(rig, frames.Images(rig), person, grid, c);
+        EXPECT_EQ(fast.occupancy, ref.occupancy)
+            << "policies " << policies << " person " << person << " grid " << grid.size_vox.transpose();
+        EXPECT_GT(fast.NumOccupied(), 0);
+      }
     }
   }
 }
