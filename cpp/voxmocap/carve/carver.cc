@@ -259,23 +259,23 @@ __attribute__((target("avx"))) void TestFourVoxels(const LaneSensor* sensors, in
     // Lanes outside the image read pixel 0 and are decided by the policy below.
     const __m128i col = _mm256_cvttpd_epi32(_mm256_blendv_pd(_mm256_setzero_pd(), _mm256_add_pd(u, half), ok));
     const __m128i row = _mm256_cvttpd_epi32(_mm256_blendv_pd(_mm256_setzero_pd(), _mm256_add_pd(v, half), ok));
-    alignas(16) int32_t cols[4], rows[4];
-    _mm_store_si128(reinterpret_cast<__m128i*>(cols), col);
-    _mm_store_si128(reinterpret_cast<__m128i*>(rows), row);
-    alignas(32) double depth_m[4];
-    unsigned no_reading = 0, background = 0, own = 0, no_surface = 0;
-    for (int lane = 0; lane < 4; ++lane) {
-      const size_t pixel = static_cast<size_t>(rows[lane]) * q.width + cols[lane];
-      const uint16_t d = q.depth[pixel];
-      const uint8_t label = q.labels[pixel];
-      depth_m[lane] = d * 1e-3;
-      no_reading |= static_cast<unsigned>(d == 0) << lane;
-      background |= static_cast<unsigned>(label == 0) << lane;
-      own |= static_cast<unsigned>(label == c.person) << lane;
-      no_surface |= static_cast<unsigned>(label == kNoSurfaceLabel) << lane;
-    }
+    // The four pixels' readings and labels, loaded one by one (the images carry no padding
+    // for a gather's wider reads), then told apart four at once.
+    alignas(16) int32_t pixel[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(pixel),
+                    _mm_add_epi32(_mm_mullo_epi32(row, _mm_set1_epi32(q.width)), col));
+    const __m128i d = _mm_setr_epi32(q.depth[pixel[0]], q.depth[pixel[1]], q.depth[pixel[2]], q.depth[pixel[3]]);
+    const __m128i label =
+        _mm_setr_epi32(q.labels[pixel[0]], q.labels[pixel[1]], q.labels[pixel[2]], q.labels[pixel[3]]);
+    auto lanes_equal = [](__m128i a, __m128i b) {
+      return static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a, b))));
+    };
+    const __m128i zero = _mm_setzero_si128();
+    const unsigned no_reading = lanes_equal(d, zero), background = lanes_equal(label, zero),
+                   own = lanes_equal(label, _mm_set1_epi32(c.person)),
+                   no_surface = lanes_equal(label, _mm_set1_epi32(kNoSurfaceLabel));
     // in_free_space = z < depth - (tolerance_m + tolerance_per_m2 * depth * depth)
-    const __m256d dm = _mm256_load_pd(depth_m);
+    const __m256d dm = _mm256_mul_pd(_mm256_cvtepi32_pd(d), _mm256_set1_pd(1e-3));
     const __m256d tolerance = _mm256_add_pd(_mm256_set1_pd(c.tolerance_m),
                                             _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(c.tolerance_per_m2), dm), dm));
     const unsigned in_free =
