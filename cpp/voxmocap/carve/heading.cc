@@ -152,14 +152,17 @@ Eigen::Vector3i PositionReference(const CarveResult& carved) { return PositionRe
 
 Eigen::Vector3i PositionReference(const GridSpec& g, const std::vector<int32_t>& indices) {
   const int64_t n = static_cast<int64_t>(indices.size() / 3);
-  double sx = 0, sy = 0;
+  // Integer sums (exact, as the double sums of these integers were, and without a chain of
+  // floating-point additions: this runs on every view the forest reads).
+  int64_t sx = 0, sy = 0;
   for (int64_t i = 0; i < n; ++i) {
     sx += indices[3 * i];
     sy += indices[3 * i + 1];
   }
   const int floor_z = static_cast<int>(std::lround(-g.origin_m.z() / g.voxel_size_m));
   if (n == 0) return {0, 0, floor_z};
-  return {static_cast<int>(std::floor(sx / n + 0.5)), static_cast<int>(std::floor(sy / n + 0.5)), floor_z};
+  const double mx = static_cast<double>(sx) / n, my = static_cast<double>(sy) / n;
+  return {static_cast<int>(std::floor(mx + 0.5)), static_cast<int>(std::floor(my + 0.5)), floor_z};
 }
 
 ColumnRuns RunsOfColumns(const CarveResult& carved) {

@@ -64,6 +64,34 @@ TEST(DepthFrame, BackProjectSkipsHolesAndOtherLabels) {
   EXPECT_THROW(BackProject(rig.sensors[0], wrong), std::invalid_argument);
 }
 
+// With labels, exactly the pixels of that label with a reading, in row-major order: also at
+// the end of rows whose width is no multiple of the 16 labels compared at once.
+TEST(DepthFrame, BackProjectWithLabelsVisitsThoseLabelsPixelsInOrder) {
+  Rig rig = testing::RingRig(1);
+  Intrinsics& k = rig.sensors[0].intrinsics;
+  k.width = 83;
+  k.height = 7;
+  const int n = k.width * k.height;
+  std::vector<uint16_t> depth(n);
+  std::vector<uint8_t> labels(n);
+  for (int i = 0; i < n; ++i) {
+    depth[i] = i % 5 == 0 ? 0 : static_cast<uint16_t>(900 + i);
+    labels[i] = static_cast<uint8_t>((i * 7 + i / 11) % 4 == 0 ? 3 : (i % 9 == 0 ? 255 : 1));
+  }
+  const DepthView dv{depth.data(), k.width, k.height};
+  const LabelView lv{labels.data(), k.width, k.height};
+  for (int label : {3, 255, 1, 0, 256, -1}) {
+    std::vector<Eigen::Vector3d> expected;
+    for (int i = 0; i < n; ++i) {
+      if (depth[i] == 0 || labels[i] != label) continue;
+      expected.push_back(BackProjectPixel(rig.sensors[0], i % k.width, i / k.width, depth[i]));
+    }
+    const std::vector<Eigen::Vector3f> got = BackProject(rig.sensors[0], dv, &lv, label);
+    ASSERT_EQ(got.size(), expected.size()) << "label " << label;
+    for (size_t j = 0; j < got.size(); ++j) EXPECT_LT((got[j].cast<double>() - expected[j]).norm(), 1e-5) << j;
+  }
+}
+
 // The box grown band by band holds exactly BackProject's points: the same floats, in any
 // split of the rows, with and without distortion and labels.
 TEST(DepthFrame, BackProjectedBoxIsThePointsBox) {
