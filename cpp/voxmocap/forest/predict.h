@@ -4,8 +4,9 @@
 // forest's largest offset on every side of the indices' bounding box, so that no probe
 // needs a bounds check (outside the grid reads as the zero padding, the same "empty" as
 // the definition). The trees are walked node by node: all of a core's voxels start at the
-// root, and each split partitions the voxels that reached it between its children
-// (predict.cc says why). A split's probe offsets in the layout are worked out when the walk
+// root, and each split partitions the voxels that reached it between its children, until
+// a node that few voxels reach sends them down to their leaves together, one level each a
+// turn (predict.cc says why). A split's probe offsets in the layout are worked out when the walk
 // reaches it, so nothing is compiled per call. Three kernels partition: a scalar one (any
 // layout), an AVX2 one (8 voxels a step, gathers and a permutation table) and an AVX-512
 // one (16 a step, gathers and compress), the vector ones for the padded layouts, chosen at
