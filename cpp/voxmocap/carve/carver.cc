@@ -68,7 +68,7 @@ struct SensorContext {
   // which gives the same rectangle sums as the whole image's for rectangles inside the window.
   std::vector<int32_t> certain_sum;
   // Where the grid can project: array columns col0..col1 and rows row0..row1 (inclusive),
-  // pixel rows row0..row1 - 1 built. Blocks' footprints lie inside it (CarveWindow).
+  // pixel rows row0..row1 - 1 built. Carve sets it around the grid corners' projections.
   struct Window {
     int col0 = 0, col1 = 0, row0 = 0, row1 = 0;
   } window;
@@ -146,7 +146,6 @@ struct SensorContext {
     }
   }
 
-  // Whether this sensor carves every voxel of the block [lo, hi) by itself.
   // The projections (u, v) of the corners of the grid's blocks: lattice point (a, b, c) is
   // voxel corner (min(kBlock a, nx), min(kBlock b, ny), min(kBlock c, nz)), u NaN where the
   // point is not in front of the camera. Neighbouring blocks share corners, so each is
@@ -173,7 +172,8 @@ struct SensorContext {
     }
   }
 
-  // lo, hi: voxel corners on the lattice (multiples of kBlock, or the grid's size).
+  // Whether this sensor carves every voxel of the block [lo, hi) by itself; lo and hi are
+  // voxel corners on the lattice (multiples of kBlock, or the grid's size).
   bool CarvesBlock(const GridSpec& grid, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
     if (distorted) return false;  // the convex-hull bound below holds for pinhole projection only
     const Intrinsics& k = sensor->intrinsics;
@@ -184,8 +184,9 @@ struct SensorContext {
     const int c[2] = {point(lo.z(), n.z(), lattice.z()), point(hi.z(), n.z(), lattice.z())};
     double u_min = 1e300, u_max = -1e300, v_min = 1e300, v_max = -1e300;
     for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector2d& uv =
-          corners[(static_cast<size_t>(a[corner & 1]) * lattice.y() + b[(corner >> 1) & 1]) * lattice.z() + c[corner >> 2]];
+      const size_t at_corner =
+          (static_cast<size_t>(a[corner & 1]) * lattice.y() + b[(corner >> 1) & 1]) * lattice.z() + c[corner >> 2];
+      const Eigen::Vector2d& uv = corners[at_corner];
       if (std::isnan(uv.x())) return false;
       const double u = uv.x(), v = uv.y();
       u_min = std::min(u_min, u);
@@ -347,7 +348,9 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
       continue;
     }
     // CarvesBlock's rectangles reach a pixel and a rounding beyond the projections.
-    auto clamped = [](double x, int hi) { return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi))); };
+    auto clamped = [](double x, int hi) {
+      return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi)));
+    };
     win = {clamped(std::floor(u_min) - 3, k.width), clamped(std::ceil(u_max) + 3, k.width),
            clamped(std::floor(v_min) - 3, k.height), clamped(std::ceil(v_max) + 3, k.height)};
   }

@@ -214,10 +214,10 @@ WalkBuffers<BaseInt>& ThreadWalkBuffers(int64_t m, int T) {
   return w;
 }
 
-// A node that this few voxels reach sends each of them down to its leaf on its own: below
-// the top levels most nodes hold one or two voxels (a few thousand sampled voxels spread over
-// tens of thousands of leaves), and a node's task, its offsets and a partition pass cost more
-// than the voxel's own probes. The same leaves, so the same bits.
+// A node that this few voxels reach sends them down to their leaves voxel by voxel (Descent),
+// not node by node: below the top levels most nodes hold one or two voxels (a few thousand
+// sampled voxels spread over tens of thousands of leaves), and a node's task, its offsets and
+// a partition pass cost more than the voxels' own probes. The same leaves, so the same bits.
 constexpr int64_t kDescendAtMost = 8;
 
 // The voxels of a small node from `node` down to their leaves, the splits tested as the
