@@ -238,7 +238,12 @@ __attribute__((target("avx"))) void TestFourVoxels(const LaneSensor* sensors, in
                                                   unsigned lanes, int* lead, uint8_t* out) {
   const __m256d iz = _mm256_add_pd(_mm256_set1_pd(iz0), _mm256_set_pd(3, 2, 1, 0));
   unsigned carved = 0, hidden = 0;
-  int seen[4] = {0, 0, 0, 0};
+  // Per lane, the sensors that see the voxel on the person, counted in a vector: lane k of
+  // kLaneOnes[bits] is bit k of bits.
+  alignas(16) static constexpr int32_t kLaneOnes[16][4] = {
+      {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {1, 1, 0, 0}, {0, 0, 1, 0}, {1, 0, 1, 0}, {0, 1, 1, 0}, {1, 1, 1, 0},
+      {0, 0, 0, 1}, {1, 0, 0, 1}, {0, 1, 0, 1}, {1, 1, 0, 1}, {0, 0, 1, 1}, {1, 0, 1, 1}, {0, 1, 1, 1}, {1, 1, 1, 1}};
+  __m128i seen = _mm_setzero_si128();
   const int first = *lead;
   for (int k = 0; k < num_sensors; ++k) {
     const unsigned active = lanes & ~carved;
@@ -290,14 +295,21 @@ __attribute__((target("avx"))) void TestFourVoxels(const LaneSensor* sensors, in
     const unsigned carves = (inside & carves_read) | (active & ~inside & (c.outside_carves ? all : 0));
     hidden |= inside & reading & background & ~in_free & (c.scene_carves ? 0 : all);
     const unsigned seen_now = inside & reading & own & ~in_free;
-    for (int lane = 0; lane < 4; ++lane) seen[lane] += (seen_now >> lane) & 1;
+    seen = _mm_add_epi32(seen, _mm_load_si128(reinterpret_cast<const __m128i*>(kLaneOnes[seen_now])));
     if (carves) *lead = s;
     carved |= carves;
   }
+  const unsigned few_views = static_cast<unsigned>(
+      _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(seen, _mm_set1_epi32(c.min_views)))));
+  const unsigned kept = lanes & ~(carved | (hidden & few_views));
+  if (lanes == 0xF) {
+    // Byte k = bit k of kept (little-endian).
+    const uint32_t bytes = (kept & 1u) | ((kept >> 1) & 1u) << 8 | ((kept >> 2) & 1u) << 16 | ((kept >> 3) & 1u) << 24;
+    std::memcpy(out + iz0, &bytes, 4);
+    return;
+  }
   for (int lane = 0; lane < 4; ++lane) {
-    if (!((lanes >> lane) & 1)) continue;
-    const bool is_carved = ((carved >> lane) & 1) || (((hidden >> lane) & 1) && seen[lane] < c.min_views);
-    out[iz0 + lane] = !is_carved;
+    if ((lanes >> lane) & 1) out[iz0 + lane] = (kept >> lane) & 1;
   }
 }
 
