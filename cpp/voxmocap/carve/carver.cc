@@ -427,8 +427,9 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
                                    config.occluded == CarvePolicy::kCarve, config.behind_scene == CarvePolicy::kCarve,
                                    config.free_space_tolerance_m, config.free_space_tolerance_per_m2,
                                    config.behind_scene_min_views};
-  auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
-    std::vector<Eigen::Vector3d> column(num_sensors);
+  // column: each sensor's camera-frame centre of the voxel column at hand (the caller's
+  // scratch, one a thread: this runs for every block that reaches the voxels).
+  auto carve_voxels = [&](const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, std::vector<Eigen::Vector3d>& column) {
     int lead = 0;
     if (four_lanes && hi.z() - lo.z() == kBlock) {
       unsigned lanes = 0;
@@ -476,19 +477,23 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
   constexpr int kSuperVox = kSuper * kBlock;
   const Eigen::Vector3i supers = (n.array() + kSuperVox - 1) / kSuperVox;
   const int64_t num_supers = static_cast<int64_t>(supers.x()) * supers.y() * supers.z();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (int64_t b = 0; b < num_supers; ++b) {
-    const Eigen::Vector3i si(static_cast<int>(b / (int64_t{supers.y()} * supers.z())),
-                             static_cast<int>((b / supers.z()) % supers.y()), static_cast<int>(b % supers.z()));
-    const Eigen::Vector3i s_lo = si * kSuperVox;
-    const Eigen::Vector3i s_hi = (s_lo.array() + kSuperVox).min(n.array());
-    if (carved_by_one_sensor(s_lo, s_hi)) continue;
-    for (int bx = s_lo.x(); bx < s_hi.x(); bx += kBlock) {
-      for (int by = s_lo.y(); by < s_hi.y(); by += kBlock) {
-        for (int bz = s_lo.z(); bz < s_hi.z(); bz += kBlock) {
-          const Eigen::Vector3i lo(bx, by, bz);
-          const Eigen::Vector3i hi = (lo.array() + kBlock).min(s_hi.array());
-          if (!carved_by_one_sensor(lo, hi)) carve_voxels(lo, hi);
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<Eigen::Vector3d> column(num_sensors);
+#pragma omp for schedule(dynamic, 1)
+    for (int64_t b = 0; b < num_supers; ++b) {
+      const Eigen::Vector3i si(static_cast<int>(b / (int64_t{supers.y()} * supers.z())),
+                               static_cast<int>((b / supers.z()) % supers.y()), static_cast<int>(b % supers.z()));
+      const Eigen::Vector3i s_lo = si * kSuperVox;
+      const Eigen::Vector3i s_hi = (s_lo.array() + kSuperVox).min(n.array());
+      if (carved_by_one_sensor(s_lo, s_hi)) continue;
+      for (int bx = s_lo.x(); bx < s_hi.x(); bx += kBlock) {
+        for (int by = s_lo.y(); by < s_hi.y(); by += kBlock) {
+          for (int bz = s_lo.z(); bz < s_hi.z(); bz += kBlock) {
+            const Eigen::Vector3i lo(bx, by, bz);
+            const Eigen::Vector3i hi = (lo.array() + kBlock).min(s_hi.array());
+            if (!carved_by_one_sensor(lo, hi)) carve_voxels(lo, hi, column);
+          }
         }
       }
     }
