@@ -77,16 +77,18 @@ struct SensorContext {
   bool no_reading_carves = false, occluded_carves = false, scene_carves = false;
   uint32_t free_beyond_mm = 65536;
 
+  // Image position of camera point p under the pinhole model: the same expression as
+  // Intrinsics::Project without distortion, which the voxel tests, the block corners and the
+  // windows all use, so that they agree to the last bit.
+  static Eigen::Vector2d PinholeUv(const Intrinsics& k, const Eigen::Vector3d& p) {
+    return {k.fx * (p.x() / p.z()) + k.cx, k.fy * (p.y() / p.z()) + k.cy};
+  }
+
   bool ProjectVoxel(const Eigen::Vector3d& p, int* col, int* row) const {
     if (!(p.z() > 0)) return false;
     const Intrinsics& k = sensor->intrinsics;
-    if (distorted) {
-      const Eigen::Vector2d uv = k.Project(p);
-      return PixelOf(k, uv.x(), uv.y(), col, row);
-    }
-    // The same expression as Intrinsics::Project without distortion.
-    const double x = p.x() / p.z(), y = p.y() / p.z();
-    return PixelOf(k, k.fx * x + k.cx, k.fy * y + k.cy, col, row);
+    const Eigen::Vector2d uv = distorted ? k.Project(p) : PinholeUv(k, p);
+    return PixelOf(k, uv.x(), uv.y(), col, row);
   }
 
   // Prepares the integral image for BuildCertainRow and SumCertainColumns. far_z_m: the
@@ -166,7 +168,7 @@ struct SensorContext {
         if (!(p.z() > 1e-3)) {
           uv = {std::numeric_limits<double>::quiet_NaN(), 0.0};
         } else {
-          uv = {k.fx * (p.x() / p.z()) + k.cx, k.fy * (p.y() / p.z()) + k.cy};
+          uv = PinholeUv(k, p);
         }
       }
     }
@@ -348,9 +350,9 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
       const Eigen::Vector3d p = ToCamera(sensors[s].camera_from_world, c);
       far_z[s] = std::max(far_z[s], p.z());
       in_front = in_front && p.z() > 1e-3;
-      const double u = k.fx * (p.x() / p.z()) + k.cx, v = k.fy * (p.y() / p.z()) + k.cy;
-      u_min = std::min(u_min, u), u_max = std::max(u_max, u);
-      v_min = std::min(v_min, v), v_max = std::max(v_max, v);
+      const Eigen::Vector2d uv = SensorContext::PinholeUv(k, p);
+      u_min = std::min(u_min, uv.x()), u_max = std::max(u_max, uv.x());
+      v_min = std::min(v_min, uv.y()), v_max = std::max(v_max, uv.y());
     }
     far_z[s] += grid.voxel_size_m;  // margin for rounding
     SensorContext::Window& win = windows[s];

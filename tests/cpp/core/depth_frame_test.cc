@@ -64,8 +64,8 @@ TEST(DepthFrame, BackProjectSkipsHolesAndOtherLabels) {
   EXPECT_THROW(BackProject(rig.sensors[0], wrong), std::invalid_argument);
 }
 
-// With labels, exactly the pixels of that label with a reading, in row-major order: also at
-// the end of rows whose width is no multiple of the 16 labels compared at once.
+// With labels, exactly the pixels of that label with a reading, in row-major order, on an
+// image of odd width; a label no byte can hold (256, -1) matches nothing.
 TEST(DepthFrame, BackProjectWithLabelsVisitsThoseLabelsPixelsInOrder) {
   Rig rig = testing::RingRig(1);
   Intrinsics& k = rig.sensors[0].intrinsics;
