@@ -90,6 +90,11 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("refine_heading_passes", &PipelineConfig::refine_heading_passes)
       .def_readwrite("refine_heading_stop_deg", &PipelineConfig::refine_heading_stop_deg)
       .def_readwrite("heading_trees", &PipelineConfig::heading_trees)
+      .def_readwrite("heading_axes", &PipelineConfig::heading_axes,
+                     "Deciding afresh: how many axes, spread over a half turn from the shoulder band's, the forest "
+                     "scores (each with both half turns) before the refinement; 1: the band's axis alone.")
+      .def_readwrite("heading_axes_sample_every", &PipelineConfig::heading_axes_sample_every,
+                     "With heading_axes > 1: each axis candidate is scored on every n-th voxel.")
       .def_readwrite("heading_evidence_keep", &PipelineConfig::heading_evidence_keep,
                      "With earlier headings: the share of a person's earlier evidence for its half turn that the "
                      "next frame set adds to its own (0: each frame set's half turn is its own).")

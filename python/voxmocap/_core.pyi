@@ -1188,6 +1188,22 @@ class PipelineConfig:
     def classify_block_vox(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> None:
         ...
     @property
+    def heading_axes(self) -> int:
+        """
+        Deciding afresh: how many axes, spread over a half turn from the shoulder band's, the forest scores (each with both half turns) before the refinement; 1: the band's axis alone.
+        """
+    @heading_axes.setter
+    def heading_axes(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def heading_axes_sample_every(self) -> int:
+        """
+        With heading_axes > 1: each axis candidate is scored on every n-th voxel.
+        """
+    @heading_axes_sample_every.setter
+    def heading_axes_sample_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def heading_axis_from_earlier(self) -> bool:
         """
         With earlier headings: turn by the earlier heading's two half turns, not by the shoulder band's axis.

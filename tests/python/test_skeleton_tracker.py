@@ -1,5 +1,6 @@
 """SkeletonTracker: the one-call pipeline gives what composing the stages from Python gives."""
 
+import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -89,6 +90,39 @@ def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, mod
     bad.refine_heading_passes = passes  # (the same settings object)
     bad.heading_trees = -1
     with pytest.raises(ValueError, match="heading_trees: must be >= 0"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+
+
+@pytest.mark.parametrize("axes, every", [(4, 48), (8, 24), (3, 7)])
+def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, models, axes, every):
+    """A frame set decided afresh with several axes scored (PipelineConfig.heading_axes): the
+    one call (C++) and the composed stages (Python) pick the same axis and half turn, and
+    the search turns some person otherwise than the band's axis alone does (it is tested,
+    not skipped)."""
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
+    tracker._settings.heading_axes = 1
+    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
+                                               tracker._pipeline_config())
+    alone = tracker.process(fs["depths"])
+    _assert_same(alone, tracker.process_by_stages(fs["depths"]), False)
+    tracker._settings.heading_axes = axes
+    tracker._settings.heading_axes_sample_every = every
+    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
+                                               tracker._pipeline_config())
+    searched = tracker.process(fs["depths"])
+    _assert_same(searched, tracker.process_by_stages(fs["depths"]), False)
+    assert any(a.yaw_rad != b.yaw_rad for a, b in zip(alone.skeletons, searched.skeletons))
+    # Followed, a person keeps the earlier heading's axis: the search is for frame sets decided afresh.
+    followed = tracker.process(fs["depths"], searched.headings)
+    for a, b in zip(followed.skeletons, searched.skeletons):
+        assert abs(math.remainder(a.yaw_rad - b.yaw_rad, 2 * math.pi)) < math.pi / 2
+    bad = tracker._pipeline_config()
+    bad.heading_axes = 0
+    with pytest.raises(ValueError, match=r"heading_axes: must be in \[1, 32\], got 0"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+    bad.heading_axes, bad.heading_axes_sample_every = 4, 0
+    with pytest.raises(ValueError, match="heading_axes_sample_every: must be >= 1, got 0"):
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
 
 
@@ -254,6 +288,11 @@ def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, tw
     heading_evidence_keep); the sum's sign decides. No earlier heading decides afresh."""
     fs = two_people_frame_set
     tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
+    # The band's axis alone afresh (heading_axes 1), so that a frame set's own evidence is
+    # measured alike afresh and followed (the axes' search scores sparser voxels).
+    tracker._settings.heading_axes = 1
+    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
+                                               tracker._pipeline_config())
     afresh = tracker.process(fs["depths"])
     assert len(afresh.headings) == len(afresh.skeletons) == 2
     for s, (yaw, pivot, evidence) in zip(afresh.skeletons, afresh.headings):

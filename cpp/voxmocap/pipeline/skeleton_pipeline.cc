@@ -125,6 +125,9 @@ void PipelineConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(heading_follow_radius_m) && heading_follow_radius_m >= 0,
                  "pipeline.heading_follow_radius_m: must be >= 0, got " << heading_follow_radius_m);
   VOXMOCAP_CHECK(heading_trees >= 0, "pipeline.heading_trees: must be >= 0 (0: every tree), got " << heading_trees);
+  VOXMOCAP_CHECK(heading_axes >= 1 && heading_axes <= 32, "pipeline.heading_axes: must be in [1, 32], got " << heading_axes);
+  VOXMOCAP_CHECK(heading_axes_sample_every >= 1,
+                 "pipeline.heading_axes_sample_every: must be >= 1, got " << heading_axes_sample_every);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
   }
@@ -336,8 +339,6 @@ EarlierHeadings HeadingsOf(const PipelineResult& result) {
 
 std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const CarveResult& carved,
                                                                const EarlierHeadings& earlier_headings) const {
-  // About a pivot on the half-voxel lattice the second candidate is the first one's columns
-  // mirrored, not a second resampling of the carving.
   Heading axis = EstimateHeading(carved);
   axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
   const EarlierHeading* earlier = NearestEarlier(earlier_headings, axis.pivot_m, config_.heading_follow_radius_m);
@@ -349,42 +350,59 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
   options.num_trees = config_.heading_trees;
-  Heading heading = axis;
-  double evidence = 0;
   // The candidates are read through their columns; only the one chosen is copied out.
   const ColumnRuns runs = RunsOfColumns(carved);
-  TurnedColumns turned = TurnColumns(carved, runs, axis);
-  std::vector<int32_t> sample = EveryNth(turned, every);
-  std::vector<float> posteriors = PredictAt(*forest_, turned, sample, nullptr, options);
-  {
-    Heading flipped = axis;
-    flipped.yaw_rad = std::remainder(axis.yaw_rad + M_PI, 2 * M_PI);
-    TurnedColumns half_turned = HalfTurnColumns(turned, axis.pivot_m);
-    std::vector<int32_t> other_sample = EveryNth(half_turned, every);
+  const bool search_axes = earlier == nullptr && config_.heading_axes > 1;
+  const int num_axes = search_axes ? config_.heading_axes : 1;
+  const int score_every = search_axes ? config_.heading_axes_sample_every : every;
+  Heading heading = axis;
+  double evidence = 0, best_score = 0;
+  TurnedColumns turned;
+  std::vector<int32_t> sample;
+  std::vector<float> posteriors;
+  for (int a = 0; a < num_axes; ++a) {
+    Heading candidate = axis;
+    candidate.yaw_rad = std::remainder(axis.yaw_rad + a * M_PI / num_axes, 2 * M_PI);
+    TurnedColumns one_turned = TurnColumns(carved, runs, candidate);
+    std::vector<int32_t> one_sample = EveryNth(one_turned, score_every);
+    std::vector<float> one = PredictAt(*forest_, one_turned, one_sample, nullptr, options);
+    Heading flipped = candidate;
+    flipped.yaw_rad = std::remainder(candidate.yaw_rad + M_PI, 2 * M_PI);
+    // About a pivot on the half-voxel lattice the other half turn is these columns mirrored.
+    TurnedColumns half_turned = HalfTurnColumns(one_turned, axis.pivot_m);
+    std::vector<int32_t> other_sample = EveryNth(half_turned, score_every);
     std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
     // The evidence for the flipped half turn: this frame set's, plus the earlier frame sets'
     // (kept in part) when the flipped turn is the one that follows them.
-    double for_flip = SignScore(other) - SignScore(posteriors);
+    const double one_score = SignScore(one), other_score = SignScore(other);
+    double for_flip = other_score - one_score;
     if (earlier != nullptr) {
       const bool flipped_follows =
           std::abs(std::remainder(flipped.yaw_rad - earlier->heading.yaw_rad, 2 * M_PI)) < M_PI / 2;
       for_flip += (flipped_follows ? 1 : -1) * config_.heading_evidence_keep * earlier->evidence;
     }
     const bool flip = for_flip > 0;
+    const double score = flip ? other_score : one_score;
+    if (a > 0 && score <= best_score) continue;
+    best_score = score;
     evidence = std::abs(for_flip);
-    if (flip) {
-      heading = flipped;
-      turned = std::move(half_turned);
-      sample = std::move(other_sample);
-      posteriors = std::move(other);
-    }
+    heading = flip ? flipped : candidate;
+    turned = flip ? std::move(half_turned) : std::move(one_turned);
+    sample = flip ? std::move(other_sample) : std::move(one_sample);
+    posteriors = flip ? std::move(other) : std::move(one);
   }
   if (!config_.refine_heading) return {heading, Materialize(turned), evidence};
   // A twisted trunk's first correction falls short: each pass turns by the corrected axis
   // and measures again, until the correction is small (then it is left) or the passes end.
   // After the sign, only the side axis's parts are read.
   const std::vector<int>& parts = side_axis_parts_.classes();
-  std::vector<float> columns = ColumnsOf(posteriors, parts);
+  std::vector<float> columns;
+  if (score_every == every) {
+    columns = ColumnsOf(posteriors, parts);
+  } else {  // the axes were scored on sparser voxels than the correction measures on
+    sample = EveryNth(turned, every);
+    columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
+  }
   const double stop_rad = config_.refine_heading_stop_deg * M_PI / 180.0;
   for (int pass = 0; pass < config_.refine_heading_passes; ++pass) {
     double correction = 0;

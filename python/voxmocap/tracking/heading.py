@@ -64,12 +64,13 @@ def turn_with_truth(carved: _core.CarveResult, truth_m: np.ndarray):
 
 def sign_score(posteriors: np.ndarray) -> float:
     """How sure the forest is of a turned grid: the mean of each voxel's largest posterior."""
-    return float(posteriors.max(axis=1).mean()) if len(posteriors) else 0.0
+    return float(np.mean(posteriors.max(axis=1), dtype=np.float64)) if len(posteriors) else 0.0
 
 
 def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = None, refine: bool = True,
                    mean_shift: _core.MeanShiftConfig | None = None, refine_passes: int = 2,
-                   refine_stop_deg: float = 2.0, heading_trees: int | None = None):
+                   refine_stop_deg: float = 2.0, heading_trees: int | None = None, axes: int | None = None,
+                   axes_sample_every: int | None = None):
     """Capture: (turned grid, yaw, pivot, scores), as the one-call pipeline turns
     (SkeletonPipeline::TurnByForest, the reference for it).
 
@@ -90,7 +91,14 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = 
     Every prediction walks the model's first heading_trees trees (0: all; None: the
     pipeline's default, PipelineConfig.heading_trees): on so few voxels
     the walk costs what the tree nodes it visits cost, and two of the demo's three trees turn
-    as well as three (docs/decisions.md)."""
+    as well as three (docs/decisions.md).
+
+    With axes > 1 (None: PipelineConfig.heading_axes, which the pipeline uses for a frame
+    set decided afresh; likewise axes_sample_every), step 1
+    scores both half turns of `axes` axes spread evenly over a half turn from the estimated
+    one, on every axes_sample_every-th voxel, and keeps the best: when the arms reach across
+    the shoulder band or the trunk twists, the band's axis is far off and neither of its half
+    turns is near the truth."""
     if sample_every is None:
         sample_every = _core.PipelineConfig().sign_sample_every
     if sample_every < 1:
@@ -101,30 +109,45 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = 
         heading_trees = _core.PipelineConfig().heading_trees
     if heading_trees < 0:
         raise ValueError(f"turn_by_forest: heading_trees must be >= 0 (0: every tree), got {heading_trees}")
+    if axes is None:
+        axes = _core.PipelineConfig().heading_axes
+    if axes_sample_every is None:
+        axes_sample_every = _core.PipelineConfig().heading_axes_sample_every
+    if not 1 <= axes <= 32 or axes_sample_every < 1:
+        raise ValueError(f"turn_by_forest: axes must be in [1, 32] and axes_sample_every >= 1, got {axes}, "
+                         f"{axes_sample_every}")
     yaw, pivot = _core.estimate_heading(carved)
     # About a pivot on the half-voxel lattice the second candidate is the first mirrored.
     pivot = np.asarray(_core.pivot_on_half_voxels(pivot, carved.grid.voxel_size_m), dtype=np.float64)
 
-    def sampled(turned):
-        sample = np.ascontiguousarray(turned.indices[::sample_every])
+    def sampled(turned, every):
+        sample = np.ascontiguousarray(turned.indices[::every])
         if not len(sample):
             return sample, np.zeros((0, _core.NUM_PARTS), np.float32)
         return sample, model.predict_carved(turned, sample, num_trees=heading_trees)[0]
 
-    first = _core.turn_to_heading(carved, float(yaw), pivot)
+    score_every = axes_sample_every if axes > 1 else sample_every
     best = None
     scores = []
-    for candidate, turned in ((float(yaw), first), (math.remainder(yaw + math.pi, 2 * math.pi), None)):
-        if turned is None:
-            turned = _core.half_turn(first, pivot)
-        sample, posteriors = sampled(turned)
-        score = sign_score(posteriors)
-        scores.append(score)
-        if best is None or score > best["score"]:
-            best = {"turned": turned, "yaw": candidate, "score": score, "sample": sample, "posteriors": posteriors}
+    for a in range(axes):
+        axis_yaw = math.remainder(yaw + a * math.pi / axes, 2 * math.pi)
+        first = _core.turn_to_heading(carved, axis_yaw, pivot)
+        pair = []
+        for candidate, turned in ((axis_yaw, first), (math.remainder(axis_yaw + math.pi, 2 * math.pi), None)):
+            if turned is None:
+                turned = _core.half_turn(first, pivot)
+            sample, posteriors = sampled(turned, score_every)
+            pair.append({"turned": turned, "yaw": candidate, "score": sign_score(posteriors), "sample": sample,
+                         "posteriors": posteriors})
+        chosen = pair[1] if pair[1]["score"] - pair[0]["score"] > 0 else pair[0]
+        scores += [pair[0]["score"], pair[1]["score"]]
+        if best is None or chosen["score"] > best["score"]:
+            best = chosen
     turned, yaw, sample, posteriors = best["turned"], best["yaw"], best["sample"], best["posteriors"]
     if not refine:
         return turned, yaw, pivot, scores
+    if score_every != sample_every:
+        sample, posteriors = sampled(turned, sample_every)
     for p in range(refine_passes):
         if not len(sample):
             break
@@ -138,5 +161,5 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = 
         yaw = math.remainder(yaw + correction, 2 * math.pi)
         turned = _core.turn_to_heading(carved, yaw, pivot)
         if p + 1 < refine_passes:
-            sample, posteriors = sampled(turned)
+            sample, posteriors = sampled(turned, sample_every)
     return turned, yaw, pivot, scores

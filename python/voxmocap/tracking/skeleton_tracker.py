@@ -119,7 +119,8 @@ class SkeletonTracker:
                                                        refine=c.refine_heading, mean_shift=self.mean_shift,
                                                        refine_passes=c.refine_heading_passes,
                                                        refine_stop_deg=c.refine_heading_stop_deg,
-                                                       heading_trees=c.heading_trees)
+                                                       heading_trees=c.heading_trees, axes=c.heading_axes,
+                                                       axes_sample_every=c.heading_axes_sample_every)
             elif self.canonical_heading:
                 turned = canonical(carved)
                 carved, yaw, pivot = turned.carved, turned.yaw_rad, turned.pivot_m

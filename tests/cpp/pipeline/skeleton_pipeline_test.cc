@@ -275,6 +275,14 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_trees: must be >= 0 (0: every tree), got -2");
   bad = {};
+  bad.heading_axes = 33;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_axes: must be in [1, 32], got 33");
+  bad = {};
+  bad.heading_axes_sample_every = 0;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_axes_sample_every: must be >= 1, got 0");
+  bad = {};
   bad.heading_evidence_keep = 1.0;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_evidence_keep: must be in [0, 1), got 1");
