@@ -36,11 +36,14 @@ void MapColumns(const CarveResult& source, const ColumnRuns& runs, TurnedColumns
     }
     out->slab_voxels[ix] = count;
   }
+  out->num_occupied = 0;
+  for (int64_t count : out->slab_voxels) out->num_occupied += count;
 }
 
 // out->indices: each column's run of the source's indices with the column's own (ix, iy),
 // in the output's linear order, slabs shared between the cores.
 void ListOccupied(TurnedColumns* out) {
+  out->listed = true;
   const Eigen::Vector3i n = out->grid.size_vox;
   const int nz = n.z();
   std::vector<int64_t> slab_start(n.x() + 1, 0);
@@ -150,19 +153,74 @@ Heading EstimateHeading(const CarveResult& carved) {
 
 Eigen::Vector3i PositionReference(const CarveResult& carved) { return PositionReference(carved.grid, carved.indices); }
 
+namespace {
+
+// The reference from the sums of the occupied voxels' x and y indices over n voxels. Integer
+// sums: exact, and without a chain of floating-point additions.
+Eigen::Vector3i ReferenceOfSums(const GridSpec& g, int64_t sx, int64_t sy, int64_t n) {
+  const int floor_z = static_cast<int>(std::lround(-g.origin_m.z() / g.voxel_size_m));
+  if (n == 0) return {0, 0, floor_z};
+  const double mx = static_cast<double>(sx) / n, my = static_cast<double>(sy) / n;
+  return {static_cast<int>(std::floor(mx + 0.5)), static_cast<int>(std::floor(my + 0.5)), floor_z};
+}
+
+}  // namespace
+
 Eigen::Vector3i PositionReference(const GridSpec& g, const std::vector<int32_t>& indices) {
   const int64_t n = static_cast<int64_t>(indices.size() / 3);
-  // Integer sums (exact, as the double sums of these integers were, and without a chain of
-  // floating-point additions: this runs on every view the forest reads).
   int64_t sx = 0, sy = 0;
   for (int64_t i = 0; i < n; ++i) {
     sx += indices[3 * i];
     sy += indices[3 * i + 1];
   }
-  const int floor_z = static_cast<int>(std::lround(-g.origin_m.z() / g.voxel_size_m));
-  if (n == 0) return {0, 0, floor_z};
-  const double mx = static_cast<double>(sx) / n, my = static_cast<double>(sy) / n;
-  return {static_cast<int>(std::floor(mx + 0.5)), static_cast<int>(std::floor(my + 0.5)), floor_z};
+  return ReferenceOfSums(g, sx, sy, n);
+}
+
+Eigen::Vector3i PositionReference(const TurnedColumns& t) {
+  const int nx = t.grid.size_vox.x(), ny = t.grid.size_vox.y(), nz = t.grid.size_vox.z();
+  int64_t sx = 0, sy = 0;
+  for (int ix = 0; ix < nx; ++ix) {
+    if (t.slab_voxels[ix] == 0) continue;
+    sx += static_cast<int64_t>(ix) * t.slab_voxels[ix];
+    for (int iy = 0; iy < ny; ++iy) {
+      const int64_t from = t.column_start[static_cast<size_t>(ix) * ny + iy];
+      if (from >= 0) sy += static_cast<int64_t>(iy) * t.runs->count[static_cast<size_t>(from / nz)];
+    }
+  }
+  return ReferenceOfSums(t.grid, sx, sy, t.num_occupied);
+}
+
+void ListVoxels(TurnedColumns* turned) {
+  if (!turned->listed) ListOccupied(turned);
+}
+
+std::vector<int32_t> EveryNthVoxel(const TurnedColumns& t, int every) {
+  VOXMOCAP_CHECK(every >= 1, "every_nth_voxel: every must be >= 1, got " << every);
+  std::vector<int32_t> out;
+  out.reserve(3 * static_cast<size_t>((t.num_occupied + every - 1) / every));
+  const int nx = t.grid.size_vox.x(), ny = t.grid.size_vox.y(), nz = t.grid.size_vox.z();
+  const int32_t* source = t.source ? t.source->indices.data() : nullptr;
+  int64_t position = 0;  // of the column's first voxel in the linear order
+  for (int ix = 0; ix < nx; ++ix) {
+    // A slab that holds no sampled voxel is passed over whole.
+    const int64_t slab_first_sampled = (position + every - 1) / every * every;
+    if (slab_first_sampled >= position + t.slab_voxels[ix]) {
+      position += t.slab_voxels[ix];
+      continue;
+    }
+    for (int iy = 0; iy < ny; ++iy) {
+      const int64_t from = t.column_start[static_cast<size_t>(ix) * ny + iy];
+      if (from < 0) continue;
+      const size_t column = static_cast<size_t>(from / nz);
+      const int32_t count = t.runs->count[column];
+      const int32_t* run = source + 3 * static_cast<int64_t>(t.runs->first[column]);
+      for (int64_t k = (position + every - 1) / every * every - position; k < count; k += every) {
+        out.insert(out.end(), {ix, iy, run[3 * k + 2]});
+      }
+      position += count;
+    }
+  }
+  return out;
 }
 
 ColumnRuns RunsOfColumns(const CarveResult& carved) {
@@ -184,7 +242,7 @@ ColumnRuns RunsOfColumns(const CarveResult& carved) {
   return runs;
 }
 
-TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& h) {
+TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& h, bool list_voxels) {
   const GridSpec& g = carved.grid;
   g.Validate();
   VOXMOCAP_CHECK(std::isfinite(h.yaw_rad) && h.pivot_m.allFinite(), "turn_to_heading: heading must be finite");
@@ -199,6 +257,7 @@ TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, con
     out.grid = g;
     out.column_start.assign(static_cast<size_t>(g.size_vox.x()) * g.size_vox.y(), -1);
     out.slab_voxels.assign(g.size_vox.x(), 0);
+    out.listed = true;
     return out;
   }
   out.grid.voxel_size_m = g.voxel_size_m;
@@ -226,11 +285,11 @@ TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, con
     *sx = static_cast<int>(std::floor((src_x - g.origin_m.x()) / s));
     *sy = static_cast<int>(std::floor((src_y - g.origin_m.y()) / s));
   });
-  ListOccupied(&out);
+  if (list_voxels) ListOccupied(&out);
   return out;
 }
 
-TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m) {
+TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m, bool list_voxels) {
   VOXMOCAP_CHECK(turned.source != nullptr, "half_turn: the turned columns have no source");
   TurnedColumns out;
   out.grid = HalfTurnedGrid(turned.grid, pivot_m);
@@ -244,7 +303,8 @@ TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d
     for (int iy = 0; iy < ny; ++iy) to[iy] = from[ny - 1 - iy];
   }
   out.slab_voxels.assign(turned.slab_voxels.rbegin(), turned.slab_voxels.rend());
-  ListOccupied(&out);
+  out.num_occupied = turned.num_occupied;
+  if (list_voxels) ListOccupied(&out);
   return out;
 }
 
@@ -252,7 +312,13 @@ CarveResult Materialize(const TurnedColumns& turned) {
   VOXMOCAP_CHECK(turned.source != nullptr, "materialize: the turned columns have no source");
   CarveResult out;
   out.grid = turned.grid;
-  out.indices = turned.indices;
+  if (turned.listed) {
+    out.indices = turned.indices;
+  } else {
+    TurnedColumns listed = turned;
+    ListOccupied(&listed);
+    out.indices = std::move(listed.indices);
+  }
   const Eigen::Vector3i n = turned.grid.size_vox;
   out.occupancy.assign(turned.grid.NumVoxels(), 0);
   const uint8_t* source = turned.source->occupancy.data();

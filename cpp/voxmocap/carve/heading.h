@@ -47,17 +47,32 @@ struct TurnedColumns {
   const ColumnRuns* runs = nullptr;    // the source's
   std::vector<int64_t> column_start;   // per column ix * ny + iy: source.grid.Linear(sx, sy, 0), or -1 (empty)
   std::vector<int64_t> slab_voxels;    // per x slab: its occupied voxels
-  std::vector<int32_t> indices;        // occupied voxels (ix, iy, iz) in the turned grid's linear order
-  int64_t NumOccupied() const { return static_cast<int64_t>(indices.size() / 3); }
+  int64_t num_occupied = 0;
+  // Occupied voxels (ix, iy, iz) in the turned grid's linear order; empty until listed
+  // (list_voxels below, ListVoxels).
+  std::vector<int32_t> indices;
+  bool listed = false;
+  int64_t NumOccupied() const { return num_occupied; }
 };
 
 // TurnToHeading's result as columns of `carved`, whose runs are `runs` (both must outlive it).
-TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& heading);
+// Without list_voxels the occupied voxels are not listed: a candidate turn that is only
+// sampled (EveryNthVoxel) and measured from (PositionReference) needs no list of them.
+TurnedColumns TurnColumns(const CarveResult& carved, const ColumnRuns& runs, const Heading& heading,
+                          bool list_voxels = true);
 
 // HalfTurn's result as columns of the same source.
-TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m);
+TurnedColumns HalfTurnColumns(const TurnedColumns& turned, const Eigen::Vector2d& pivot_m, bool list_voxels = true);
 
-// The turned carving with its voxels copied out.
+// Lists the occupied voxels of columns turned without them (nothing if listed).
+void ListVoxels(TurnedColumns* turned);
+
+// Every `every`-th occupied voxel of the turned carving in its linear order, the 0th first
+// (indices, 3 a voxel): what the listed indices hold at 0, every, 2 * every..., read from
+// the columns.
+std::vector<int32_t> EveryNthVoxel(const TurnedColumns& turned, int every);
+
+// The turned carving with its voxels copied out (listing them if they are not).
 CarveResult Materialize(const TurnedColumns& turned);
 
 // The pivot moved to the nearest point of the half-voxel lattice (multiples of half a voxel
@@ -76,6 +91,8 @@ CarveResult HalfTurn(const CarveResult& turned, const Eigen::Vector2d& pivot_m);
 // empty carving.
 Eigen::Vector3i PositionReference(const CarveResult& carved);
 Eigen::Vector3i PositionReference(const GridSpec& grid, const std::vector<int32_t>& indices);
+// The same of a turned carving, from its columns (listed or not).
+Eigen::Vector3i PositionReference(const TurnedColumns& turned);
 
 // World point of a point in the turned frame, and back.
 Eigen::Vector3d FromTurned(const Eigen::Vector3d& p, const Heading& h);

@@ -45,7 +45,7 @@ forest::OccupancyView ForestView(const TurnedColumns& c, bool position) {
   v.columns = c.column_start.data();
   if (position) {
     v.has_reference = true;
-    v.reference_vox = PositionReference(c.grid, c.indices);
+    v.reference_vox = PositionReference(c);
   }
   return v;
 }
@@ -245,14 +245,6 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 
 namespace {
 
-// Every `every`-th occupied voxel of a turned carving (indices, 3 a voxel).
-std::vector<int32_t> EveryNth(const TurnedColumns& turned, int every) {
-  std::vector<int32_t> sample;
-  const int64_t n = turned.NumOccupied();
-  for (int64_t v = 0; v < n; v += every) sample.insert(sample.end(), &turned.indices[3 * v], &turned.indices[3 * v + 3]);
-  return sample;
-}
-
 // The forest's posteriors at those voxels: every class, or a subset's.
 std::vector<float> PredictAt(const forest::VoxelForestPredictor& forest, const TurnedColumns& turned,
                              const std::vector<int32_t>& sample, const forest::ClassSubset* subset,
@@ -350,7 +342,8 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   forest::PredictOptions options;  // the default layout and kernel
   options.num_threads = config_.num_threads;
   options.num_trees = config_.heading_trees;
-  // The candidates are read through their columns; only the one chosen is copied out.
+  // The candidates are read through their columns, sampled without listing their voxels;
+  // only the one chosen is listed and copied out.
   const ColumnRuns runs = RunsOfColumns(carved);
   const bool search_axes = earlier == nullptr && config_.heading_axes > 1;
   const int num_axes = search_axes ? config_.heading_axes : 1;
@@ -363,14 +356,14 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   for (int a = 0; a < num_axes; ++a) {
     Heading candidate = axis;
     candidate.yaw_rad = std::remainder(axis.yaw_rad + a * M_PI / num_axes, 2 * M_PI);
-    TurnedColumns one_turned = TurnColumns(carved, runs, candidate);
-    std::vector<int32_t> one_sample = EveryNth(one_turned, score_every);
+    TurnedColumns one_turned = TurnColumns(carved, runs, candidate, /*list_voxels=*/false);
+    std::vector<int32_t> one_sample = EveryNthVoxel(one_turned, score_every);
     std::vector<float> one = PredictAt(*forest_, one_turned, one_sample, nullptr, options);
     Heading flipped = candidate;
     flipped.yaw_rad = std::remainder(candidate.yaw_rad + M_PI, 2 * M_PI);
     // About a pivot on the half-voxel lattice the other half turn is these columns mirrored.
-    TurnedColumns half_turned = HalfTurnColumns(one_turned, axis.pivot_m);
-    std::vector<int32_t> other_sample = EveryNth(half_turned, score_every);
+    TurnedColumns half_turned = HalfTurnColumns(one_turned, axis.pivot_m, /*list_voxels=*/false);
+    std::vector<int32_t> other_sample = EveryNthVoxel(half_turned, score_every);
     std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
     // The evidence for the flipped half turn: this frame set's, plus the earlier frame sets'
     // (kept in part) when the flipped turn is the one that follows them.
@@ -400,7 +393,7 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   if (score_every == every) {
     columns = ColumnsOf(posteriors, parts);
   } else {  // the axes were scored on sparser voxels than the correction measures on
-    sample = EveryNth(turned, every);
+    sample = EveryNthVoxel(turned, every);
     columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
   }
   const double stop_rad = config_.refine_heading_stop_deg * M_PI / 180.0;
@@ -412,9 +405,9 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
     }
     if (pass > 0 && std::abs(correction) < stop_rad) break;
     heading.yaw_rad = std::remainder(heading.yaw_rad + correction, 2 * M_PI);
-    turned = TurnColumns(carved, runs, heading);
+    turned = TurnColumns(carved, runs, heading, /*list_voxels=*/false);
     if (pass + 1 < config_.refine_heading_passes) {
-      sample = EveryNth(turned, every);
+      sample = EveryNthVoxel(turned, every);
       columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
     }
   }

@@ -102,6 +102,54 @@ TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
   EXPECT_THROW(HalfTurn(body, Eigen::Vector2d(0.1234, 0.0)), std::invalid_argument);
 }
 
+// Columns turned without listing their voxels give, from the columns alone, what the listed
+// voxels give: the same sample at every step, the same position reference, the same list once
+// listed and the same copy, for the turn and its half turn.
+TEST(CanonicalPose, UnlistedTurnedColumnsSampleAndMeasureAsListed) {
+  for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
+    const CarveResult body = Body(yaw);
+    Heading h = EstimateHeading(body);
+    h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+    const ColumnRuns runs = RunsOfColumns(body);
+    for (double extra : {0.0, 0.7, -2.1}) {
+      Heading turn = h;
+      turn.yaw_rad += extra;
+      const TurnedColumns listed = TurnColumns(body, runs, turn);
+      const TurnedColumns unlisted = TurnColumns(body, runs, turn, /*list_voxels=*/false);
+      const TurnedColumns half_listed = HalfTurnColumns(listed, h.pivot_m);
+      const TurnedColumns half_unlisted = HalfTurnColumns(unlisted, h.pivot_m, /*list_voxels=*/false);
+      for (const auto* pair : {&listed, &half_listed}) {
+        const TurnedColumns& want = *pair;
+        const TurnedColumns& got = pair == &listed ? unlisted : half_unlisted;
+        ASSERT_TRUE(want.listed);
+        ASSERT_FALSE(got.listed);
+        EXPECT_TRUE(got.indices.empty());
+        ASSERT_GT(want.NumOccupied(), 100);
+        EXPECT_EQ(got.NumOccupied(), want.NumOccupied());
+        EXPECT_EQ(PositionReference(got), PositionReference(want.grid, want.indices)) << yaw << " " << extra;
+        for (int every : {1, 2, 7, 24, 48, 1000, 1 << 30}) {
+          std::vector<int32_t> sample;
+          for (int64_t v = 0; v < want.NumOccupied(); v += every) {
+            sample.insert(sample.end(), &want.indices[3 * v], &want.indices[3 * v + 3]);
+          }
+          EXPECT_EQ(EveryNthVoxel(got, every), sample) << yaw << " " << extra << " every " << every;
+          EXPECT_EQ(EveryNthVoxel(want, every), sample) << yaw << " " << extra << " every " << every;
+        }
+        const CarveResult copy = Materialize(want), copy_of_unlisted = Materialize(got);
+        EXPECT_EQ(copy_of_unlisted.indices, copy.indices);
+        EXPECT_EQ(copy_of_unlisted.occupancy, copy.occupancy);
+        TurnedColumns now_listed = got;
+        ListVoxels(&now_listed);
+        EXPECT_TRUE(now_listed.listed);
+        EXPECT_EQ(now_listed.indices, want.indices);
+      }
+    }
+  }
+  const CarveResult body = Body(0.3);
+  const ColumnRuns runs = RunsOfColumns(body);
+  EXPECT_THROW(EveryNthVoxel(TurnColumns(body, runs, EstimateHeading(body), false), 0), std::invalid_argument);
+}
+
 // The turned columns read through the source are the copy: every column's bytes, the listed
 // voxels, and their half turn is the copy's half turn.
 TEST(CanonicalPose, TurnedColumnsReadAsTheTurnedCopy) {
