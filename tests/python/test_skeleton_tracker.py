@@ -52,6 +52,17 @@ def _assert_same(one_call, by_stages, keep_voxels):
             assert a.carved is None and a.posteriors is None
 
 
+def _tracker_with(rig3, fs, model, **settings) -> SkeletonTracker:
+    """A tracker whose one-call pipeline runs the model's settings with these fields changed
+    (the composed stages read the same settings)."""
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], model)
+    for field, value in settings.items():
+        setattr(tracker._settings, field, value)
+    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), model.to_bytes(),
+                                               tracker._pipeline_config())
+    return tracker
+
+
 @pytest.mark.parametrize("canonical", [False, True, "forest"])
 @pytest.mark.parametrize("keep_voxels", [False, True])
 def test_one_call_equals_the_stages_composed_in_python(rig3, two_people_frame_set, models, canonical, keep_voxels):
@@ -76,12 +87,8 @@ def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, mod
     (Python) turn each person alike."""
     fs = two_people_frame_set
     assert models["forest"].num_trees == 3  # 1, 2 and 0 (every tree) walk different trees
-    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
-    tracker._settings.refine_heading_passes = passes
-    tracker._settings.refine_heading_stop_deg = stop_deg
-    tracker._settings.heading_trees = trees
-    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
-                                               tracker._pipeline_config())
+    tracker = _tracker_with(rig3, fs, models["forest"], refine_heading_passes=passes,
+                            refine_heading_stop_deg=stop_deg, heading_trees=trees)
     _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
     bad = tracker._pipeline_config()
     bad.refine_heading_passes = 0
@@ -100,16 +107,10 @@ def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, m
     the search turns some person otherwise than the band's axis alone does (it is tested,
     not skipped)."""
     fs = two_people_frame_set
-    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
-    tracker._settings.heading_axes = 1
-    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
-                                               tracker._pipeline_config())
+    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=1)
     alone = tracker.process(fs["depths"])
     _assert_same(alone, tracker.process_by_stages(fs["depths"]), False)
-    tracker._settings.heading_axes = axes
-    tracker._settings.heading_axes_sample_every = every
-    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
-                                               tracker._pipeline_config())
+    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=axes, heading_axes_sample_every=every)
     searched = tracker.process(fs["depths"])
     _assert_same(searched, tracker.process_by_stages(fs["depths"]), False)
     assert any(a.yaw_rad != b.yaw_rad for a, b in zip(alone.skeletons, searched.skeletons))
@@ -287,12 +288,9 @@ def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, tw
     """Each frame set's half turn adds its evidence to the earlier frame sets' (kept by
     heading_evidence_keep); the sum's sign decides. No earlier heading decides afresh."""
     fs = two_people_frame_set
-    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
     # The band's axis alone afresh (heading_axes 1), so that a frame set's own evidence is
     # measured alike afresh and followed (the axes' search scores sparser voxels).
-    tracker._settings.heading_axes = 1
-    tracker._pipeline = _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(),
-                                               tracker._pipeline_config())
+    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=1)
     afresh = tracker.process(fs["depths"])
     assert len(afresh.headings) == len(afresh.skeletons) == 2
     for s, (yaw, pivot, evidence) in zip(afresh.skeletons, afresh.headings):

@@ -102,14 +102,20 @@ TEST(CanonicalPose, HalfTurnAboutAHalfVoxelPivotIsTheTurnByAHalfCircleMore) {
   EXPECT_THROW(HalfTurn(body, Eigen::Vector2d(0.1234, 0.0)), std::invalid_argument);
 }
 
+// The body's estimated heading with its pivot on the half-voxel lattice, as the pipeline turns.
+Heading LatticeHeading(const CarveResult& body) {
+  Heading h = EstimateHeading(body);
+  h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+  return h;
+}
+
 // Columns turned without listing their voxels give, from the columns alone, what the listed
 // voxels give: the same sample at every step, the same position reference, the same list once
 // listed and the same copy, for the turn and its half turn.
 TEST(CanonicalPose, UnlistedTurnedColumnsSampleAndMeasureAsListed) {
   for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
     const CarveResult body = Body(yaw);
-    Heading h = EstimateHeading(body);
-    h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+    const Heading h = LatticeHeading(body);
     const ColumnRuns runs = RunsOfColumns(body);
     for (double extra : {0.0, 0.7, -2.1}) {
       Heading turn = h;
@@ -155,8 +161,7 @@ TEST(CanonicalPose, UnlistedTurnedColumnsSampleAndMeasureAsListed) {
 TEST(CanonicalPose, TurnedColumnsReadAsTheTurnedCopy) {
   for (double yaw : Yaws({0.0, 0.4, 1.2, -0.9, 2.5}, {-0.9, 2.5})) {
     const CarveResult body = Body(yaw);
-    Heading h = EstimateHeading(body);
-    h.pivot_m = PivotOnHalfVoxels(h.pivot_m, body.grid.voxel_size_m);
+    const Heading h = LatticeHeading(body);
     const ColumnRuns runs = RunsOfColumns(body);
     const TurnedColumns columns = TurnColumns(body, runs, h);
     const CarveResult copy = Materialize(columns);
