@@ -200,11 +200,12 @@ std::vector<int32_t> EveryNthVoxel(const TurnedColumns& t, int every) {
   out.reserve(3 * static_cast<size_t>((t.num_occupied + every - 1) / every));
   const int nx = t.grid.size_vox.x(), ny = t.grid.size_vox.y(), nz = t.grid.size_vox.z();
   const int32_t* source = t.source ? t.source->indices.data() : nullptr;
+  // The first sampled position at or after `position` in the linear order.
+  const auto next_sampled = [every](int64_t position) { return (position + every - 1) / every * every; };
   int64_t position = 0;  // of the column's first voxel in the linear order
   for (int ix = 0; ix < nx; ++ix) {
     // A slab that holds no sampled voxel is passed over whole.
-    const int64_t slab_first_sampled = (position + every - 1) / every * every;
-    if (slab_first_sampled >= position + t.slab_voxels[ix]) {
+    if (next_sampled(position) >= position + t.slab_voxels[ix]) {
       position += t.slab_voxels[ix];
       continue;
     }
@@ -214,7 +215,7 @@ std::vector<int32_t> EveryNthVoxel(const TurnedColumns& t, int every) {
       const size_t column = static_cast<size_t>(from / nz);
       const int32_t count = t.runs->count[column];
       const int32_t* run = source + 3 * static_cast<int64_t>(t.runs->first[column]);
-      for (int64_t k = (position + every - 1) / every * every - position; k < count; k += every) {
+      for (int64_t k = next_sampled(position) - position; k < count; k += every) {
         out.insert(out.end(), {ix, iy, run[3 * k + 2]});
       }
       position += count;

@@ -384,7 +384,10 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
     sample = flip ? std::move(other_sample) : std::move(one_sample);
     posteriors = flip ? std::move(other) : std::move(one);
   }
-  if (!config_.refine_heading) return {heading, Materialize(turned), evidence};
+  if (!config_.refine_heading) {
+    ListVoxels(&turned);
+    return {heading, Materialize(turned), evidence};
+  }
   // A twisted trunk's first correction falls short: each pass turns by the corrected axis
   // and measures again, until the correction is small (then it is left) or the passes end.
   // After the sign, only the side axis's parts are read.
@@ -411,6 +414,7 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
       columns = PredictAt(*forest_, turned, sample, &side_axis_parts_, options);
     }
   }
+  ListVoxels(&turned);
   return {heading, Materialize(turned), evidence};
 }
 

@@ -63,9 +63,9 @@ struct PipelineConfig {
   // evenly over a half turn from the shoulder band's, each with both half turns, scored on
   // every heading_axes_sample_every-th voxel: the band's axis is far off when the arms reach
   // across it or the trunk twists, and no choice of half turn mends a wrong axis. The best
-  // of them is then refined as above. 1: the band's axis alone. Eight gain a few thousandths
-  // of mAP on motion of unseen kinds for ~3x the turn's time on the frame sets decided afresh
-  // (a person's first), where the band's axis starts a person off wrong (docs/decisions.md).
+  // of them is then refined as above. 1: the band's axis alone. Eight gain on motion of
+  // unseen kinds, at several times the turn's cost on the frame sets decided afresh (a
+  // person's first), where a wrong axis would start a person off wrong (docs/decisions.md).
   int heading_axes = 8;
   int heading_axes_sample_every = 48;
   // Following a person's heading over frame sets (Process with `earlier`; the heading rule

@@ -139,7 +139,7 @@ def turn_by_forest(carved: _core.CarveResult, model, sample_every: int | None = 
             sample, posteriors = sampled(turned, score_every)
             pair.append({"turned": turned, "yaw": candidate, "score": sign_score(posteriors), "sample": sample,
                          "posteriors": posteriors})
-        chosen = pair[1] if pair[1]["score"] - pair[0]["score"] > 0 else pair[0]
+        chosen = pair[1] if pair[1]["score"] > pair[0]["score"] else pair[0]
         scores += [pair[0]["score"], pair[1]["score"]]
         if best is None or chosen["score"] > best["score"]:
             best = chosen
