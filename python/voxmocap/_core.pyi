@@ -1196,6 +1196,14 @@ class PipelineConfig:
     def heading_axes(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def heading_axes_followed(self) -> int:
+        """
+        Following an earlier heading: how many axes the forest scores, the earlier heading's and the others spread over a half turn from it (each with both half turns); 1: the earlier axis alone.
+        """
+    @heading_axes_followed.setter
+    def heading_axes_followed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def heading_axes_sample_every(self) -> int:
         """
         With heading_axes > 1: each axis candidate is scored on every n-th voxel.
@@ -1234,6 +1242,14 @@ class PipelineConfig:
         """
     @heading_sign.setter
     def heading_sign(self, arg1: str) -> None:
+        ...
+    @property
+    def heading_switch_margin(self) -> float:
+        """
+        Following an earlier heading: how much higher (sign score) another axis must score than the earlier axis to be taken instead.
+        """
+    @heading_switch_margin.setter
+    def heading_switch_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def heading_trees(self) -> int:

@@ -114,7 +114,7 @@ def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, m
     searched = tracker.process(fs["depths"])
     _assert_same(searched, tracker.process_by_stages(fs["depths"]), False)
     assert any(a.yaw_rad != b.yaw_rad for a, b in zip(alone.skeletons, searched.skeletons))
-    # Followed, a person keeps the earlier heading's axis: the search is for frame sets decided afresh.
+    # Followed, a person keeps the earlier heading's half turn.
     followed = tracker.process(fs["depths"], searched.headings)
     for a, b in zip(followed.skeletons, searched.skeletons):
         assert abs(math.remainder(a.yaw_rad - b.yaw_rad, 2 * math.pi)) < math.pi / 2
@@ -124,6 +124,41 @@ def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, m
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
     bad.heading_axes, bad.heading_axes_sample_every = 4, 0
     with pytest.raises(ValueError, match="heading_axes_sample_every: must be >= 1, got 0"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+
+
+def test_a_followed_person_turned_far_from_the_earlier_axis_is_found_again(rig3, two_people_frame_set, models):
+    """Followed, the forest also scores axes spread from the earlier heading's
+    (PipelineConfig.heading_axes_followed): a person who turned a quarter turn since the
+    frame set before (a spinning dancer) is turned as if decided afresh, while one who did
+    not keeps the earlier axis, which another must beat by heading_switch_margin."""
+    fs = two_people_frame_set
+    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_axes_followed=4)
+    afresh = tracker.process(fs["depths"])
+    near = lambda a, b, deg: abs(math.remainder(a - b, 2 * math.pi)) < math.radians(deg)  # noqa: E731
+    kept = tracker.process(fs["depths"], afresh.headings)
+    for a, b in zip(kept.skeletons, afresh.skeletons):
+        assert near(a.yaw_rad, b.yaw_rad, 5)
+    quarter = [(yaw + math.pi / 2, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
+    found = tracker.process(fs["depths"], quarter)
+    for a, b in zip(found.skeletons, afresh.skeletons):
+        assert near(a.yaw_rad, b.yaw_rad, 5)
+    # The earlier axis alone stays a quarter turn off for some person; so does a margin no
+    # other axis beats, to the byte.
+    alone = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_axes_followed=1)
+    alone = alone.process(fs["depths"], quarter)
+    assert any(not near(a.yaw_rad, b.yaw_rad, 30) for a, b in zip(alone.skeletons, afresh.skeletons))
+    held = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_switch_margin=1e9)
+    held = held.process(fs["depths"], quarter)
+    assert [s.yaw_rad for s in held.skeletons] == [s.yaw_rad for s in alone.skeletons]
+    for a, b in zip(held.skeletons, alone.skeletons):
+        np.testing.assert_array_equal(a.joints_m, b.joints_m)
+    bad = tracker._pipeline_config()
+    bad.heading_axes_followed = 33
+    with pytest.raises(ValueError, match=r"heading_axes_followed: must be in \[1, 32\], got 33"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+    bad.heading_axes_followed, bad.heading_switch_margin = 4, -0.1
+    with pytest.raises(ValueError, match="heading_switch_margin: must be >= 0, got -0.1"):
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
 
 
@@ -288,9 +323,10 @@ def test_a_person_follows_its_earlier_heading_unless_the_evidence_turns(rig3, tw
     """Each frame set's half turn adds its evidence to the earlier frame sets' (kept by
     heading_evidence_keep); the sum's sign decides. No earlier heading decides afresh."""
     fs = two_people_frame_set
-    # The band's axis alone afresh (heading_axes 1), so that a frame set's own evidence is
-    # measured alike afresh and followed (the axes' search scores sparser voxels).
-    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=1)
+    # The band's axis alone afresh (heading_axes 1) and the earlier axis alone followed
+    # (heading_axes_followed 1), so that a frame set's own evidence is measured alike afresh
+    # and followed (the axes' search scores sparser voxels).
+    tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=1, heading_axes_followed=1)
     afresh = tracker.process(fs["depths"])
     assert len(afresh.headings) == len(afresh.skeletons) == 2
     for s, (yaw, pivot, evidence) in zip(afresh.skeletons, afresh.headings):

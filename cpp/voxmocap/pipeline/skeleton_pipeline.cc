@@ -128,6 +128,10 @@ void PipelineConfig::Validate() const {
   VOXMOCAP_CHECK(heading_axes >= 1 && heading_axes <= 32, "pipeline.heading_axes: must be in [1, 32], got " << heading_axes);
   VOXMOCAP_CHECK(heading_axes_sample_every >= 1,
                  "pipeline.heading_axes_sample_every: must be >= 1, got " << heading_axes_sample_every);
+  VOXMOCAP_CHECK(heading_axes_followed >= 1 && heading_axes_followed <= 32,
+                 "pipeline.heading_axes_followed: must be in [1, 32], got " << heading_axes_followed);
+  VOXMOCAP_CHECK(std::isfinite(heading_switch_margin) && heading_switch_margin >= 0,
+                 "pipeline.heading_switch_margin: must be >= 0, got " << heading_switch_margin);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
   }
@@ -334,9 +338,9 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   Heading axis = EstimateHeading(carved);
   axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
   const EarlierHeading* earlier = NearestEarlier(earlier_headings, axis.pivot_m, config_.heading_follow_radius_m);
-  // Followed, the candidates are the earlier heading's two half turns: the shoulder band's
-  // major axis is lost whenever the arms reach forward or the trunk twists, while the earlier
-  // heading, refined again below, is a few degrees off at most.
+  // Followed, the first axis is the earlier heading's: the shoulder band's major axis is lost
+  // whenever the arms reach forward or the trunk twists, while the earlier heading, refined
+  // again below, is a few degrees off unless the person spun (heading_axes_followed).
   if (earlier != nullptr && config_.heading_axis_from_earlier) axis.yaw_rad = earlier->heading.yaw_rad;
   const int every = config_.sign_sample_every;
   forest::PredictOptions options;  // the default layout and kernel
@@ -345,17 +349,20 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   // The candidates are read through their columns, sampled without listing their voxels;
   // only the one chosen is listed and copied out.
   const ColumnRuns runs = RunsOfColumns(carved);
-  const bool search_axes = earlier == nullptr && config_.heading_axes > 1;
-  const int num_axes = search_axes ? config_.heading_axes : 1;
-  const int score_every = search_axes ? config_.heading_axes_sample_every : every;
+  const int num_axes = earlier == nullptr ? config_.heading_axes : config_.heading_axes_followed;
   Heading heading = axis;
   double evidence = 0, best_score = 0;
+  int best_every = every;  // the sample the chosen turn's posteriors are of
   TurnedColumns turned;
   std::vector<int32_t> sample;
   std::vector<float> posteriors;
   for (int a = 0; a < num_axes; ++a) {
     Heading candidate = axis;
     candidate.yaw_rad = std::remainder(axis.yaw_rad + a * M_PI / num_axes, 2 * M_PI);
+    // The earlier axis is scored as it is without the search, so that it is chosen as it
+    // would be alone unless another axis beats it by the margin.
+    const bool followed_axis = earlier != nullptr && a == 0;
+    const int score_every = num_axes > 1 && !followed_axis ? config_.heading_axes_sample_every : every;
     TurnedColumns one_turned = TurnColumns(carved, runs, candidate, /*list_voxels=*/false);
     std::vector<int32_t> one_sample = EveryNthVoxel(one_turned, score_every);
     std::vector<float> one = PredictAt(*forest_, one_turned, one_sample, nullptr, options);
@@ -375,9 +382,11 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
       for_flip += (flipped_follows ? 1 : -1) * config_.heading_evidence_keep * earlier->evidence;
     }
     const bool flip = for_flip > 0;
-    const double score = flip ? other_score : one_score;
+    const double margin = earlier != nullptr && a > 0 ? config_.heading_switch_margin : 0.0;
+    const double score = (flip ? other_score : one_score) - margin;
     if (a > 0 && score <= best_score) continue;
     best_score = score;
+    best_every = score_every;
     evidence = std::abs(for_flip);
     heading = flip ? flipped : candidate;
     turned = flip ? std::move(half_turned) : std::move(one_turned);
@@ -393,7 +402,7 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   // After the sign, only the side axis's parts are read.
   const std::vector<int>& parts = side_axis_parts_.classes();
   std::vector<float> columns;
-  if (score_every == every) {
+  if (best_every == every) {
     columns = ColumnsOf(posteriors, parts);
   } else {  // the axes were scored on sparser voxels than the correction measures on
     sample = EveryNthVoxel(turned, every);

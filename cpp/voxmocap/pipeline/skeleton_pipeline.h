@@ -68,6 +68,15 @@ struct PipelineConfig {
   // person's first), where a wrong axis would start a person off wrong (docs/decisions.md).
   int heading_axes = 8;
   int heading_axes_sample_every = 48;
+  // Followed, the forest weighs heading_axes_followed axes: the earlier heading's, scored as
+  // without the search (every sign_sample_every-th voxel), and the others spread evenly over
+  // a half turn from it, each with both half turns, scored on every heading_axes_sample_every-th.
+  // Another axis is taken only when its score beats the earlier axis's by heading_switch_margin:
+  // a spinning dancer turns further between frame sets than the refinement can follow from the
+  // earlier axis, while on a steady person another axis wins only where the scores are noise.
+  // 1: the earlier axis alone (docs/decisions.md has the figures).
+  int heading_axes_followed = 4;
+  double heading_switch_margin = 0.02;
   // Following a person's heading over frame sets (Process with `earlier`; the heading rule
   // "forest" only): the forest's choice of half turn flips on frames where both look alike to
   // it (twisted trunks, two views), while a person turns a few degrees between frame sets at

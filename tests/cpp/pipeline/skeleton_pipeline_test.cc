@@ -283,6 +283,14 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_axes_sample_every: must be >= 1, got 0");
   bad = {};
+  bad.heading_axes_followed = 0;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_axes_followed: must be in [1, 32], got 0");
+  bad = {};
+  bad.heading_switch_margin = std::nan("");
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_switch_margin: must be >= 0, got nan");
+  bad = {};
   bad.heading_evidence_keep = 1.0;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_evidence_keep: must be in [0, 1), got 1");
