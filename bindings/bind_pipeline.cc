@@ -105,8 +105,8 @@ void BindPipeline(py::module_& m) {
                      "With earlier headings: the share of a person's earlier evidence for its half turn that the "
                      "next frame set adds to its own (0: each frame set's half turn is its own).")
       .def_readwrite("heading_axis_from_earlier", &PipelineConfig::heading_axis_from_earlier,
-                     "With earlier headings: turn by the earlier heading's two half turns, not by the shoulder "
-                     "band's axis.")
+                     "With earlier headings: the first axis scored is the earlier heading's, not the shoulder "
+                     "band's.")
       .def_readwrite("heading_follow_radius_m", &PipelineConfig::heading_follow_radius_m,
                      "How near (pivot to pivot, horizontal metres) an earlier heading must be to be the person's.")
       .def_property(

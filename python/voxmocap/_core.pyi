@@ -1214,7 +1214,7 @@ class PipelineConfig:
     @property
     def heading_axis_from_earlier(self) -> bool:
         """
-        With earlier headings: turn by the earlier heading's two half turns, not by the shoulder band's axis.
+        With earlier headings: the first axis scored is the earlier heading's, not the shoulder band's.
         """
     @heading_axis_from_earlier.setter
     def heading_axis_from_earlier(self, arg0: bool) -> None:

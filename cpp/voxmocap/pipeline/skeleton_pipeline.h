@@ -88,8 +88,8 @@ struct PipelineConfig {
   // person whose pivot is nearest and within heading_follow_radius_m.
   double heading_evidence_keep = 0.7;
   double heading_follow_radius_m = 0.4;
-  // Followed, the two half turns are those of the earlier heading rather than of the
-  // shoulder band's major axis (EstimateHeading).
+  // Followed, the first axis (the one heading_axes_followed's others are spread from) is the
+  // earlier heading's rather than the shoulder band's major axis (EstimateHeading).
   bool heading_axis_from_earlier = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
