@@ -96,8 +96,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("heading_axes_sample_every", &PipelineConfig::heading_axes_sample_every,
                      "With heading_axes > 1: each axis candidate is scored on every n-th voxel.")
       .def_readwrite("heading_axes_followed", &PipelineConfig::heading_axes_followed,
-                     "Following an earlier heading: how many axes the forest scores, the earlier heading's and the "
-                     "others spread over a half turn from it (each with both half turns); 1: the earlier axis alone.")
+                     "Following an earlier heading: how many axes the forest scores, the earlier heading's (both half "
+                     "turns) and the others spread over a half turn from it (each on its half turn nearer the earlier "
+                     "heading); 1: the earlier axis alone.")
       .def_readwrite("heading_switch_margin", &PipelineConfig::heading_switch_margin,
                      "Following an earlier heading: how much higher (sign score) another axis must score than the "
                      "earlier axis to be taken instead.")

@@ -1198,7 +1198,7 @@ class PipelineConfig:
     @property
     def heading_axes_followed(self) -> int:
         """
-        Following an earlier heading: how many axes the forest scores, the earlier heading's and the others spread over a half turn from it (each with both half turns); 1: the earlier axis alone.
+        Following an earlier heading: how many axes the forest scores, the earlier heading's (both half turns) and the others spread over a half turn from it (each on its half turn nearer the earlier heading); 1: the earlier axis alone.
         """
     @heading_axes_followed.setter
     def heading_axes_followed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:

@@ -363,25 +363,43 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
     // would be alone unless another axis beats it by the margin.
     const bool followed_axis = earlier != nullptr && a == 0;
     const int score_every = num_axes > 1 && !followed_axis ? config_.heading_axes_sample_every : every;
-    TurnedColumns one_turned = TurnColumns(carved, runs, candidate, /*list_voxels=*/false);
-    std::vector<int32_t> one_sample = EveryNthVoxel(one_turned, score_every);
-    std::vector<float> one = PredictAt(*forest_, one_turned, one_sample, nullptr, options);
     Heading flipped = candidate;
     flipped.yaw_rad = std::remainder(candidate.yaw_rad + M_PI, 2 * M_PI);
+    // Followed, another axis is scored on the half turn within a quarter turn of the earlier
+    // heading only (both where it is square to it): a person turns less than a quarter turn
+    // between frame sets, and the other half turn would need the whole earlier evidence
+    // against it to win.
+    int scored = 0;  // -1: `candidate` alone, +1: `flipped` alone, 0: both
+    if (earlier != nullptr && a > 0) {
+      const double off = std::abs(std::remainder(candidate.yaw_rad - earlier->heading.yaw_rad, 2 * M_PI));
+      if (off < M_PI / 2 - 1e-9) scored = -1;
+      if (off > M_PI / 2 + 1e-9) scored = 1;
+    }
+    TurnedColumns one_turned = TurnColumns(carved, runs, candidate, /*list_voxels=*/false);
+    std::vector<int32_t> one_sample, other_sample;
+    std::vector<float> one, other;
+    if (scored <= 0) {
+      one_sample = EveryNthVoxel(one_turned, score_every);
+      one = PredictAt(*forest_, one_turned, one_sample, nullptr, options);
+    }
     // About a pivot on the half-voxel lattice the other half turn is these columns mirrored.
-    TurnedColumns half_turned = HalfTurnColumns(one_turned, axis.pivot_m, /*list_voxels=*/false);
-    std::vector<int32_t> other_sample = EveryNthVoxel(half_turned, score_every);
-    std::vector<float> other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
+    TurnedColumns half_turned;
+    if (scored >= 0) {
+      half_turned = HalfTurnColumns(one_turned, axis.pivot_m, /*list_voxels=*/false);
+      other_sample = EveryNthVoxel(half_turned, score_every);
+      other = PredictAt(*forest_, half_turned, other_sample, nullptr, options);
+    }
     // The evidence for the flipped half turn: this frame set's, plus the earlier frame sets'
-    // (kept in part) when the flipped turn is the one that follows them.
+    // (kept in part) when the flipped turn is the one that follows them. With one half turn
+    // scored, that one is taken, its evidence the earlier's kept share.
     const double one_score = SignScore(one), other_score = SignScore(other);
-    double for_flip = other_score - one_score;
+    double for_flip = scored == 0 ? other_score - one_score : 0.0;
     if (earlier != nullptr) {
       const bool flipped_follows =
           std::abs(std::remainder(flipped.yaw_rad - earlier->heading.yaw_rad, 2 * M_PI)) < M_PI / 2;
       for_flip += (flipped_follows ? 1 : -1) * config_.heading_evidence_keep * earlier->evidence;
     }
-    const bool flip = for_flip > 0;
+    const bool flip = scored != 0 ? scored > 0 : for_flip > 0;
     const double margin = earlier != nullptr && a > 0 ? config_.heading_switch_margin : 0.0;
     const double score = (flip ? other_score : one_score) - margin;
     if (a > 0 && score <= best_score) continue;

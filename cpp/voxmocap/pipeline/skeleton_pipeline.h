@@ -70,7 +70,8 @@ struct PipelineConfig {
   int heading_axes_sample_every = 48;
   // Followed, the forest weighs heading_axes_followed axes: the earlier heading's, scored as
   // without the search (every sign_sample_every-th voxel), and the others spread evenly over
-  // a half turn from it, each with both half turns, scored on every heading_axes_sample_every-th.
+  // a half turn from it, each on its half turn within a quarter turn of the earlier heading
+  // (both where square to it), scored on every heading_axes_sample_every-th voxel.
   // Another axis is taken only when its score beats the earlier axis's by heading_switch_margin:
   // a spinning dancer turns further between frame sets than the refinement can follow from the
   // earlier axis, while on a steady person another axis wins only where the scores are noise.
