@@ -28,6 +28,7 @@ py::dict StatusDict(const live::LiveStatus& s) {
   d["latency_p99_ms"] = s.latency_p99_ms;
   d["processed"] = s.processed;
   d["skipped"] = s.skipped;
+  d["light_heading"] = s.light_heading;
   d["incomplete"] = s.incomplete;
   d["lost_sensors"] = s.lost_sensors;
   d["warnings"] = s.warnings;
@@ -95,7 +96,7 @@ void BindLive(py::module_& m) {
          double seconds, int64_t max_frame_sets, bool realtime, double voxel_size_m, int threads,
          int status_interval_ms, std::optional<py::function> on_status, std::optional<py::function> on_log,
          std::optional<py::function> on_line, std::optional<py::function> on_frame_set, bool keep_voxels,
-         int pipeline_workers) {
+         int pipeline_workers, const std::string& heading_search) {
         live::CaptureSessionOptions o;
         o.model_path = model;
         o.rig_path = rig;
@@ -113,6 +114,7 @@ void BindLive(py::module_& m) {
         o.loop.max_frame_sets = max_frame_sets;
         o.loop.status_interval_ms = status_interval_ms;
         o.loop.pipeline_workers = pipeline_workers;
+        o.loop.heading_search = live::ParseHeadingSearch(heading_search);
 
         // Called on this thread with the GIL released: Python's signal handlers run here
         // (KeyboardInterrupt from Ctrl-C, or a SIGTERM handler that raises), and end the loop.
@@ -189,7 +191,7 @@ void BindLive(py::module_& m) {
       "out"_a = "", "udp"_a = "", "seconds"_a = 0.0, "max_frame_sets"_a = 0, "realtime"_a = true,
       "voxel_size_m"_a = 0.0, "threads"_a = 0, "status_interval_ms"_a = 1000, "on_status"_a = py::none(),
       "on_log"_a = py::none(), "on_line"_a = py::none(), "on_frame_set"_a = py::none(), "keep_voxels"_a = false,
-      "pipeline_workers"_a = 2,
+      "pipeline_workers"_a = 2, "heading_search"_a = "adaptive",
       "Live capture, as voxmocap-capture runs it (its --help says what each option means): frame sets from "
       "'devices', a recording folder or a dataset folder, one skeleton line each to `out` (JSON Lines) and/or "
       "`udp` (host:port). on_status(dict) is called once a status interval with the status line and its figures, "

@@ -84,7 +84,7 @@ def simulated_sensors(dataset: Path, work: Path) -> None:
 
 
 def run_executable(model: Path, dataset: Path, work: Path, seconds: float, fast: bool, sample_rss_at: float = 60.0,
-                   exe: str | None = None, workers: int = 1):
+                   exe: str | None = None, workers: int = 1, heading_search: str = "adaptive"):
     exe = exe or shutil.which("voxmocap-capture")
     if exe is None:
         sys.exit("voxmocap-capture is not on PATH (bash tools/setup.sh installs it)")
@@ -92,7 +92,7 @@ def run_executable(model: Path, dataset: Path, work: Path, seconds: float, fast:
     cmd = [exe, "--model", str(model), "--rig", str(dataset / "rig.json"), "--source", "devices", "--background",
            str(dataset), "--out", str(work / "skeletons.jsonl"), "--seconds", str(seconds), "--quiet",
            "--summary-json", str(summary), "--as-fast-as-possible" if fast else "--realtime",
-           "--pipeline-workers", str(workers)]
+           "--pipeline-workers", str(workers), "--heading-search", heading_search]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     start, rss_early, rss_last = time.monotonic(), None, None
     while proc.poll() is None:
@@ -151,7 +151,10 @@ def main() -> int:
     ap.add_argument("--pipeline-workers", type=int, nargs="+", default=[2], metavar="N",
                     help="voxmocap-capture's --pipeline-workers; several values run one after another, "
                          "--rounds times, alternated")
-    ap.add_argument("--rounds", type=int, default=1, help="rounds of the --pipeline-workers values")
+    ap.add_argument("--heading-search", nargs="+", default=["adaptive"], choices=["adaptive", "full", "light"],
+                    help="voxmocap-capture's --heading-search; several values are alternated as workers are")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of the --pipeline-workers (and --heading-search) "
+                                                          "values")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_capture_"))
     model, dataset = material(args, work)
@@ -169,15 +172,16 @@ def main() -> int:
         print(f"{report['machine']}")
         report["voxmocap_capture"] = []
         for _ in range(args.rounds):
-            for workers in args.pipeline_workers:
+            for workers, search in [(w, h) for w in args.pipeline_workers for h in args.heading_search]:
                 s, _, _ = run_executable(model, dataset, work, args.seconds, fast=False, exe=args.executable,
-                                         workers=workers)
-                s["pipeline_workers"] = workers
+                                         workers=workers, heading_search=search)
+                s["pipeline_workers"], s["heading_search"] = workers, search
                 report["voxmocap_capture"].append(s)
                 lat, st = s["latency_ms"], s["stage_ms"]
-                print(f"voxmocap-capture --pipeline-workers {workers}, 3 simulated Xtions at 30 Hz for "
-                      f"{args.seconds:.0f} s: {s['frame_sets']} frame sets, {s['processed']} processed "
-                      f"({s['output_fps']:.1f}/s), {s['skipped']} skipped; latency median {lat['median']:.1f} ms, "
+                print(f"voxmocap-capture --pipeline-workers {workers} --heading-search {search}, 3 simulated Xtions "
+                      f"at 30 Hz for {args.seconds:.0f} s: {s['frame_sets']} frame sets, {s['processed']} processed "
+                      f"({s['output_fps']:.1f}/s), {s['skipped']} skipped, {s.get('light_heading', 0)} on the light "
+                      f"heading search; latency median {lat['median']:.1f} ms, "
                       f"p99 {lat['p99']:.1f} ms; per frame set " + ", ".join(f"{k} {v:.1f}" for k, v in st.items()) +
                       " ms")
                 met = s["skipped"] == 0 and lat["median"] is not None and lat["median"] < 50

@@ -34,7 +34,7 @@ constexpr char kUsage[] =
     "                        [--sequence NAME] [--background N_FRAME_SETS|DIR] [--record DIR]\n"
     "                        [--out SKELETONS.jsonl|-] [--udp HOST:PORT] [--seconds N] [--frames N]\n"
     "                        [--realtime | --as-fast-as-possible] [--voxel-size M] [--threads N]\n"
-    "                        [--pipeline-workers N]\n"
+    "                        [--pipeline-workers N] [--heading-search adaptive|full|light]\n"
     "                        [--status-interval MS] [--quiet] [--summary-json FILE]\n"
     "                        [--rerun | --save FILE.rrd] [--view-every N]\n"
     "\n"
@@ -63,6 +63,11 @@ constexpr char kUsage[] =
     "  --threads N            each pipeline thread's threads (default: every core)\n"
     "  --pipeline-workers N   pipeline threads: when one falls behind the sensors, the next frame\n"
     "                         set starts beside it on the cores it leaves idle (default 2)\n"
+    "  --heading-search S     how a person's heading is searched from the frame set before: 'full'\n"
+    "                         weighs the model's axes (a spinning dancer is followed), 'light' the\n"
+    "                         earlier axis alone (a few ms a frame set cheaper), 'adaptive' full\n"
+    "                         unless frame sets are being skipped, then light for a few seconds\n"
+    "                         (default)\n"
     "  --status-interval MS   the status line's period (default 1000)\n"
     "  --quiet                no status line (the summary is still printed)\n"
     "  --summary-json FILE    write the run's summary as JSON\n"
@@ -177,6 +182,13 @@ int main(int argc, char** argv) {
       o.threads = static_cast<int>(ParseInteger(a, value()));
     } else if (a == "--pipeline-workers") {
       o.loop.pipeline_workers = static_cast<int>(ParseInteger(a, value()));
+    } else if (a == "--heading-search") {
+      const std::string v = value();
+      try {
+        o.loop.heading_search = voxmocap::live::ParseHeadingSearch(v);
+      } catch (const std::invalid_argument& e) {
+        UsageError(std::string("--heading-search: ") + e.what());
+      }
     } else if (a == "--status-interval") {
       o.loop.status_interval_ms = static_cast<int>(ParseInteger(a, value()));
     } else if (a == "--quiet") {

@@ -176,6 +176,27 @@ def test_python_capture_is_the_same_loop_and_sends_udp_on_request(scene, tmp_pat
     assert two_out.read_text() == py_out.read_text()
 
 
+def test_the_light_heading_search_is_chosen_by_name_and_counted(scene, tmp_path):
+    """--heading-search light: every frame set followed on the earlier axis alone, counted in
+    the summary, the same lines from the executable and from Python; a wrong name is refused."""
+    model = str(scene["forest_heading_model"])
+    base = ["--model", model, "--source", str(scene["ds"]), "--as-fast-as-possible", "--heading-search", "light"]
+    exe_out, py_out = tmp_path / "exe.jsonl", tmp_path / "py.jsonl"
+    run = subprocess.run([EXECUTABLE, *base, "--out", str(exe_out), "--summary-json", str(tmp_path / "exe.json")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert json.loads((tmp_path / "exe.json").read_text())["light_heading"] == FRAMES
+    assert f"heading: {FRAMES} frame sets followed on the earlier axis alone" in run.stderr
+    run = subprocess.run([shutil.which("voxmocap") or "voxmocap", "capture", *base, "--out", str(py_out)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert f"heading: {FRAMES} frame sets followed on the earlier axis alone" in run.stderr
+    assert py_out.read_text() == exe_out.read_text() and len(py_out.read_text().splitlines()) == FRAMES
+    run = subprocess.run([EXECUTABLE, "--model", model, "--source", str(scene["ds"]), "--heading-search", "fast"],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "expected adaptive, full or light, got 'fast'" in run.stderr
+
+
 def test_the_python_tracker_reads_the_settings_the_engine_reads(scene):
     model = load_forest(scene["model"])
     c = _core.pipeline_config_of_model(model.to_bytes())

@@ -101,6 +101,8 @@ struct LiveCapture::State {
   std::mutex sets_mutex;
   std::condition_variable sets_changed;
   std::deque<capture::FrameSet> sets;
+  int64_t sets_formed = 0;          // under sets_mutex, as the governor counts them
+  HeadingSearchGovernor heading_search;  // under sets_mutex
   bool source_done = false;
   bool limit_reached = false;
   int pipelines_warm = 0;  // under sets_mutex: pipeline threads through their warm-up
@@ -131,8 +133,8 @@ struct LiveCapture::State {
 
   // Statistics, under stats_mutex.
   std::mutex stats_mutex;
-  int64_t frame_sets = 0, processed = 0, skipped = 0, incomplete = 0, lines_written = 0, lines_dropped = 0,
-          pipeline_errors = 0;
+  int64_t frame_sets = 0, processed = 0, skipped = 0, light_heading = 0, incomplete = 0, lines_written = 0,
+          lines_dropped = 0, pipeline_errors = 0;
   StageMs stage_sum_total, stage_sum_interval;
   int64_t processed_interval = 0;
   LatencyHistogram latency_total, latency_interval;
@@ -142,7 +144,7 @@ struct LiveCapture::State {
   bool outputs_failed = false;
 
   State(capture::Source& s, std::shared_ptr<const SkeletonPipeline> p, LiveCaptureOptions o)
-      : source(s), pipeline(std::move(p)), options(std::move(o)) {}
+      : source(s), pipeline(std::move(p)), options(std::move(o)), heading_search(options.heading_search) {}
 
   static constexpr size_t kMaxWarnings = 100;
 
@@ -229,6 +231,7 @@ void LiveCapture::State::SourceLoop() {
     }
     {
       std::unique_lock<std::mutex> lock(sets_mutex);
+      ++sets_formed;
       const size_t capacity = static_cast<size_t>(options.frame_set_queue);
       if (options.process_every_frame_set) {
         // A stop takes this set too: every set formed is processed or, at the sensors' pace,
@@ -236,6 +239,7 @@ void LiveCapture::State::SourceLoop() {
         sets_changed.wait(lock, [&] { return sets.size() < capacity || stopping.load(); });
       } else if (sets.size() >= capacity) {
         sets.pop_front();
+        heading_search.Skipped(sets_formed);
         std::lock_guard<std::mutex> stats(stats_mutex);
         ++skipped;
       }
@@ -298,6 +302,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
   for (;;) {
     capture::FrameSet set;
     int64_t taken = 0;
+    bool light = false;
     {
       std::unique_lock<std::mutex> lock(sets_mutex);
       // After a stop the source ends within a read's timeout; the sets it formed until then
@@ -308,6 +313,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
       set = std::move(sets.front());
       sets.pop_front();
       taken = next_taken++;
+      light = heading_search.Light(sets_formed) && pipeline->config().heading_axes_followed > 1;
     }
     sets_changed.notify_all();
 
@@ -338,6 +344,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
     std::string error;
     bool settled = false;
     HeadingHandOff hand_off;
+    hand_off.followed_axes = light ? 1 : 0;
     hand_off.earlier = [&] {
       std::unique_lock<std::mutex> lock(headings_mutex);
       headings_changed.wait(lock, [&] { return headings_settled == taken; });
@@ -367,6 +374,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
         std::lock_guard<std::mutex> stats(stats_mutex);
         ++processed;
         ++processed_interval;
+        if (light) ++light_heading;
         if (!header.missing_sensors.empty()) ++incomplete;
         AddStages(result.timings, &stage_sum_total);
         AddStages(result.timings, &stage_sum_interval);
@@ -506,6 +514,7 @@ LiveSummary LiveCapture::Run(const std::function<bool()>& stop,
     st->frame_sets = s.frame_sets;
     st->processed = s.processed;
     st->skipped = s.skipped;
+    st->light_heading = s.light_heading;
     st->incomplete = s.incomplete;
     st->lines_written = s.lines_written;
     st->lines_dropped = s.lines_dropped;
@@ -634,6 +643,7 @@ std::string FormatStatusLine(const LiveStatus& s) {
                 s.output_fps, s.stage_ms.segment, s.stage_ms.carve, s.stage_ms.turn, s.stage_ms.classify,
                 s.stage_ms.joints, s.stage_ms.total, s.latency_median_ms, s.latency_p99_ms);
   out << buf << " | skipped " << s.skipped << " dropped " << s.dropped_frames << " late " << s.late_frames;
+  if (s.light_heading > 0) out << " | light heading " << s.light_heading;
   if (!s.lost_sensors.empty()) {
     out << " | LOST:";
     for (const std::string& l : s.lost_sensors) out << ' ' << l;
@@ -654,6 +664,13 @@ std::string FormatSummary(const LiveSummary& s) {
                 static_cast<long long>(t.incomplete), static_cast<long long>(t.skipped),
                 static_cast<long long>(t.pipeline_errors));
   out << buf;
+  if (t.light_heading > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "  heading: %lld frame sets followed on the earlier axis alone, the pipeline being behind "
+                  "(--heading-search)\n",
+                  static_cast<long long>(t.light_heading));
+    out << buf;
+  }
   std::snprintf(buf, sizeof buf, "  lines: %lld written (%.1f a second), %lld dropped\n",
                 static_cast<long long>(t.lines_written), t.output_fps, static_cast<long long>(t.lines_dropped));
   out << buf;

@@ -28,6 +28,7 @@
 
 #include "voxmocap/capture/source.h"
 #include "voxmocap/forest/predict.h"
+#include "voxmocap/live/heading_search.h"
 #include "voxmocap/pipeline/skeleton_pipeline.h"
 
 namespace voxmocap::live {
@@ -68,6 +69,8 @@ struct LiveCaptureOptions {
   // scene (pipeline/warm_up.h), and the source is read only then: the first frame sets are
   // processed at full speed instead of being skipped while the caches fill.
   bool warm_up = true;
+  // The followed heading search while the pipeline falls behind (live/heading_search.h).
+  HeadingSearch heading_search = HeadingSearch::kAdaptive;
   double seconds = 0;        // stop after this long of capture (0: at the source's end)
   int64_t max_frame_sets = 0;  // stop after this many frame sets formed (0: no limit)
   int status_interval_ms = 1000;
@@ -117,6 +120,7 @@ struct LiveStatus {
   int64_t frame_sets = 0;                // formed by the source
   int64_t processed = 0;                 // through the pipeline
   int64_t skipped = 0;                   // pushed out of the queue: the pipeline was busy
+  int64_t light_heading = 0;             // processed with the followed heading's earlier axis alone
   int64_t incomplete = 0;                // processed without every sensor
   int64_t lines_written = 0;
   int64_t lines_dropped = 0;             // the outputs fell behind

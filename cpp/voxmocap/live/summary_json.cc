@@ -21,6 +21,7 @@ std::string SummaryToJson(const LiveSummary& s) {
   j["frame_sets"] = t.frame_sets;
   j["processed"] = t.processed;
   j["skipped"] = t.skipped;
+  j["light_heading"] = t.light_heading;
   j["incomplete"] = t.incomplete;
   j["pipeline_errors"] = t.pipeline_errors;
   j["lines_written"] = t.lines_written;

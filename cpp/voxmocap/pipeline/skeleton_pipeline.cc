@@ -189,6 +189,8 @@ PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, c
 
 PipelineResult SkeletonPipeline::Process(const std::vector<DepthView>& depths, const std::vector<bool>& present,
                                          const HeadingHandOff& hand_off) const {
+  VOXMOCAP_CHECK(hand_off.followed_axes >= 0 && hand_off.followed_axes <= 32,
+                 "pipeline: followed_axes must be in [0, 32] (0: the config's), got " << hand_off.followed_axes);
   VOXMOCAP_CHECK(depths.size() == rig_.sensors.size(),
                  "pipeline: got " << depths.size() << " depth frames for " << rig_.sensors.size() << " sensors");
   VOXMOCAP_CHECK(present.size() == rig_.sensors.size(),
@@ -232,10 +234,11 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
 
   const EarlierHeadings earlier = hand_off.earlier ? hand_off.earlier() : EarlierHeadings{};
   CheckEarlier(earlier);
+  const int followed_axes = hand_off.followed_axes > 0 ? hand_off.followed_axes : config_.heading_axes_followed;
   std::vector<TurnedPerson> turned;
   for (size_t p = 0; p < seg.persons.size(); ++p) {
     if (carved[p].NumOccupied() == 0) continue;  // seen, but nothing survived carving
-    turned.push_back(TurnPerson(seg.persons[p].id, std::move(carved[p]), earlier, &out.timings));
+    turned.push_back(TurnPerson(seg.persons[p].id, std::move(carved[p]), earlier, followed_axes, &out.timings));
   }
   if (hand_off.settled) {
     EarlierHeadings headings;
@@ -334,7 +337,8 @@ EarlierHeadings HeadingsOf(const PipelineResult& result) {
 }
 
 std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const CarveResult& carved,
-                                                               const EarlierHeadings& earlier_headings) const {
+                                                               const EarlierHeadings& earlier_headings,
+                                                               int followed_axes) const {
   Heading axis = EstimateHeading(carved);
   axis.pivot_m = PivotOnHalfVoxels(axis.pivot_m, carved.grid.voxel_size_m);
   const EarlierHeading* earlier = NearestEarlier(earlier_headings, axis.pivot_m, config_.heading_follow_radius_m);
@@ -349,7 +353,7 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
   // The candidates are read through their columns, sampled without listing their voxels;
   // only the one chosen is listed and copied out.
   const ColumnRuns runs = RunsOfColumns(carved);
-  const int num_axes = earlier == nullptr ? config_.heading_axes : config_.heading_axes_followed;
+  const int num_axes = earlier == nullptr ? config_.heading_axes : followed_axes;
   Heading heading = axis;
   double evidence = 0, best_score = 0;
   int best_every = every;  // the sample the chosen turn's posteriors are of
@@ -446,7 +450,7 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
 }
 
 SkeletonPipeline::TurnedPerson SkeletonPipeline::TurnPerson(int person_id, CarveResult carved,
-                                                            const EarlierHeadings& earlier,
+                                                            const EarlierHeadings& earlier, int followed_axes,
                                                             StageTimings* timings) const {
   PersonSkeleton out;
   out.person_id = person_id;
@@ -455,7 +459,7 @@ SkeletonPipeline::TurnedPerson SkeletonPipeline::TurnPerson(int person_id, Carve
   if (config_.canonical_heading) {
     const Clock::time_point t = Clock::now();
     if (config_.heading_sign == PipelineConfig::HeadingSign::kForest) {
-      auto [heading, turned, evidence] = TurnByForest(carved, earlier);
+      auto [heading, turned, evidence] = TurnByForest(carved, earlier, followed_axes);
       out.heading = heading;
       out.heading_evidence = evidence;
       carved = std::move(turned);

@@ -170,9 +170,12 @@ inline bool FollowsEarlier(int64_t previous_us, int64_t timestamp_us) {
 // `settled` is called once with this frame set's headings, after every person's turn and
 // before the forest and mean shift, unless Process throws first. Each frame set then follows
 // the one before it as if they had run one after another.
+// `followed_axes`, when above 0, stands for PipelineConfig::heading_axes_followed in this
+// frame set only: live capture's lighter search while it falls behind the sensors.
 struct HeadingHandOff {
   std::function<EarlierHeadings()> earlier;
   std::function<void(const EarlierHeadings&)> settled;
+  int followed_axes = 0;
 };
 
 class SkeletonPipeline {
@@ -213,13 +216,15 @@ class SkeletonPipeline {
     PersonSkeleton skeleton;  // person_id, num_voxels, heading, heading_evidence
     CarveResult carving;      // turned, where the config turns people
   };
-  TurnedPerson TurnPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier,
+  TurnedPerson TurnPerson(int person_id, CarveResult carved, const EarlierHeadings& earlier, int followed_axes,
                           StageTimings* timings) const;
   PersonSkeleton JointsOfPerson(TurnedPerson person, StageTimings* timings) const;
   // The heading rule "forest": the heading and the grid turned by it, following the person's
   // heading among `earlier` where there is one.
-  // The third member is PersonSkeleton::heading_evidence.
-  std::tuple<Heading, CarveResult, double> TurnByForest(const CarveResult& carved, const EarlierHeadings& earlier) const;
+  // The third member is PersonSkeleton::heading_evidence. `followed_axes`: the axes weighed
+  // when followed (HeadingHandOff::followed_axes, resolved).
+  std::tuple<Heading, CarveResult, double> TurnByForest(const CarveResult& carved, const EarlierHeadings& earlier,
+                                                        int followed_axes) const;
 
   Rig rig_;
   std::vector<std::vector<uint16_t>> backgrounds_mm_;

@@ -37,6 +37,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--pipeline-workers", type=int, default=2, metavar="N",
                    help="pipeline threads: when one falls behind the sensors, the next frame set starts beside "
                         "it on the cores it leaves idle (default 2)")
+    p.add_argument("--heading-search", choices=["adaptive", "full", "light"], default="adaptive",
+                   help="how a person's heading is searched from the frame set before: 'full' weighs the model's "
+                        "axes (a spinning dancer is followed), 'light' the earlier axis alone (a few ms a frame set "
+                        "cheaper), 'adaptive' full unless frame sets are being skipped, then light for a few "
+                        "seconds (default)")
     p.add_argument("--status-interval", type=int, default=1000, help="ms between status lines")
     p.add_argument("--summary-json", help="write the run's summary as JSON")
     view = p.add_mutually_exclusive_group()
@@ -91,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
                                     threads=args.threads, status_interval_ms=args.status_interval,
                                     on_status=on_status, on_log=on_log,
                                     on_frame_set=viewer.frame_set if viewer is not None else None,
-                                    keep_voxels=viewer is not None, pipeline_workers=args.pipeline_workers)
+                                    keep_voxels=viewer is not None, pipeline_workers=args.pipeline_workers,
+                                    heading_search=args.heading_search)
     finally:
         signal.signal(signal.SIGTERM, previous)
         if viewer is not None:
@@ -127,6 +133,8 @@ def format_summary(s: dict) -> str:
              f"  frame sets: {s['frame_sets']} formed, {s['processed']} processed ({s['incomplete']} without every "
              f"sensor), {s['skipped']} skipped (pipeline busy), {s['pipeline_errors']} failed",
              f"  lines: {s['lines_written']} written, {s['lines_dropped']} dropped",
+             *([f"  heading: {s['light_heading']} frame sets followed on the earlier axis alone, the pipeline being "
+                "behind (--heading-search)"] if s.get("light_heading") else []),
              "  per frame set (mean): " + ", ".join(f"{k} {ms(st[k])}" for k in st) + " ms",
              f"  latency: median {ms(lat['median'])}, p99 {ms(lat['p99'])}, max {ms(lat['max'])} ms"]
     for e in s["sensors"]:

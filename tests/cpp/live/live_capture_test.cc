@@ -197,6 +197,26 @@ TEST(LiveCapture, TwoPipelineWorkersGiveTheOfflineLinesInOrder) {
   EXPECT_THROW(bad.Validate(), std::invalid_argument);
 }
 
+// --heading-search light follows every frame set on the earlier axis alone and says so;
+// adaptive, with no set skipped, never does.
+TEST(LiveCapture, TheLightHeadingSearchIsCountedWhereItRan) {
+  ASSERT_GT(CaptureSession(DatasetOptions(""), nullptr, nullptr).pipeline().config().heading_axes_followed, 1)
+      << "with one followed axis there is no lighter search to count";
+  for (const HeadingSearch search : {HeadingSearch::kLight, HeadingSearch::kAdaptive}) {
+    SCOPED_TRACE(HeadingSearchName(search));
+    CaptureSessionOptions o = DatasetOptions(Scene().path + "/heading_" + HeadingSearchName(search) + ".jsonl");
+    o.loop.heading_search = search;
+    CaptureSession session(o, nullptr, nullptr);
+    const LiveSummary s = session.Run(nullptr, nullptr);
+    EXPECT_EQ(s.totals.processed, Scene().num_frames);
+    EXPECT_EQ(s.totals.skipped, 0);
+    const int64_t expected = search == HeadingSearch::kLight ? Scene().num_frames : 0;
+    EXPECT_EQ(s.totals.light_heading, expected);
+    EXPECT_EQ(json::parse(SummaryToJson(s))["light_heading"], expected);
+    EXPECT_EQ(FormatSummary(s).find("earlier axis alone") != std::string::npos, expected > 0) << FormatSummary(s);
+  }
+}
+
 TEST(LiveCapture, AStopRequestClosesTheFileOnAWholeLine) {
   const std::string out = Scene().path + "/stopped.jsonl";
   CaptureSessionOptions o = DatasetOptions(out);

@@ -216,6 +216,58 @@ TEST(SkeletonPipeline, TheHeadingHandOffGivesWhatTheEarlierHeadingsGive) {
   EXPECT_TRUE(handed.empty());
 }
 
+// HeadingHandOff::followed_axes stands for the config's heading_axes_followed in that frame
+// set alone (live capture's lighter search): the bytes of a pipeline configured so.
+TEST(SkeletonPipeline, TheHandOffsFollowedAxesStandForTheConfigsInOneFrameSet) {
+  const Scene scene = TwoPeople();
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  PipelineConfig c;
+  c.canonical_heading = true;
+  c.heading_sign = PipelineConfig::HeadingSign::kForest;
+  c.heading_axes_followed = 4;
+  // A box gives the forest little to tell axes apart by: no margin and no refinement (which
+  // would bring any axis back to the box's own), so that another axis can win.
+  c.refine_heading = false;
+  c.heading_switch_margin = 0;
+  PipelineConfig one = c;
+  one.heading_axes_followed = 1;
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds, forest, c);
+  const SkeletonPipeline one_axis(scene.rig, scene.backgrounds, forest, one);
+  const auto all = scene.Views(scene.depths);
+  const std::vector<bool> present(all.size(), true);
+  const EarlierHeadings afresh = HeadingsOf(pipeline.Process(all, present));
+  ASSERT_EQ(afresh.size(), 2u);
+  // Earlier headings turned by several angles: for some, one axis and four must turn
+  // somebody otherwise, or the override would go untested.
+  bool differs = false;
+  EarlierHeadings earlier;
+  HeadingHandOff hand_off;
+  hand_off.earlier = [&] { return earlier; };
+  for (const double off : {M_PI / 2, M_PI / 3, M_PI / 4, 2 * M_PI / 3}) {
+    SCOPED_TRACE(::testing::Message() << "earlier headings turned by " << off << " rad");
+    earlier = afresh;
+    for (EarlierHeading& e : earlier) e.heading.yaw_rad = std::remainder(e.heading.yaw_rad + off, 2 * M_PI);
+    hand_off.followed_axes = 0;
+    const PipelineResult searched = pipeline.Process(all, present, hand_off);
+    ExpectSameSkeletons(searched, pipeline.Process(all, present, earlier), false);
+    hand_off.followed_axes = 1;
+    const PipelineResult lighter = pipeline.Process(all, present, hand_off);
+    ExpectSameSkeletons(lighter, one_axis.Process(all, present, earlier), false);
+    for (size_t p = 0; p < lighter.skeletons.size(); ++p) {
+      differs = differs || lighter.skeletons[p].heading.yaw_rad != searched.skeletons[p].heading.yaw_rad;
+    }
+  }
+  EXPECT_TRUE(differs) << "one axis and four turned everybody alike: the override was not tested";
+  hand_off.followed_axes = 33;
+  try {
+    pipeline.Process(all, present, hand_off);
+    ADD_FAILURE() << "33 followed axes were accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("followed_axes must be in [0, 32] (0: the config's), got 33"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
   const Scene scene({});
   const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
