@@ -38,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 # The changed sensor model of the unseen conditions (studio/simulate.py says how it differs).
-from voxmocap.studio.simulate import CHANGED_SENSOR_MODEL
+from voxmocap.studio.simulate import BEYOND_SENSOR_MODEL, CHANGED_SENSOR_MODEL
+
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_MOCAP = REPO.parent / "shared" / "mocap"
@@ -157,6 +158,9 @@ def summarise(blocks: list[Block]) -> dict:
     motion = [b for b in blocks if b.condition == "motion"]
     if motion:
         out["unseen_motion_training_rig_and_sensor"] = figures(_pool(motion)[0])
+    beyond = [b for b in blocks if b.condition == "beyond"]
+    if beyond:
+        out["unseen_motion_training_rig_sensor_beyond_ranges"] = figures(_pool(beyond)[0])
     unseen = [b for b in blocks if b.condition.startswith("rig_")]
     if unseen:
         err, kinds, views = _pool(unseen)
@@ -188,10 +192,14 @@ def markdown(summary: dict, context: dict) -> str:
         return (f"| {name} | {f['frames']} | {f['map_10cm']:.3f} | {f['map_5cm']:.3f} | "
                 f"{f['mpjpe_mm']:.0f} |" if f["mpjpe_mm"] is not None else f"| {name} | {f['frames']} | | | |")
     lines = ["# Generalisation benchmark", "", f"Command: `{context['command']}`", "",
-             f"Model: {context['model']}", f"Changed sensor model: `{json.dumps(context['changed_sensor'])}`", "",
+             f"Model: {context['model']}", f"Changed sensor model: `{json.dumps(context['changed_sensor'])}`",
+             *([f"Sensor beyond the randomised ranges: `{json.dumps(context['beyond_sensor'])}`"]
+               if context.get("beyond_sensor") else []), "",
              "| set | frames | mAP@10cm | mAP@5cm | MPJPE mm |", "|---|---:|---:|---:|---:|"]
     for key, label in (("studio_heldout", "studio held-out (DeepMimic, ring, training sensor)"),
                        ("unseen_motion_training_rig_and_sensor", "unseen motion, training rig and sensor"),
+                       ("unseen_motion_training_rig_sensor_beyond_ranges",
+                        "unseen motion, training rig, sensor beyond the randomised ranges"),
                        ("unseen", "unseen motion, all rigs, changed sensor"),
                        ("unseen_3_sensors", "  of which 3 sensors"), ("unseen_2_sensors", "  of which 2 sensors")):
         if key in summary:
@@ -284,7 +292,8 @@ def main(argv=None) -> int:
     log(f"  mAP@10cm {figures(blocks[-1].errors)['map_10cm']}")
 
     rig_list = rigs(args.seed)
-    conditions = [("motion", "ring3", None)] + [(f"rig_{r}", r, CHANGED_SENSOR_MODEL) for r in rig_list]
+    conditions = ([("motion", "ring3", None)] + [(f"rig_{r}", r, CHANGED_SENSOR_MODEL) for r in rig_list] +
+                  [("beyond", "ring3", BEYOND_SENSOR_MODEL)])
     for c, (condition, rig_name, sensor) in enumerate(conditions):
         rig_path = out / f"rig_{rig_name}.json"
         rig_path.write_text(rig_list[rig_name].to_json())
@@ -294,14 +303,15 @@ def main(argv=None) -> int:
                                  seed=args.seed * 1000 + 500 + 10 * c + k, workers=args.workers)
             path = out / f"test_{condition}_{kind}"
             simulate(cfg, path, progress=False, overwrite=True)
-            blocks.append(evaluate_dataset(model, path, condition, rig_name,
-                                           "changed" if sensor else "training", kinds_by_file))
+            sensor_label = "training" if sensor is None else "beyond" if condition == "beyond" else "changed"
+            blocks.append(evaluate_dataset(model, path, condition, rig_name, sensor_label, kinds_by_file))
         done = [b for b in blocks if b.condition == condition]
         log(f"{condition}: mAP@10cm {figures(_pool(done)[0])['map_10cm']}")
 
     summary = summarise(blocks)
     command = "python tools/bench_generalization.py " + " ".join(sys.argv[1:] if argv is None else argv)
     context = {"command": command, "model": str(model_path), "changed_sensor": CHANGED_SENSOR_MODEL,
+               "beyond_sensor": BEYOND_SENSOR_MODEL,
                "unseen_motions": {k: [Path(f).relative_to(mocap).as_posix() for f in v] for k, v in unseen.items()},
                "training": None if args.model else {"sequences": train_cfg.sequences, "frames": train_cfg.frames,
                                                      "randomise_sensor": train_cfg.randomise_sensor,

@@ -60,3 +60,20 @@ def test_ranges_are_checked_and_overridable():
     model = json.loads(sensor_model_config(config, draw_sensor_parameters(config, 0)).to_json())
     assert model["max_range_m"] == 3.5 and model["lateral_sigma_px"] == 2.0
     assert isinstance(sensor_model_config(config), _core.SensorModelConfig)
+
+
+def test_the_sensor_beyond_the_ranges_lies_outside_every_one_and_is_valid():
+    """BEYOND_SENSOR_MODEL is what a model trained with randomise_sensor never saw: each of its
+    parameters outside its range (the grazing start below, so the whole dropout band earlier),
+    unlike CHANGED_SENSOR_MODEL, which lies inside them all."""
+    from voxmocap.studio.simulate import BEYOND_SENSOR_MODEL, CHANGED_SENSOR_MODEL
+
+    for model, inside in ((BEYOND_SENSOR_MODEL, False), (CHANGED_SENSOR_MODEL, True)):
+        for key, (lo, hi) in SENSOR_RANGES.items():
+            value = (model["grazing_full_deg"] - model["grazing_start_deg"] if key == "grazing_span_deg"
+                     else model[key])
+            if inside or key == "grazing_span_deg":
+                assert lo <= value <= hi, (key, value)
+            else:
+                assert not lo <= value <= hi, (key, value)
+        sensor_model_config(SimulateConfig(noise_config=model), {})  # a valid SensorModelConfig

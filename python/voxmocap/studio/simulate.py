@@ -133,6 +133,15 @@ CHANGED_SENSOR_MODEL = {"sigma_disparity_px": 0.085, "lateral_sigma_px": 1.2, "e
                         "shadow_tolerance_px": 0.15}
 
 
+# A sensor beyond every range that domain randomisation draws from (SENSOR_RANGES): noisier,
+# holier, losing grazing surfaces earlier and shadowing less tolerantly than any sequence of a
+# model trained with randomise_sensor. CHANGED_SENSOR_MODEL lies inside those ranges, so only
+# this one shows how such a model extrapolates (tools/bench_generalization.py, on the ring).
+BEYOND_SENSOR_MODEL = {"sigma_disparity_px": 0.12, "lateral_sigma_px": 1.7, "edge_hole_probability": 0.9,
+                       "edge_hole_width_px": 3, "grazing_start_deg": 55.0, "grazing_full_deg": 68.0,
+                       "shadow_tolerance_px": 0.06}
+
+
 def draw_sensor_parameters(config: "SimulateConfig", index: int) -> dict:
     """One sequence's sensor model overrides under domain randomisation, from its own
     (seed, sequence, 2) stream (so the motions and bodies drawn stay the same)."""
