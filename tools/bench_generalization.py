@@ -11,6 +11,9 @@ or takes one (--model), then evaluates it on
   (motion alone changed), and in five rigs (a ring of 3, 3 at uneven heights and angles,
   4 ceiling-mounted looking down, 2 at 90 degrees, 2 facing each other) through a changed
   sensor model (more axial and lateral noise, more holes: CHANGED_SENSOR_MODEL);
+- the unseen-motion frames of the training ring again, the same draw, through the changed
+  sensor model and through one beyond every range domain randomisation draws from
+  (BEYOND_SENSOR_MODEL): the sensor alone changed;
 
 and reports mAP at 10 and 5 cm, MPJPE, per joint, by motion kind, by rig and by view (the
 subject facing, side-on or with its back to the rig's first sensor) as JSON and markdown.
@@ -19,7 +22,8 @@ subject facing, side-on or with its back to the rig's first sensor) as JSON and 
     python tools/bench_generalization.py --out bench-gen --model voxmocap-demo/model.vxf
     python tools/bench_generalization.py --out bench-gen             # the demo's training sizes
 
-Everything is seeded (--seed). --train-randomise-sensor trains with the sensor model drawn
+Every rig and sensor condition draws the same unseen sequences (--draw-per-condition: each
+its own, as before 2026-12-24). Everything is seeded (--seed). --train-randomise-sensor trains with the sensor model drawn
 per sequence (SimulateConfig.randomise_sensor) to measure domain randomisation;
 --train-mixed-poses SHARE mixes upper and lower bodies across clips (mixed_pose_share).
 """
@@ -158,9 +162,11 @@ def summarise(blocks: list[Block]) -> dict:
     motion = [b for b in blocks if b.condition == "motion"]
     if motion:
         out["unseen_motion_training_rig_and_sensor"] = figures(_pool(motion)[0])
-    beyond = [b for b in blocks if b.condition == "beyond"]
-    if beyond:
-        out["unseen_motion_training_rig_sensor_beyond_ranges"] = figures(_pool(beyond)[0])
+    for condition, key in (("sensor", "unseen_motion_training_rig_changed_sensor"),
+                           ("beyond", "unseen_motion_training_rig_sensor_beyond_ranges")):
+        chosen = [b for b in blocks if b.condition == condition]
+        if chosen:
+            out[key] = figures(_pool(chosen)[0])
     unseen = [b for b in blocks if b.condition.startswith("rig_")]
     if unseen:
         err, kinds, views = _pool(unseen)
@@ -198,8 +204,9 @@ def markdown(summary: dict, context: dict) -> str:
              "| set | frames | mAP@10cm | mAP@5cm | MPJPE mm |", "|---|---:|---:|---:|---:|"]
     for key, label in (("studio_heldout", "studio held-out (DeepMimic, ring, training sensor)"),
                        ("unseen_motion_training_rig_and_sensor", "unseen motion, training rig and sensor"),
+                       ("unseen_motion_training_rig_changed_sensor", "  the same frames, changed sensor"),
                        ("unseen_motion_training_rig_sensor_beyond_ranges",
-                        "unseen motion, training rig, sensor beyond the randomised ranges"),
+                        "  the same frames, sensor beyond the randomised ranges"),
                        ("unseen", "unseen motion, all rigs, changed sensor"),
                        ("unseen_3_sensors", "  of which 3 sensors"), ("unseen_2_sensors", "  of which 2 sensors")):
         if key in summary:
@@ -241,6 +248,9 @@ def main(argv=None) -> int:
                         help="train with this share of motion sequences mixed across clips (mixed_pose_share)")
     parser.add_argument("--sequences-per-kind", type=int, help="unseen sequences per motion kind and rig")
     parser.add_argument("--frames", type=int, help="frames per test sequence")
+    parser.add_argument("--draw-per-condition", action="store_true",
+                        help="each rig its own draw of the unseen sequences (the benchmark before "
+                             "2026-12-24), not the same sequences in every rig")
     args = parser.parse_args(argv)
 
     from voxmocap.cli.demo import TEST_MOTIONS, demo_configs
@@ -293,14 +303,22 @@ def main(argv=None) -> int:
 
     rig_list = rigs(args.seed)
     conditions = ([("motion", "ring3", None)] + [(f"rig_{r}", r, CHANGED_SENSOR_MODEL) for r in rig_list] +
-                  [("beyond", "ring3", BEYOND_SENSOR_MODEL)])
+                  [("sensor", "ring3", CHANGED_SENSOR_MODEL), ("beyond", "ring3", BEYOND_SENSOR_MODEL)])
+    # Every condition draws the motion condition's sequences (its seed: the same clips' windows,
+    # bodies and turns; the noise has streams of its own), so that a rig's or a sensor's figure
+    # differs from the others' by the rig or the sensor alone: with a draw of their own, which
+    # windows of a clip a condition got moved its figures more than the rig or sensor did
+    # (docs/decisions.md). --draw-per-condition gives the earlier draws.
+    same_draw = {} if args.draw_per_condition else {condition: 0 for condition, _, _ in conditions}
+    same_draw.update({"sensor": 0, "beyond": 0})
     for c, (condition, rig_name, sensor) in enumerate(conditions):
         rig_path = out / f"rig_{rig_name}.json"
         rig_path.write_text(rig_list[rig_name].to_json())
         for k, (kind, files) in enumerate(unseen.items()):
             cfg = SimulateConfig(sequences=seq_per_kind, frames=frames, frame_stride=3, rig=str(rig_path),
                                  motions=files, random_pose_share=0.0, noise_config=sensor,
-                                 seed=args.seed * 1000 + 500 + 10 * c + k, workers=args.workers)
+                                 seed=args.seed * 1000 + 500 + 10 * same_draw.get(condition, c) + k,
+                                 workers=args.workers)
             path = out / f"test_{condition}_{kind}"
             simulate(cfg, path, progress=False, overwrite=True)
             sensor_label = "training" if sensor is None else "beyond" if condition == "beyond" else "changed"
@@ -317,7 +335,8 @@ def main(argv=None) -> int:
                                                      "randomise_sensor": train_cfg.randomise_sensor,
                                                      "mixed_pose_share": train_cfg.mixed_pose_share,
                                                      "forest": dataclasses.asdict(forest_cfg)},
-               "sequences_per_kind_and_rig": seq_per_kind, "frames_per_sequence": frames, "seed": args.seed,
+               "sequences_per_kind_and_rig": seq_per_kind, "draw_per_condition": bool(args.draw_per_condition),
+               "frames_per_sequence": frames, "seed": args.seed,
                "seconds": round(time.perf_counter() - start, 1)}
     (out / "generalization.json").write_text(json.dumps({"context": context, **summary}, indent=2) + "\n")
     (out / "generalization.md").write_text(markdown(summary, context))
