@@ -74,6 +74,9 @@ void BindCarve(py::module_& m) {
       .def_readwrite("behind_scene", &CarveConfig::behind_scene)
       .def_readwrite("behind_scene_min_views", &CarveConfig::behind_scene_min_views)
       .def_readwrite("floor_z_m", &CarveConfig::floor_z_m)
+      .def_readwrite("max_behind_surface_m", &CarveConfig::max_behind_surface_m,
+                     "carve_persons keeps a voxel only where some sensor measures a surface at most this far in "
+                     "front of it (the volume hidden behind every view goes); 0: off.")
       .def_readwrite("free_space_tolerance_m", &CarveConfig::free_space_tolerance_m)
       .def_readwrite("free_space_tolerance_per_m2", &CarveConfig::free_space_tolerance_per_m2)
       .def_readwrite("num_threads", &CarveConfig::num_threads)

@@ -426,6 +426,14 @@ class CarveConfig:
     def free_space_tolerance_per_m2(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def max_behind_surface_m(self) -> float:
+        """
+        carve_persons keeps a voxel only where some sensor measures a surface at most this far in front of it (the volume hidden behind every view goes); 0: off.
+        """
+    @max_behind_surface_m.setter
+    def max_behind_surface_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def num_threads(self) -> int:
         ...
     @num_threads.setter

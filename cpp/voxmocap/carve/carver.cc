@@ -9,6 +9,7 @@
 #include <limits>
 #include <utility>
 
+#include "voxmocap/carve/hidden_volume.h"
 #include "voxmocap/core/check.h"
 #include "voxmocap/core/threads.h"
 
@@ -24,6 +25,8 @@ void CarveConfig::Validate() const {
                  "carve.behind_scene_min_views: must be in [0, 1000], got " << behind_scene_min_views);
   VOXMOCAP_CHECK(!std::isnan(floor_z_m) && floor_z_m < std::numeric_limits<double>::infinity(),
                  "carve.floor_z_m: must be a height or -inf (no floor), got " << floor_z_m);
+  VOXMOCAP_CHECK(std::isfinite(max_behind_surface_m) && max_behind_surface_m >= 0,
+                 "carve.max_behind_surface_m: must be >= 0 (0: off), got " << max_behind_surface_m);
 }
 
 namespace carve_detail {
@@ -600,6 +603,9 @@ std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorIm
     }
     if (points == 0) continue;
     results[person - 1] = Carve(rig, images, person, GridAroundBox(box_lo, box_hi, voxel_size_m, padding_m), config);
+    if (config.max_behind_surface_m > 0) {
+      RemoveHiddenVolume(rig, images, config.max_behind_surface_m, threads, &results[person - 1]);
+    }
   }
   return results;
 }

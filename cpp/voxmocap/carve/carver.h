@@ -48,6 +48,11 @@ struct CarveConfig {
   // depth (the second term follows the sensor's z^2 noise).
   double free_space_tolerance_m = 0.02;
   double free_space_tolerance_per_m2 = 0.003;
+  // CarvePersons keeps a voxel only where some sensor measures a surface at most this far in
+  // front of it (camera depth): voxels that every sensor sees only from behind a deeper
+  // surface are the volume hidden behind all the views (with two sensors, a wedge as large as
+  // the body behind it), not body (hidden_volume.h). 0: every voxel the carving keeps.
+  double max_behind_surface_m = 0.2;
   // 0 = every core.
   int num_threads = 0;
 
@@ -92,7 +97,8 @@ CarveResult CarveReference(const Rig& rig, const std::vector<SensorImages>& imag
                            const GridSpec& grid, const CarveConfig& config = {});
 
 // One grid per person 1..num_persons: each around that person's fused foreground points,
-// padded by padding_m, then carved. A person that no sensor sees gets an empty result.
+// padded by padding_m, then carved, and what lies deeper than config.max_behind_surface_m
+// behind every sensor's surface removed. A person that no sensor sees gets an empty result.
 std::vector<CarveResult> CarvePersons(const Rig& rig, const std::vector<SensorImages>& images,
                                       int num_persons, double voxel_size_m, double padding_m,
                                       const CarveConfig& config = {});
