@@ -21,10 +21,10 @@ void RemoveHiddenVolume(const Rig& rig, const std::vector<SensorImages>& images,
   if (n == 0) return;
   const int num_sensors = static_cast<int>(rig.sensors.size());
   std::vector<carve_detail::VoxelToCamera> to_camera;
-  std::vector<Eigen::Matrix<double, 3, 4>> camera_from_world(num_sensors);
+  std::vector<uint8_t> distorted(num_sensors);
   for (int s = 0; s < num_sensors; ++s) {
-    camera_from_world[s] = rig.sensors[s].CameraFromWorld().topRows<3>();
-    to_camera.emplace_back(camera_from_world[s], carved->grid);
+    to_camera.emplace_back(rig.sensors[s].CameraFromWorld().topRows<3>(), carved->grid);
+    distorted[s] = rig.sensors[s].intrinsics.HasDistortion();
   }
   const int32_t* idx = carved->indices.data();
   std::vector<uint8_t> keep(static_cast<size_t>(n), 0);
@@ -40,7 +40,7 @@ void RemoveHiddenVolume(const Rig& rig, const std::vector<SensorImages>& images,
         const Eigen::Vector3d p = to_camera[s].At(idx[3 * i], idx[3 * i + 1], idx[3 * i + 2]);
         if (!(p.z() > 0)) continue;
         const Intrinsics& in = rig.sensors[s].intrinsics;
-        const Eigen::Vector2d uv = in.HasDistortion() ? in.Project(p)
+        const Eigen::Vector2d uv = distorted[s] ? in.Project(p)
                                                       : Eigen::Vector2d(in.fx * (p.x() / p.z()) + in.cx,
                                                                         in.fy * (p.y() / p.z()) + in.cy);
         int col = 0, row = 0;
