@@ -80,17 +80,10 @@ struct SensorContext {
   bool no_reading_carves = false, occluded_carves = false, scene_carves = false;
   uint32_t free_beyond_mm = 65536;
 
-  // Image position of camera point p under the pinhole model: the same expression as
-  // Intrinsics::Project without distortion, which the voxel tests, the block corners and the
-  // windows all use, so that they agree to the last bit.
-  static Eigen::Vector2d PinholeUv(const Intrinsics& k, const Eigen::Vector3d& p) {
-    return {k.fx * (p.x() / p.z()) + k.cx, k.fy * (p.y() / p.z()) + k.cy};
-  }
-
   bool ProjectVoxel(const Eigen::Vector3d& p, int* col, int* row) const {
     if (!(p.z() > 0)) return false;
     const Intrinsics& k = sensor->intrinsics;
-    const Eigen::Vector2d uv = distorted ? k.Project(p) : PinholeUv(k, p);
+    const Eigen::Vector2d uv = distorted ? k.Project(p) : carve_detail::PinholeUv(k, p);
     return PixelOf(k, uv.x(), uv.y(), col, row);
   }
 
@@ -171,7 +164,7 @@ struct SensorContext {
         if (!(p.z() > 1e-3)) {
           uv = {std::numeric_limits<double>::quiet_NaN(), 0.0};
         } else {
-          uv = PinholeUv(k, p);
+          uv = carve_detail::PinholeUv(k, p);
         }
       }
     }
@@ -353,7 +346,7 @@ CarveResult Carve(const Rig& rig, const std::vector<SensorImages>& images, int p
       const Eigen::Vector3d p = ToCamera(sensors[s].camera_from_world, c);
       far_z[s] = std::max(far_z[s], p.z());
       in_front = in_front && p.z() > 1e-3;
-      const Eigen::Vector2d uv = SensorContext::PinholeUv(k, p);
+      const Eigen::Vector2d uv = carve_detail::PinholeUv(k, p);
       u_min = std::min(u_min, uv.x()), u_max = std::max(u_max, uv.x());
       v_min = std::min(v_min, uv.y()), v_max = std::max(v_max, uv.y());
     }

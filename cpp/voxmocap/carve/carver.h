@@ -112,6 +112,13 @@ inline Eigen::Vector3d ToCamera(const Eigen::Matrix<double, 3, 4>& m, const Eige
           m(2, 0) * p.x() + m(2, 1) * p.y() + m(2, 2) * p.z() + m(2, 3)};
 }
 
+// Image position of camera point p under the pinhole model: the same expression as
+// Intrinsics::Project without distortion, which the voxel tests, the block corners, the
+// windows and the hidden volume all use, so that they agree to the last bit.
+inline Eigen::Vector2d PinholeUv(const Intrinsics& k, const Eigen::Vector3d& p) {
+  return {k.fx * (p.x() / p.z()) + k.cx, k.fy * (p.y() / p.z()) + k.cy};
+}
+
 // The camera-frame centre of voxel (ix, iy, iz), by linearity: centre(0,0,0) plus steps
 // along the grid axes. Both carvers evaluate exactly this expression, in this order, so
 // they agree to the last bit; the fast one reuses Column() along a run of z.

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "voxmocap/core/check.h"
@@ -40,9 +41,7 @@ void RemoveHiddenVolume(const Rig& rig, const std::vector<SensorImages>& images,
         const Eigen::Vector3d p = to_camera[s].At(idx[3 * i], idx[3 * i + 1], idx[3 * i + 2]);
         if (!(p.z() > 0)) continue;
         const Intrinsics& in = rig.sensors[s].intrinsics;
-        const Eigen::Vector2d uv = distorted[s] ? in.Project(p)
-                                                      : Eigen::Vector2d(in.fx * (p.x() / p.z()) + in.cx,
-                                                                        in.fy * (p.y() / p.z()) + in.cy);
+        const Eigen::Vector2d uv = distorted[s] ? in.Project(p) : carve_detail::PinholeUv(in, p);
         int col = 0, row = 0;
         if (!PixelOf(in, uv.x(), uv.y(), &col, &row)) continue;
         const uint16_t mm = images[s].depth.data[static_cast<size_t>(row) * in.width + col];
