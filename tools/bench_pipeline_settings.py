@@ -8,7 +8,7 @@ faster setting may be the default.
 
     python tools/bench_pipeline_settings.py --dataset voxmocap-demo/test --model voxmocap-demo/model.vxf \\
         --variant "every tree: heading_trees=0" --variant "two trees: heading_trees=2" \\
-        [--sequences 3] [--frame-step 2]
+        [--sequences 3] [--frame-step 2] [--per-joint]
 
 Each sequence's frames run in order and each frame set follows the headings of the one before
 (as evaluation and live capture do: tracking.skeleton_tracker.follows); --afresh decides every
@@ -82,10 +82,11 @@ def main(argv=None) -> int:
     parser.add_argument("--sequences", type=int, default=3, help="each dataset's first N sequences (0: all)")
     parser.add_argument("--frame-step", type=int, default=2)
     parser.add_argument("--afresh", action="store_true", help="no frame set follows the headings of the one before")
+    parser.add_argument("--per-joint", action="store_true", help="also each joint's AP@10cm under each variant")
     args = parser.parse_args(argv)
 
     from voxmocap import _core
-    from voxmocap.evaluation.metrics import joint_errors, map_curve, mean_average_precision, mpjpe_m
+    from voxmocap.evaluation.metrics import average_precision, joint_errors, map_curve, mean_average_precision, mpjpe_m
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
     from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
@@ -152,6 +153,12 @@ def main(argv=None) -> int:
             curve = map_curve(errors, np.array([0.05]))
             line += f"  {mean_average_precision(errors):7.4f}  {float(curve[0]):7.4f}  {1000 * np.nanmean(mpjpe_m(errors)):8.1f}"
         print(line)
+    if args.per_joint and truths:
+        from voxmocap.skeleton import JOINT_NAMES
+        print("AP@10cm by joint: " + ", ".join(names))
+        aps = [average_precision(joint_errors(np.stack(estimates[name]), np.stack(truths))) for name in names]
+        for j, joint in enumerate(JOINT_NAMES):
+            print(f"  {joint:12s} " + ", ".join(f"{ap[j]:.4f}" for ap in aps))
     if len(per_dataset) > 1 and truths:
         print("mAP@10cm by dataset: " + ", ".join(names))
         for folder, lo, hi in per_dataset:
