@@ -118,7 +118,6 @@ void BindForest(py::module_& m) {
       .def_readwrite("level_split_samples", &forest::TrainConfig::level_split_samples)
       .def_readwrite("window_vox", &forest::TrainConfig::window_vox)
       .def_readwrite("position_share", &forest::TrainConfig::position_share)
-      .def_readwrite("class_balance", &forest::TrainConfig::class_balance)
       .def_readwrite("test_family", &forest::TrainConfig::test_family)
       .def_readwrite("subsample_fraction", &forest::TrainConfig::subsample_fraction)
       .def_readwrite("min_gain_nats", &forest::TrainConfig::min_gain_nats)

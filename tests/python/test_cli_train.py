@@ -1,5 +1,5 @@
 """`voxmocap train` and `voxmocap evaluate` on a small simulated dataset: the options reach
-the model (position tests, mirroring, leaf size, class balance), and the report is written."""
+the model (position tests, mirroring, leaf size), and the report is written."""
 
 import json
 
@@ -20,12 +20,11 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
                             seed=9, workers=1), data)
     model_path = tmp_path / "m.vxf"
     assert main(["train", str(data), "--out", str(model_path), "--trees", "2", "--depth", "10", "--candidates", "20",
-                 "--subsample", "0.02", "--min-samples-leaf", "10", "--class-balance", "0.5", "--mirror", "--quiet"]) == 0
+                 "--subsample", "0.02", "--min-samples-leaf", "10", "--mirror", "--quiet"]) == 0
     model = load_forest(model_path)
     assert model.uses_position  # --position-share defaults to 0.1
     config = model.config
     assert (config.position_share, config.min_samples_leaf, config.subsample_fraction) == (0.1, 10, 0.02)
-    assert config.class_balance == 0.5
     assert model.provenance["mirrored"] is True
     assert model.provenance["mean_shift"]["target_radius_m"] == 0.15
     assert model.provenance["limb_pairs"]["wrist_reach_m"] == _core.LimbRepairConfig().wrist_reach_m
@@ -49,6 +48,5 @@ def test_train_then_evaluate_from_the_command_line(tmp_path, capsys):
     assert main(["train", str(data), "--out", str(model_path), "--forest-config", str(config_path), "--quiet"]) == 0
     assert not load_forest(model_path).uses_position
     assert load_forest(model_path).config.position_share == 0.0
-    assert load_forest(model_path).config.class_balance == 0.0  # a uniform draw unless asked
     # A missing dataset is a clear error, not a traceback.
     assert main(["train", str(tmp_path / "nowhere"), "--out", str(model_path), "--quiet"]) != 0

@@ -206,8 +206,6 @@ void TrainConfig::Validate() const {
                  "test_family: unknown value " << int{static_cast<uint8_t>(test_family)});
   VOXMOCAP_CHECK(std::isfinite(subsample_fraction) && subsample_fraction > 0 && subsample_fraction <= 1,
                  "subsample_fraction must be in (0, 1], got " << subsample_fraction);
-  VOXMOCAP_CHECK(std::isfinite(class_balance) && class_balance >= 0 && class_balance <= 1,
-                 "class_balance must be in [0, 1], got " << class_balance);
   VOXMOCAP_CHECK(std::isfinite(min_gain_nats) && min_gain_nats >= 0, "min_gain_nats must be >= 0, got "
                                                                          << min_gain_nats);
   VOXMOCAP_CHECK(num_classes >= 2 && num_classes <= 256, "num_classes must be in [2, 256], got " << num_classes);
@@ -229,7 +227,6 @@ std::string TrainConfig::ToJson() const {
   if (position_share > 0) j["position_share"] = position_share;
   j["test_family"] = TestFamilyName(test_family);
   j["subsample_fraction"] = subsample_fraction;
-  if (class_balance > 0) j["class_balance"] = class_balance;  // as position_share: older models keep their bytes
   j["min_gain_nats"] = min_gain_nats;
   j["seed"] = seed;
   j["num_classes"] = num_classes;

@@ -132,14 +132,6 @@ struct TrainConfig {
   double position_share = 0.0;
   TestFamily test_family = TestFamily::kSubset;
   double subsample_fraction = 0.15;  // of each frame's training voxels, per tree (paper: 15%)
-  // How far the subsample evens out the parts (voxel forests only): a voxel of a part with
-  // n_c training voxels is drawn with a chance proportional to n_c^-class_balance, the whole
-  // subsample keeping its size; the leaves then weigh each part's samples by the inverse of
-  // that chance, so that posteriors keep the parts' true shares. 0 = a uniform draw (the
-  // paper's); 1 = every part drawn as often as the others (as far as its voxels allow).
-  // Hands and elbows are a percent or two of a body's voxels: a uniform draw gives the splits
-  // that tell them from the forearm and thigh next to them few samples to choose on.
-  double class_balance = 0.0;
   double min_gain_nats = 1e-6;  // a node whose best split gains less becomes a leaf
   uint64_t seed = 0;
   int num_classes = kNumParts;

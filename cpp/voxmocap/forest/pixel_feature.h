@@ -113,11 +113,6 @@ class PixelFeatureKind {
   void BuildSamples(double fraction, uint64_t seed);
   size_t NumSamples() const { return samples_.size(); }
   const uint8_t* Labels() const { return labels_.data(); }
-  // Always a uniform draw (class_balance is for voxel forests).
-  const std::vector<double>& LeafClassWeights() const {
-    static const std::vector<double> uniform;
-    return uniform;
-  }
 
   Candidate Draw(SplitMix64& rng) const;
 

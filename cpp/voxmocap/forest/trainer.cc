@@ -63,14 +63,12 @@ Forest TrainVoxelForest(const std::vector<VoxelTrainingFrame>& frames, const Tra
   forest.voxel_size_m = config.voxel_size_m;
   forest.training_config_json = config.ToJson();
   VoxelFeatureKind kind(frames, config.window_vox, config.position_share, config.voxel_size_m);
-  kind.SetClassBalance(config.class_balance, config.num_classes);
   TrainTrees(kind, config, progress, &forest);
   return forest;
 }
 
 Forest TrainPixelForest(const std::vector<PixelTrainingImage>& images, const TrainConfig& config_in,
                         const PixelFeatureConfig& pixel_config, const ProgressFn& progress) {
-  VOXMOCAP_CHECK(config_in.class_balance == 0, "train: class_balance is for voxel forests, not the pixel baseline");
   TrainConfig config = config_in;
   config.test_family = TestFamily::kThreshold;  // ordered bins
   config.Validate();

@@ -187,15 +187,7 @@ class TreeTrainer {
   Outcome Leaf(const std::vector<uint32_t>& counts, uint32_t n) const {
     Outcome o;
     o.posterior.resize(config_.num_classes);
-    const std::vector<double>& weights = kind_.LeafClassWeights();
-    if (weights.empty()) {
-      for (int c = 0; c < config_.num_classes; ++c) o.posterior[c] = static_cast<float>(counts[c]) / static_cast<float>(n);
-      return o;
-    }
-    // A balanced draw: each part's samples weighed back to its true share.
-    double sum = 0;
-    for (int c = 0; c < config_.num_classes; ++c) sum += counts[c] * weights[c];
-    for (int c = 0; c < config_.num_classes; ++c) o.posterior[c] = static_cast<float>(counts[c] * weights[c] / sum);
+    for (int c = 0; c < config_.num_classes; ++c) o.posterior[c] = static_cast<float>(counts[c]) / static_cast<float>(n);
     return o;
   }
 

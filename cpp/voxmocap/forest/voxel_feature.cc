@@ -88,47 +88,6 @@ VoxelFeatureKind::Candidate VoxelFeatureKind::DrawPosition(SplitMix64& rng) cons
   return c;
 }
 
-void VoxelFeatureKind::SetClassBalance(double class_balance, int num_classes) {
-  class_balance_ = class_balance;
-  leaf_weights_.clear();
-  class_voxels_.assign(static_cast<size_t>(num_classes), 0.0);
-  if (class_balance <= 0) return;
-  for (const auto& fr : frames_) {
-    for (int64_t i = 0; i < fr.num_voxels; ++i) class_voxels_[fr.labels[i]] += 1.0;
-  }
-}
-
-namespace {
-
-// Each part's chance in a balanced draw of `total` of the voxels: proportional to
-// n_c^-balance, capped at 1, the scale found by bisection so that the expected draw is
-// `total` (or every voxel, when total asks for more).
-std::vector<double> BalancedChances(const std::vector<double>& class_voxels, double balance, double total) {
-  std::vector<double> shape(class_voxels.size(), 0.0);
-  for (size_t c = 0; c < shape.size(); ++c) {
-    if (class_voxels[c] > 0) shape[c] = std::pow(class_voxels[c], -balance);
-  }
-  auto expected = [&](double scale) {
-    double sum = 0;
-    for (size_t c = 0; c < shape.size(); ++c) sum += class_voxels[c] * std::min(1.0, scale * shape[c]);
-    return sum;
-  };
-  double lo = 0, hi = 1;
-  while (expected(hi) < total && hi < 1e300) {
-    if (expected(hi) >= expected(hi * 2)) break;  // every part drawn whole already
-    hi *= 2;
-  }
-  for (int it = 0; it < 200; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (expected(mid) < total ? lo : hi) = mid;
-  }
-  std::vector<double> chance(shape.size(), 0.0);
-  for (size_t c = 0; c < shape.size(); ++c) chance[c] = std::min(1.0, hi * shape[c]);
-  return chance;
-}
-
-}  // namespace
-
 void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {
   samples_.clear();
   labels_.clear();
@@ -141,25 +100,6 @@ void VoxelFeatureKind::BuildSamples(double fraction, uint64_t seed) {
                  "train: " << total << " training samples, more than 2^32 - 1");
   samples_.reserve(total);
   labels_.reserve(total);
-  if (class_balance_ > 0) {
-    const std::vector<double> chance = BalancedChances(class_voxels_, class_balance_, static_cast<double>(total));
-    leaf_weights_.assign(chance.size(), 0.0);
-    for (size_t c = 0; c < chance.size(); ++c) {
-      if (chance[c] > 0) leaf_weights_[c] = 1.0 / chance[c];
-    }
-    for (size_t f = 0; f < frames_.size(); ++f) {
-      const VoxelTrainingFrame& fr = frames_[f];
-      SplitMix64 rng(MixSeed(seed, f));
-      for (int64_t i = 0; i < fr.num_voxels; ++i) {
-        if (!(rng.Uniform() < chance[fr.labels[i]])) continue;
-        const int32_t* v = fr.indices + 3 * i;
-        const int32_t x = fr.mirror_x ? fr.occupancy.size_vox.x() - 1 - v[0] : v[0];
-        samples_.push_back({static_cast<uint32_t>(f), x, v[1], v[2]});
-        labels_.push_back(fr.labels[i]);
-      }
-    }
-    return;
-  }
   for (size_t f = 0; f < frames_.size(); ++f) {
     const VoxelTrainingFrame& fr = frames_[f];
     const int64_t k = std::min<int64_t>(fr.num_voxels, std::max<int64_t>(1, std::llround(fraction * fr.num_voxels)));

@@ -148,17 +148,10 @@ class VoxelFeatureKind {
   VoxelFeatureKind(const std::vector<VoxelTrainingFrame>& frames, int window_vox, double position_share = 0.0,
                    double voxel_size_m = 0.01);
 
-  // Draws round(fraction * N_f) voxels of each frame f (at least one), in frame order; with a
-  // class balance (SetClassBalance), each voxel by its part's chance instead, as many in all
-  // as the uniform draw would take.
+  // Draws round(fraction * N_f) voxels of each frame f (at least one), in frame order.
   void BuildSamples(double fraction, uint64_t seed);
   size_t NumSamples() const { return samples_.size(); }
   const uint8_t* Labels() const { return labels_.data(); }
-  // TrainConfig::class_balance over num_classes parts (0: the uniform draw).
-  void SetClassBalance(double class_balance, int num_classes);
-  // What a leaf weighs each part's samples by (the inverse of its chance in the last draw),
-  // or empty for a uniform draw.
-  const std::vector<double>& LeafClassWeights() const { return leaf_weights_; }
 
   Candidate Draw(SplitMix64& rng) const {
     Candidate c;
@@ -221,9 +214,6 @@ class VoxelFeatureKind {
   double voxels_per_m_;
   std::vector<Sample> samples_;
   std::vector<uint8_t> labels_;
-  double class_balance_ = 0.0;
-  std::vector<double> class_voxels_;  // training voxels of each part, over every frame
-  std::vector<double> leaf_weights_;
 };
 
 }  // namespace voxmocap::forest

@@ -26,9 +26,6 @@ def add_parser(sub) -> None:
     p.add_argument("--position-share", type=float, dest="position_share",
                    help="share of candidates that test the voxel's place in the person's frame "
                         f"(default {TRAIN_POSITION_SHARE}; 0 = the paper's occupancy feature alone)")
-    p.add_argument("--class-balance", type=float, dest="class_balance",
-                   help="how far each tree's subsample evens out the body parts: 0 = uniform (the paper's), "
-                        "1 = every part as often; the leaves weigh the parts back to their true shares")
     p.add_argument("--mirror", action="store_true",
                    help="also train on every frame reflected left to right (twice the poses)")
     p.add_argument("--seed", type=int)
@@ -48,7 +45,7 @@ def forest_config(args: argparse.Namespace):
     if "position_share" not in given:
         config.position_share = TRAIN_POSITION_SHARE
     for key in ("num_trees", "max_depth", "num_candidates", "seed", "subsample_fraction", "min_samples_leaf",
-                "position_share", "class_balance"):
+                "position_share"):
         value = getattr(args, key, None)
         if value is not None:
             setattr(config, key, value)

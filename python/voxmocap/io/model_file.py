@@ -40,9 +40,6 @@ class ForestConfig:
     position_share: float = 0.0
     test_family: str = "subset"  # or "threshold" (code < tau), the paper's
     subsample_fraction: float = 0.15  # of each frame's voxels, drawn per tree
-    # How far that draw evens out the body parts (0 = uniform; 1 = every part as often); the
-    # leaves weigh the parts back to their true shares (forest.h, TrainConfig::class_balance).
-    class_balance: float = 0.0
     max_split_samples: int = 10000  # a node chooses its split on at most this many samples
     level_split_samples: int = 2_000_000  # the nodes of a level, all together (0 = no limit)
     min_gain_nats: float = 1e-6
