@@ -3,6 +3,7 @@
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from stand_in_dataset import write_any_model, write_stand_in_dataset
@@ -66,3 +67,66 @@ def test_bench_pipeline_settings_reads_list_values_with_commas():
     name, settings = bench_pipeline_settings.parse_variant("blocks: classify_block_vox=[2, 2, 2], heading_trees=1")
     assert name == "blocks" and settings == {"classify_block_vox": [2, 2, 2], "heading_trees": 1}
     assert bench_pipeline_settings.parse_variant("model") == ("model", {})
+
+
+def test_bench_pipeline_settings_per_joint_gives_each_joint_an_ap_per_variant(tmp_path, rig3, capsys):
+    from voxmocap.skeleton import JOINT_NAMES
+
+    ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=2)
+    model = write_any_model(tmp_path / "model.vxf")
+    assert bench_pipeline_settings.main(["--dataset", str(ds), "--model", str(model), "--sequences", "0",
+                                         "--frame-step", "1", "--variant", "model", "--variant",
+                                         "one tree: heading_trees=1", "--per-joint"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    start = out.index("AP@10cm by joint: model, one tree") + 1
+    rows = out[start:start + len(JOINT_NAMES)]
+    assert [r.split()[0] for r in rows] == list(JOINT_NAMES)
+    for r in rows:
+        cells = [float(c) for c in r.split(None, 1)[1].split(", ")]
+        assert len(cells) == 2 and all(0.0 <= c <= 1.0 for c in cells)
+
+
+def test_error_sources_accounts_for_every_joint_error(tmp_path, rig3, capsys):
+    import json
+
+    import error_sources
+    from voxmocap.skeleton import JOINT_NAMES
+
+    ds = write_stand_in_dataset(tmp_path / "ds", rig3, frames=3)
+    model = write_any_model(tmp_path / "model.vxf", heading_sign="forest")
+    out_json = tmp_path / "errors.json"
+    assert error_sources.main(["--dataset", str(ds), "--model", str(model), "--json", str(out_json)]) == 0
+    text = capsys.readouterr().out
+    report = json.loads(out_json.read_text())
+    assert report["frame_sets"] == 3 and text.startswith("3 frame sets; joints found")
+    # The bands partition the found joints and their summed error.
+    bands = report["bands"]
+    assert [b["from_cm"] for b in bands] == [0, 5, 10, 20, 40] and bands[-1]["to_cm"] is None
+    assert sum(b["share_of_joints"] for b in bands) == pytest.approx(1.0)
+    assert sum(b["share_of_error"] for b in bands) == pytest.approx(1.0)
+    assert report["capped_mpjpe_mm"] <= report["mpjpe_mm"] + 1e-9
+    assert list(report["joints"]) == list(JOINT_NAMES)
+    assert report["in_every_view"]["frame_sets"] + report["partly_out_of_view"]["frame_sets"] == 3
+    assert 0 <= report["heading_off_45deg"]["frame_sets"] <= 3
+    assert 0.0 <= report["gross"]["share_of_error"] <= 1.0 + 1e-9
+    with pytest.raises(SystemExit, match="must be positive"):
+        error_sources.main(["--dataset", str(ds), "--model", str(model), "--cap-cm", "0"])
+
+
+def test_error_sources_measures_errors_in_the_body_frame():
+    import error_sources
+
+    # A skeleton facing -y (left side on +x) and one turned a quarter turn: the same error
+    # along the body's left reads as +x in both.
+    from voxmocap.skeleton import JOINT_NAMES
+
+    truth = np.zeros((len(JOINT_NAMES), 3))
+    for name, x in (("l_shoulder", 0.2), ("r_shoulder", -0.2), ("l_hip", 0.1), ("r_hip", -0.1)):
+        truth[JOINT_NAMES.index(name)] = [x, 0.0, 1.0]
+    left = np.array([0.03, 0.0, 0.0])
+    assert error_sources.body_frame(truth) @ left == pytest.approx(left)
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # +90 degrees about z
+    turned = truth @ turn.T
+    assert error_sources.body_frame(turned) @ (turn @ left) == pytest.approx(left)
+    assert error_sources.heading_error_deg(turned, truth) == pytest.approx(90.0)
+    assert np.isnan(error_sources.heading_error_deg(np.full_like(truth, np.nan), truth))
