@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Where a model's joint errors come from, on dataset folders with true joints: what to fix
-before tuning anything. The one-call pipeline runs on every frame set as evaluation runs it
-(each frame set following the headings of the one before), each frame scored on the skeleton
-nearest the true one, and the report says
+before tuning anything. Each folder is evaluated as `voxmocap evaluate` and the benchmarks
+evaluate it (evaluation.evaluate_fused: every frame set following the headings of the one
+before, scored on the skeleton nearest the true one, unreadable frames skipped and counted),
+and the report says
 
 - MPJPE, the median error, and the MPJPE with every error capped at --cap-cm: how much of the
   mean the gross errors make;
@@ -30,9 +31,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_pipeline_settings import nearest_estimate  # noqa: E402
 
 BANDS_M = (0.05, 0.10, 0.20, 0.40)
 INLIER_M = 0.15
@@ -124,7 +122,8 @@ def analyse(errors: np.ndarray, vectors: np.ndarray, heading_deg: np.ndarray, in
 
 
 def markdown(r: dict) -> str:
-    lines = [f"{r['frame_sets']} frame sets; joints found {r['joints_found']:.3f}",
+    lines = [f"{r['frame_sets']} frame sets ({r.get('skipped_frames', 0)} unreadable, skipped); "
+             f"joints found {r['joints_found']:.3f}",
              f"MPJPE {r['mpjpe_mm']:.1f} mm, median {r['median_mm']:.1f} mm, "
              f"errors capped at {r['cap_cm']:.0f} cm {r['capped_mpjpe_mm']:.1f} mm", "",
              "| error | share of joints | share of summed error |", "|---|---:|---:|"]
@@ -160,41 +159,34 @@ def main(argv=None) -> int:
     if args.cap_cm <= 0 or args.gross_cm <= 0 or args.top < 0:
         raise SystemExit("error_sources: --cap-cm and --gross-cm must be positive, --top at least 0")
 
-    from voxmocap import _core
+    from voxmocap.evaluation.evaluate import evaluate_fused
     from voxmocap.evaluation.metrics import joint_errors
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
-    from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
 
     model = load_forest(args.model)
     estimates, truths, vectors, headings, in_view, where = [], [], [], [], [], []
+    skipped = 0
     for folder in args.dataset:
         ds = Dataset(folder)
-        config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
-        pipeline = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
-        for seq_name in ds.sequence_names:
-            seq = ds.sequence(seq_name)
-            if seq.joints_m is None:
-                continue
-            earlier, previous_us = None, None
-            for f in range(seq.num_frames):
-                timestamp_us = int(seq.frame_times_us[f])
-                result = pipeline.process(list(seq.depth(f)), earlier if follows(previous_us, timestamp_us) else None)
-                previous_us, earlier = timestamp_us, result.headings()
-                truth = np.asarray(seq.joints_m[f], dtype=np.float64)
-                estimate = nearest_estimate(result.skeletons, truth)
-                rotation = body_frame(truth)
-                vectors.append((estimate - truth) @ rotation.T if rotation is not None else np.full_like(truth, np.nan))
-                estimates.append(estimate)
-                truths.append(truth)
-                headings.append(heading_error_deg(estimate, truth))
-                in_view.append(in_every_view(ds.rig, truth))
-                where.append(f"{Path(folder).name}/{seq_name}")
+        evaluation = evaluate_fused(model, ds, progress=False, with_confusion=False)
+        skipped += len(evaluation.skipped)
+        for record in evaluation.records:
+            truth = np.asarray(record.truth_m, dtype=np.float64)
+            estimate = np.asarray(record.estimate_m, dtype=np.float64)
+            rotation = body_frame(truth)
+            vectors.append((estimate - truth) @ rotation.T if rotation is not None else np.full_like(truth, np.nan))
+            estimates.append(estimate)
+            truths.append(truth)
+            headings.append(heading_error_deg(estimate, truth))
+            in_view.append(in_every_view(ds.rig, truth))
+            where.append(f"{Path(folder).name}/{record.sequence}")
     if not truths:
         raise SystemExit("error_sources: no frame set with true joints in the datasets")
     errors = joint_errors(np.stack(estimates), np.stack(truths))
     report = analyse(errors, np.stack(vectors), np.array(headings), np.array(in_view), where,
                      args.cap_cm / 100, args.gross_cm / 100, args.top)
+    report["skipped_frames"] = skipped
     print(markdown(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")

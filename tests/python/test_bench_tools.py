@@ -98,7 +98,7 @@ def test_error_sources_accounts_for_every_joint_error(tmp_path, rig3, capsys):
     assert error_sources.main(["--dataset", str(ds), "--model", str(model), "--json", str(out_json)]) == 0
     text = capsys.readouterr().out
     report = json.loads(out_json.read_text())
-    assert report["frame_sets"] == 3 and text.startswith("3 frame sets; joints found")
+    assert report["frame_sets"] == 3 and text.startswith("3 frame sets (0 unreadable, skipped); joints found")
     # The bands partition the found joints and their summed error.
     bands = report["bands"]
     assert [b["from_cm"] for b in bands] == [0, 5, 10, 20, 40] and bands[-1]["to_cm"] is None
@@ -111,6 +111,12 @@ def test_error_sources_accounts_for_every_joint_error(tmp_path, rig3, capsys):
     assert 0.0 <= report["gross"]["share_of_error"] <= 1.0 + 1e-9
     with pytest.raises(SystemExit, match="must be positive"):
         error_sources.main(["--dataset", str(ds), "--model", str(model), "--cap-cm", "0"])
+    # A frame whose depth cannot be read is left out and counted, the others still reported.
+    png = sorted(ds.glob("seq*/depth/*/*.png"))[0]
+    png.write_bytes(png.read_bytes()[:40])
+    assert error_sources.main(["--dataset", str(ds), "--model", str(model), "--json", str(out_json)]) == 0
+    report = json.loads(out_json.read_text())
+    assert report["skipped_frames"] == 1 and report["frame_sets"] == 2
 
 
 def test_error_sources_measures_errors_in_the_body_frame():
