@@ -102,6 +102,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("heading_switch_margin", &PipelineConfig::heading_switch_margin,
                      "Following an earlier heading: how much higher (sign score) another axis must score than the "
                      "earlier axis to be taken instead.")
+      .def_readwrite("heading_switch_margin_per_deg", &PipelineConfig::heading_switch_margin_per_deg,
+                     "Following an earlier heading: the margin added a degree beyond 45 that another axis's turn lies "
+                     "from the earlier heading.")
       .def_readwrite("heading_evidence_keep", &PipelineConfig::heading_evidence_keep,
                      "With earlier headings: the share of a person's earlier evidence for its half turn that the "
                      "next frame set adds to its own (0: each frame set's half turn is its own).")

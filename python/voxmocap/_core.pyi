@@ -1260,6 +1260,14 @@ class PipelineConfig:
     def heading_switch_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def heading_switch_margin_per_deg(self) -> float:
+        """
+        Following an earlier heading: the margin added a degree beyond 45 that another axis's turn lies from the earlier heading.
+        """
+    @heading_switch_margin_per_deg.setter
+    def heading_switch_margin_per_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def heading_trees(self) -> int:
         ...
     @heading_trees.setter

@@ -129,9 +129,10 @@ def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, m
 
 def test_a_followed_person_turned_far_from_the_earlier_axis_is_found_again(rig3, two_people_frame_set, models):
     """Followed, the forest also scores axes spread from the earlier heading's
-    (PipelineConfig.heading_axes_followed): a person who turned a quarter turn since the
-    frame set before (a spinning dancer) is turned as if decided afresh, while one who did
-    not keeps the earlier axis, which another must beat by heading_switch_margin."""
+    (PipelineConfig.heading_axes_followed): a person who turned an eighth of a turn since the
+    frame set before (a spinning dancer) is turned as if decided afresh, a quarter turn too
+    unless the switch's margin grows with its angle, while one who did not turn keeps the
+    earlier axis, which another must beat by heading_switch_margin."""
     fs = two_people_frame_set
     tracker = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_axes_followed=4)
     afresh = tracker.process(fs["depths"])
@@ -139,10 +140,10 @@ def test_a_followed_person_turned_far_from_the_earlier_axis_is_found_again(rig3,
     kept = tracker.process(fs["depths"], afresh.headings)
     for a, b in zip(kept.skeletons, afresh.skeletons):
         assert near(a.yaw_rad, b.yaw_rad, 5)
-    quarter = [(yaw + math.pi / 2, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
-    found = tracker.process(fs["depths"], quarter)
-    for a, b in zip(found.skeletons, afresh.skeletons):
+    eighth = [(yaw + math.pi / 4, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
+    for a, b in zip(tracker.process(fs["depths"], eighth).skeletons, afresh.skeletons):
         assert near(a.yaw_rad, b.yaw_rad, 5)
+    quarter = [(yaw + math.pi / 2, pivot, 0.0) for yaw, pivot, _ in afresh.headings]
     # The earlier axis alone stays a quarter turn off for some person; so does a margin no
     # other axis beats, to the byte.
     alone = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_axes_followed=1)
@@ -153,7 +154,19 @@ def test_a_followed_person_turned_far_from_the_earlier_axis_is_found_again(rig3,
     assert [s.yaw_rad for s in held.skeletons] == [s.yaw_rad for s in alone.skeletons]
     for a, b in zip(held.skeletons, alone.skeletons):
         np.testing.assert_array_equal(a.joints_m, b.joints_m)
+    # A quarter-turn switch must beat the earlier axis by heading_switch_margin_per_deg a
+    # degree beyond 45 more: found again with none, refused for somebody with a large one.
+    free = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_switch_margin_per_deg=0.0)
+    for a, b in zip(free.process(fs["depths"], quarter).skeletons, afresh.skeletons):
+        assert near(a.yaw_rad, b.yaw_rad, 5)
+    steady = _tracker_with(rig3, fs, models["forest"], heading_axes=8, heading_switch_margin_per_deg=1.0)
+    steady = steady.process(fs["depths"], quarter)
+    assert any(not near(a.yaw_rad, b.yaw_rad, 5) for a, b in zip(steady.skeletons, afresh.skeletons))
     bad = tracker._pipeline_config()
+    bad.heading_switch_margin_per_deg = -0.001
+    with pytest.raises(ValueError, match="heading_switch_margin_per_deg: must be >= 0, got -0.001"):
+        _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
+    bad.heading_switch_margin_per_deg = 0.0
     bad.heading_axes_followed = 33
     with pytest.raises(ValueError, match=r"heading_axes_followed: must be in \[1, 32\], got 33"):
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)

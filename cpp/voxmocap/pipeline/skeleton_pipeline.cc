@@ -132,6 +132,8 @@ void PipelineConfig::Validate() const {
                  "pipeline.heading_axes_followed: must be in [1, 32], got " << heading_axes_followed);
   VOXMOCAP_CHECK(std::isfinite(heading_switch_margin) && heading_switch_margin >= 0,
                  "pipeline.heading_switch_margin: must be >= 0, got " << heading_switch_margin);
+  VOXMOCAP_CHECK(std::isfinite(heading_switch_margin_per_deg) && heading_switch_margin_per_deg >= 0,
+                 "pipeline.heading_switch_margin_per_deg: must be >= 0, got " << heading_switch_margin_per_deg);
   for (int side : classify_block_vox) {
     VOXMOCAP_CHECK(side >= 1 && side <= 8, "pipeline.classify_block_vox: each side must be in [1, 8], got " << side);
   }
@@ -404,7 +406,13 @@ std::tuple<Heading, CarveResult, double> SkeletonPipeline::TurnByForest(const Ca
       for_flip += (flipped_follows ? 1 : -1) * config_.heading_evidence_keep * earlier->evidence;
     }
     const bool flip = scored != 0 ? scored > 0 : for_flip > 0;
-    const double margin = earlier != nullptr && a > 0 ? config_.heading_switch_margin : 0.0;
+    double margin = 0.0;
+    if (earlier != nullptr && a > 0) {
+      const Heading& taken = flip ? flipped : candidate;
+      const double off_deg =
+          std::abs(std::remainder(taken.yaw_rad - earlier->heading.yaw_rad, 2 * M_PI)) * 180.0 / M_PI;
+      margin = config_.heading_switch_margin + config_.heading_switch_margin_per_deg * std::max(0.0, off_deg - 45.0);
+    }
     const double score = (flip ? other_score : one_score) - margin;
     if (a > 0 && score <= best_score) continue;
     best_score = score;

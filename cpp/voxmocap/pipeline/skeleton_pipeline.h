@@ -78,6 +78,10 @@ struct PipelineConfig {
   // 1: the earlier axis alone (docs/decisions.md has the figures).
   int heading_axes_followed = 4;
   double heading_switch_margin = 0.02;
+  // A switch further than 45 degrees from the earlier heading must beat it by this much more
+  // a degree beyond 45: a person turns by a quarter turn between frame sets only in a spin,
+  // while a body bent out of the forest's experience can look surer a quarter turn off.
+  double heading_switch_margin_per_deg = 0.001;
   // Following a person's heading over frame sets (Process with `earlier`; the heading rule
   // "forest" only): the forest's choice of half turn flips on frames where both look alike to
   // it (twisted trunks, two views), while a person turns a few degrees between frame sets at

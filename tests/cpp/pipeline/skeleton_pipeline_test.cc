@@ -343,6 +343,10 @@ TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_switch_margin: must be >= 0, got nan");
   bad = {};
+  bad.heading_switch_margin_per_deg = -1;
+  ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
+                        "pipeline.heading_switch_margin_per_deg: must be >= 0, got -1");
+  bad = {};
   bad.heading_evidence_keep = 1.0;
   ExpectInvalidArgument([&] { SkeletonPipeline(scene.rig, scene.backgrounds, forest, bad); },
                         "pipeline.heading_evidence_keep: must be in [0, 1), got 1");
