@@ -124,6 +124,7 @@ class Block:
     errors: np.ndarray  # (F, 13)
     kinds: list[str]    # motion kind per frame
     views: list[str]    # facing / side / back per frame
+    confidence: np.ndarray | None = None  # (F, 13) the joints' confidences, 0 where not found
 
 
 def _kind_of(motion_path: str | None, kinds_by_file: dict[str, str]) -> str:
@@ -143,7 +144,7 @@ def evaluate_dataset(model, path: Path, condition: str, rig: str, sensor: str, k
     motion_of = {s.name: s.info.provenance.get("motion_path") for s in ds.sequences()}
     kinds = [_kind_of(motion_of.get(r.sequence), kinds_by_file) for r in ev.records]
     views = list(ev.orientations()) if ev.records else []
-    return Block(condition, rig, sensor, ev.errors(), kinds, views)
+    return Block(condition, rig, sensor, ev.errors(), kinds, views, ev.confidences() if ev.records else None)
 
 
 def _pool(blocks: list[Block], keep=lambda b: True):
@@ -182,6 +183,14 @@ def summarise(blocks: list[Block]) -> dict:
             out["unseen_3_sensors"] = figures(_pool(three)[0])
         if two:
             out["unseen_2_sensors"] = figures(_pool(two)[0])
+    # How far the joint confidence means what it says, where the training never looked.
+    for key, chosen in (("reliability_studio", studio), ("reliability_unseen", unseen)):
+        with_conf = [b for b in chosen if b.confidence is not None and len(b.errors)]
+        if with_conf:
+            from voxmocap.evaluation.report import reliability_table
+
+            out[key] = reliability_table(np.concatenate([b.confidence for b in with_conf]),
+                                         np.concatenate([b.errors for b in with_conf]))
     if "studio_heldout" in out and "unseen" in out:
         s, u = out["studio_heldout"]["map_10cm"], out["unseen"]["map_10cm"]
         if s is not None and u is not None:
@@ -218,6 +227,21 @@ def markdown(summary: dict, context: dict) -> str:
         if key in summary:
             lines += ["", f"## {title}", "", "| | frames | mAP@10cm | mAP@5cm | MPJPE mm |", "|---|---:|---:|---:|---:|"]
             lines += [row(k, v) for k, v in summary[key].items()]
+    if "reliability_unseen" in summary:
+        lines += ["", "## Reliability of the joint confidence (unseen)", "",
+                  "Found joints binned by their confidence, against the share within 10 cm; the expected "
+                  "calibration error is the mean distance between the two over the found joints (0: a confidence "
+                  "of 0.9 means 9 in 10 within 10 cm).", ""]
+        for key, label in (("reliability_unseen", "unseen"), ("reliability_studio", "studio held-out")):
+            if key in summary and summary[key].get("expected_calibration_error") is not None:
+                lines.append(f"- {label}: expected calibration error {summary[key]['expected_calibration_error']:.3f} "
+                             f"({summary[key]['found']} joints found, {summary[key]['not_found']} not)")
+        lines += ["", "![reliability of the joint confidence, unseen](reliability_unseen.png)", "",
+                  "| confidence | joints | mean confidence | share within 10 cm |", "|---|---:|---:|---:|"]
+        for r in summary["reliability_unseen"]["bins"]:
+            if r["joints"]:
+                lines.append(f"| {r['from']:.1f}-{r['to']:.1f} | {r['joints']} | {r['mean_confidence']:.3f} | "
+                             f"{r['share_within_10cm']:.3f} |")
     if "unseen" in summary and summary["unseen"].get("frames"):
         u = summary["unseen"]
         s = summary.get("studio_heldout", {})
@@ -338,6 +362,10 @@ def main(argv=None) -> int:
                "sequences_per_kind_and_rig": seq_per_kind, "draw_per_condition": bool(args.draw_per_condition),
                "frames_per_sequence": frames, "seed": args.seed,
                "seconds": round(time.perf_counter() - start, 1)}
+    if "reliability_unseen" in summary:
+        from voxmocap.evaluation.report import plot_reliability
+
+        plot_reliability(summary["reliability_unseen"], out / "reliability_unseen.png")
     (out / "generalization.json").write_text(json.dumps({"context": context, **summary}, indent=2) + "\n")
     (out / "generalization.md").write_text(markdown(summary, context))
     print(markdown(summary, context))

@@ -136,3 +136,26 @@ def test_error_sources_measures_errors_in_the_body_frame():
     assert error_sources.body_frame(turned) @ (turn @ left) == pytest.approx(left)
     assert error_sources.heading_error_deg(turned, truth) == pytest.approx(90.0)
     assert np.isnan(error_sources.heading_error_deg(np.full_like(truth, np.nan), truth))
+
+
+def test_bench_generalization_reports_how_far_the_confidence_means_what_it_says():
+    """The unseen pool's joint confidence against its share within 10 cm: a confidence that
+    means what it says scores an expected calibration error near 0, one that says 0.5 where
+    nine in ten are right about 0.4."""
+    import bench_generalization
+
+    rng = np.random.default_rng(3)
+    conf = rng.uniform(0, 1, (400, 13))
+    honest = np.where(rng.uniform(0, 1, conf.shape) < conf, 0.03, 0.4)
+    modest = np.where(rng.uniform(0, 1, conf.shape) < 0.9, 0.03, 0.4)
+    blocks = [bench_generalization.Block("rig_ring3", "ring3", "changed", honest, ["walk"] * 400, ["facing"] * 400, conf),
+              bench_generalization.Block("studio", "ring3", "training", modest, ["dance"] * 400, ["side"] * 400,
+                                         np.full_like(conf, 0.5))]
+    summary = bench_generalization.summarise(blocks)
+    assert summary["reliability_unseen"]["expected_calibration_error"] < 0.03
+    assert summary["reliability_studio"]["expected_calibration_error"] == pytest.approx(0.4, abs=0.03)
+    assert summary["reliability_unseen"]["found"] == 400 * 13
+    text = bench_generalization.markdown(summary, {"command": "c", "model": "m", "changed_sensor": {}})
+    assert "## Reliability of the joint confidence (unseen)" in text
+    assert f"unseen: expected calibration error {summary['reliability_unseen']['expected_calibration_error']:.3f}" in text
+    assert "| 0.9-1.0 |" in text

@@ -29,6 +29,9 @@ def test_the_reliability_table_bins_confidence_against_the_share_within_10cm():
     for r in table["bins"]:
         assert r["from"] <= r["mean_confidence"] <= r["to"]
         assert r["share_within_10cm"] == pytest.approx(r["mean_confidence"], abs=0.03)
+    assert table["expected_calibration_error"] < 0.02
+    overconfident = reliability_table(np.full((100, 13), 0.95), np.where(rng.uniform(0, 1, (100, 13)) < 0.5, 0.05, 0.3))
+    assert overconfident["expected_calibration_error"] == pytest.approx(0.45, abs=0.05)
     empty = reliability_table(np.full((3, 13), 0.95), np.full((3, 13), 0.01), bins=4)
     assert [r["joints"] for r in empty["bins"]] == [0, 0, 0, 39] and empty["bins"][0]["share_within_10cm"] is None
 

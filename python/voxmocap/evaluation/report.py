@@ -101,7 +101,17 @@ def reliability_table(confidence: np.ndarray, errors_m: np.ndarray, bins: int = 
         rows.append({"from": round(float(edges[b]), 3), "to": round(float(edges[b + 1]), 3), "joints": n,
                      "mean_confidence": round(float(c[sel].mean()), 4) if n else None,
                      "share_within_10cm": round(float((e[sel] <= WITHIN_M).mean()), 4) if n else None})
-    return {"bins": rows, "found": int(found.sum()), "not_found": not_found}
+    # The expected calibration error: how far, on average over the found joints, the
+    # confidence of a joint's bin is from its bin's share within 10 cm (0: a confidence of 0.9
+    # means 9 in 10 within 10 cm; positive bins under the diagonal are overconfident).
+    gaps = [r["joints"] * abs(r["mean_confidence"] - r["share_within_10cm"]) for r in rows if r["joints"]]
+    ece = round(float(sum(gaps) / found.sum()), 4) if found.any() else None
+    return {"bins": rows, "found": int(found.sum()), "not_found": not_found, "expected_calibration_error": ece}
+
+
+def _ece_text(table: dict) -> str:
+    e = table.get("expected_calibration_error")
+    return "n/a" if e is None else f"{e:.3f}"
 
 
 def plot_reliability(table: dict, path: Path) -> None:
@@ -198,7 +208,10 @@ def write_report(folder: str | Path, results: dict, title: str = "voxmocap evalu
         plot_reliability(table, folder / "reliability.png")
         frame_lines += ["## Per frame", "",
                         "How far the joint confidence can be trusted: joints binned by their confidence, against "
-                        f"the share within 10 cm ({table['found']} joints found, {table['not_found']} not).", "",
+                        f"the share within 10 cm ({table['found']} joints found, {table['not_found']} not). "
+                        f"Expected calibration error {_ece_text(table)}: the mean distance, over the found joints, "
+                        "between a bin's confidence and its share within 10 cm (0 when a confidence of 0.9 means "
+                        "9 in 10 within 10 cm).", "",
                         "![reliability of the joint confidence](reliability.png)", ""]
         names = sorted({r.sequence for r in evaluation.records})
         for name in names[:MAX_TIME_PLOTS]:
