@@ -134,6 +134,35 @@ void BindPipeline(py::module_& m) {
             std::copy(a.data(), a.data() + kNumJoints, c.joint_pull_m.begin());
           },
           "(13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).")
+      .def_property(
+          "confidence_calibration",
+          [](const PipelineConfig& c) {
+            py::dict out;
+            for (int j = 0; j < kNumJoints; ++j) {
+              if (c.confidence_calibration.confidence[j].empty()) continue;
+              out[kJointNames[j]] = py::make_tuple(c.confidence_calibration.confidence[j],
+                                                   c.confidence_calibration.probability[j]);
+            }
+            return out;
+          },
+          [](PipelineConfig& c, const py::dict& value) {
+            ConfidenceCalibration calibration;
+            for (auto item : value) {
+              const std::string name = py::cast<std::string>(item.first);
+              int joint = -1;
+              for (int k = 0; k < kNumJoints; ++k) {
+                if (name == kJointNames[k]) joint = k;
+              }
+              if (joint < 0) throw py::value_error("confidence_calibration: unknown joint '" + name + "'");
+              auto knots = py::cast<std::pair<std::vector<double>, std::vector<double>>>(item.second);
+              calibration.confidence[joint] = knots.first;
+              calibration.probability[joint] = knots.second;
+            }
+            calibration.Validate();
+            c.confidence_calibration = std::move(calibration);
+          },
+          "{joint name: (confidences, probabilities)}: the knots each joint's confidence is mapped through "
+          "(tracking/confidence_calibration.py); {} leaves mean shift's share as it is.")
       .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
                      "Keep each person's grid and full posteriors (diagnostics).")
       .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")

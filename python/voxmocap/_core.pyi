@@ -1196,6 +1196,14 @@ class PipelineConfig:
     def classify_block_vox(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> None:
         ...
     @property
+    def confidence_calibration(self) -> dict:
+        """
+        {joint name: (confidences, probabilities)}: the knots each joint's confidence is mapped through (tracking/confidence_calibration.py); {} leaves mean shift's share as it is.
+        """
+    @confidence_calibration.setter
+    def confidence_calibration(self, arg1: dict) -> None:
+        ...
+    @property
     def heading_axes(self) -> int:
         """
         Deciding afresh: how many axes, spread over a half turn from the shoulder band's, the forest scores (each with both half turns) before the refinement; 1: the band's axis alone.

@@ -1,6 +1,8 @@
 #include "voxmocap/pipeline/model_settings.h"
 
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "voxmocap/core/check.h"
 #include "voxmocap/core/json_util.h"
@@ -74,6 +76,36 @@ void SetJointOffsets(const Json& j, PipelineConfig* c) {
   }
 }
 
+ConfidenceCalibration ConfidenceCalibrationOf(const Json& j) {
+  const std::string where = "model provenance.confidence_calibration";
+  ConfidenceCalibration c;
+  if (j.is_null()) return c;
+  json_util::RequireObject(j, where);
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    int joint = -1;
+    for (int k = 0; k < kNumJoints; ++k) {
+      if (it.key() == kJointNames[k]) joint = k;
+    }
+    VOXMOCAP_CHECK(joint >= 0, where << ": unknown joint '" << it.key() << "'");
+    const std::string at = where + "." + it.key();
+    for (const char* field : {"confidence", "probability"}) {
+      const Json& knots = json_util::Require(it.value(), field, at);
+      VOXMOCAP_CHECK(knots.is_array(), at << "." << field << ": expected a list of numbers, got " << knots.dump());
+      std::vector<double>& out = std::string(field) == "confidence" ? c.confidence[joint] : c.probability[joint];
+      for (const Json& k : knots) {
+        VOXMOCAP_CHECK(k.is_number(), at << "." << field << ": expected a list of numbers, got " << knots.dump());
+        out.push_back(k.get<double>());
+      }
+    }
+  }
+  try {
+    c.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(where + ": " + e.what());
+  }
+  return c;
+}
+
 }  // namespace
 
 PipelineConfig PipelineConfigOfModel(const forest::Forest& model, PipelineConfig base) {
@@ -99,6 +131,8 @@ PipelineConfig PipelineConfigOfModel(const forest::Forest& model, PipelineConfig
   c.joint_pull_m.fill(0.0);
   // The corrections live in the turned frame: a model trained unturned has none to apply.
   if (c.canonical_heading && p.contains("joint_offsets")) SetJointOffsets(p["joint_offsets"], &c);
+  c.confidence_calibration =
+      p.contains("confidence_calibration") ? ConfidenceCalibrationOf(p["confidence_calibration"]) : ConfidenceCalibration{};
   c.Validate();
   return c;
 }

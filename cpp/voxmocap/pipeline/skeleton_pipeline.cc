@@ -110,6 +110,7 @@ void PipelineConfig::Validate() const {
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   CheckThreadCount(num_threads, "pipeline.num_threads");
+  confidence_calibration.Validate();
   for (int j = 0; j < kNumJoints; ++j) {
     VOXMOCAP_CHECK(std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
                        std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),
@@ -536,6 +537,10 @@ PersonSkeleton SkeletonPipeline::JointsOfPerson(TurnedPerson person, StageTiming
                                        voxels_of_cell);
   RepairLimbJoints(centres.data(), cell_rows, num_cells, parts, config_.mean_shift, config_.limb_repair, &out.joints,
                    &cells, voxels_of_cell);
+  for (int j = 0; j < kNumJoints; ++j) {
+    JointEstimate& e = out.joints[j];
+    if (e.found) e.confidence = config_.confidence_calibration.Apply(j, e.confidence);
+  }
   if (config_.canonical_heading) {
     ApplyJointOffsets(config_, &out.joints);
     for (JointEstimate& j : out.joints) {

@@ -20,6 +20,7 @@
 #include "voxmocap/carve/carver.h"
 #include "voxmocap/core/rig.h"
 #include "voxmocap/forest/predict.h"
+#include "voxmocap/joints/confidence_calibration.h"
 #include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 #include "voxmocap/segment/person_matching.h"
@@ -103,6 +104,9 @@ struct PipelineConfig {
   // be left uninitialised.) turned_joint_constant_m holds (x, y, z) a joint.
   std::array<double, 3 * kNumJoints> turned_joint_constant_m{};
   std::array<double, kNumJoints> joint_pull_m{};
+  // What each joint's confidence is mapped to (joints/confidence_calibration.h; the model's
+  // provenance "confidence_calibration"); empty leaves mean shift's confidence as it is.
+  ConfidenceCalibration confidence_calibration;
   // Keep each person's grid (as the forest saw it) and its full posteriors, for diagnostics;
   // without, the forest computes only the parts that feed joints.
   bool keep_voxels = false;

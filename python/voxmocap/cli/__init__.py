@@ -10,7 +10,7 @@ import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
 COMMANDS = ("demo", "devices", "record", "import_recording", "simulate", "train", "evaluate", "score",
-            "train_baseline", "calibrate", "capture", "export", "view")
+            "train_baseline", "calibrate", "calibrate_confidence", "capture", "export", "view")
 
 
 def _version() -> str:

@@ -89,6 +89,22 @@ def unseen_rig_configs(test, seed: int, quick: bool) -> dict:
     return out
 
 
+# What the joint confidence is calibrated on (tracking/confidence_calibration.py): frames the
+# forest never saw, of the training motions on other bodies, in the demo's ring and in rigs of
+# three and two sensors placed otherwise, the sensor model drawn per sequence: not the held-out
+# motions the demo reports on.
+CALIBRATION_RIGS = ((None, 6), (3, 3), (2, 3))   # (random rig of n sensors, or the ring; sequences)
+
+
+def calibration_configs(train, seed: int, quick: bool) -> list:
+    out = []
+    for i, (n, sequences) in enumerate(CALIBRATION_RIGS):
+        out.append(dataclasses.replace(train, sensors=n or train.sensors, random_rig=n is not None,
+                                       randomise_sensor=True, sequences=1 if quick else sequences,
+                                       seed=seed * 1000 + 20 + i))
+    return out
+
+
 def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 3, print_fn=print) -> dict:
     from voxmocap.evaluation.report import print_summary
     from voxmocap.io.dataset import Dataset
@@ -96,6 +112,7 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     from voxmocap.evaluation.report import write_report
     from voxmocap.studio.simulate import simulate
     from voxmocap.training.train import label_frames, train_on_frames
+    from voxmocap.tracking.confidence_calibration import calibrate_model
 
     out = Path(out)
     train_cfg, test_cfg, forest_cfg = demo_configs(seed, quick, sensors)
@@ -112,6 +129,13 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     print_fn(f"3/4 training {forest_cfg.num_trees} trees of depth {forest_cfg.max_depth} on {len(frames)} frames "
              "and their mirror images")
     model = train_on_frames(frames, forest_cfg, {"datasets": [str(out / "train")], "demo_seed": seed}, mirror=True)
+    print_fn("   calibrating the joint confidence on held-out frames of the training motions")
+    calibration_sets = []
+    for i, cfg in enumerate(calibration_configs(train_cfg, seed, quick)):
+        simulate(cfg, out / f"calibration{i}", overwrite=True)
+        calibration_sets.append(Dataset(out / f"calibration{i}"))
+    calibration = calibrate_model(model, calibration_sets, "voxmocap demo: held-out sequences of the training motions "
+                                  "in the ring and random rigs of 3 and 2 sensors, sensor model drawn per sequence")
     model.save(out / "model.vxf")
 
     print_fn("4/4 evaluating on the held-out motions and bodies")
@@ -121,7 +145,12 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
                                        f"({', '.join(TRAIN_MOTIONS)} + random poses)",
                            "test": f"{test_cfg.sequences} sequences of held-out motions ({', '.join(TEST_MOTIONS)}) "
                                    "and bodies, random yaw",
-                           "sensors": sensors, "seed": seed}}
+                           "sensors": sensors, "seed": seed,
+                           "confidence_calibration": {"frames": calibration["frames"],
+                                                      "expected_calibration_error_before":
+                                                          calibration["before"]["expected_calibration_error"],
+                                                      "expected_calibration_error_after":
+                                                          calibration["after"]["expected_calibration_error"]}}}
     print_fn("   and on rigs and a sensor model it never saw")
     results["unseen_rigs"] = {}
     for label, (folder, cfg) in unseen_rig_configs(test_cfg, seed, quick).items():

@@ -333,6 +333,10 @@ def print_summary(results: dict, out=print) -> None:
     for o, s in results["fused"]["by_orientation"].items():
         out(f"  {o:<7} mAP {s['map_10cm']:.3f} ({s['frames']} frames)")
     out("median ms per frame set: " + ", ".join(f"{k} {v:.1f}" for k, v in results["fused"]["timings_ms_median"].items()))
+    reliability = results["fused"].get("reliability")
+    if reliability and reliability.get("expected_calibration_error") is not None:
+        out(f"joint confidence: expected calibration error {reliability['expected_calibration_error']:.3f} "
+            "(0: a confidence of 0.9 is right 9 times in 10)")
     for label, s in results.get("unseen_rigs", {}).items():
         o = s["overall"]
         out(f"harder test, {label}: mAP at 10 cm {_fmt(o['map_10cm'])}, at 5 cm {_fmt(_map_at(o, 0.05))} "

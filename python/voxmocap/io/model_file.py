@@ -126,7 +126,17 @@ class ForestModel:
 
     @property
     def provenance(self) -> dict:
+        """A copy: change it through update_provenance."""
         return json.loads(self._core.provenance_json)
+
+    def update_provenance(self, updates: dict, remove: tuple = ()) -> None:
+        """Sets these provenance keys (and drops those in `remove`): what the pipeline reads
+        from a model (pipeline/model_settings.h) changes with them."""
+        p = self.provenance
+        for k in remove:
+            p.pop(k, None)
+        p.update(updates)
+        self._core.provenance_json = json.dumps(p, sort_keys=True)
 
     @property
     def metadata(self) -> dict[str, Any]:

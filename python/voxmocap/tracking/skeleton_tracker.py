@@ -12,6 +12,7 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.io.model_file import ForestModel
+from voxmocap.tracking.confidence_calibration import PROVENANCE_KEY as CALIBRATION_KEY, apply_confidence_calibration
 from voxmocap.tracking.heading import FOREST_SIGN, turn_by_forest
 from voxmocap.tracking.joint_corrections import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets
 from voxmocap.tracking.reconstruction import ReconstructionConfig, canonical, from_turned, reconstruct
@@ -77,6 +78,7 @@ class SkeletonTracker:
         self.heading_sign = settings.heading_sign
         # The corrections as process_by_stages applies them (the one-call pipeline has its arrays).
         self.joint_offsets = model.provenance.get(OFFSETS_KEY) if self.canonical_heading else None
+        self.confidence_calibration = model.provenance.get(CALIBRATION_KEY)
         self._settings = settings
         self._pipeline = _core.SkeletonPipeline(rig, list(backgrounds), model_bytes, self._pipeline_config())
 
@@ -144,7 +146,10 @@ class SkeletonTracker:
             t3 = time.perf_counter()
             for stage, dt in (("turn", t1 - t0), ("classify", t2 - t1), ("joints", t3 - t2)):
                 timings[stage] += 1e3 * dt
-            skeletons.append(Skeleton(p.person.id, positions, joints["found"], joints["confidence"],
+            confidence = np.where(joints["found"], apply_confidence_calibration(joints["confidence"],
+                                                                                self.confidence_calibration),
+                                  joints["confidence"])
+            skeletons.append(Skeleton(p.person.id, positions, joints["found"], confidence,
                                       p.carved.num_occupied, carved if self.keep_voxels else None,
                                       posteriors if self.keep_voxels else None, yaw, pivot))
         timings["total"] = sum(timings[k] for k in ("segment", "carve", "turn", "classify", "joints"))

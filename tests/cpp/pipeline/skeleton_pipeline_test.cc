@@ -438,6 +438,47 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   EXPECT_EQ(plain.heading_sign, PipelineConfig::HeadingSign::kFeet);
   EXPECT_EQ(plain.joint_pull_m[wrist], 0.0);
   EXPECT_EQ(plain.mean_shift.target_radius_m, MeanShiftConfig{}.target_radius_m);
+  EXPECT_TRUE(plain.confidence_calibration.Empty());
+
+  // The confidence's curve applies to turned and unturned models alike.
+  f.provenance_json = R"({"confidence_calibration": {"r_wrist": {"confidence": [0.2, 0.6, 0.9],
+    "probability": [0.1, 0.7, 0.95]}}})";
+  const PipelineConfig calibrated = PipelineConfigOfModel(f);
+  EXPECT_FALSE(calibrated.confidence_calibration.Empty());
+  EXPECT_DOUBLE_EQ(calibrated.confidence_calibration.Apply(wrist, 0.3), 0.25);
+  EXPECT_DOUBLE_EQ(calibrated.confidence_calibration.Apply(0, 0.4), 0.4);  // the head has no curve
+}
+
+TEST(ConfidenceCalibration, MapsThroughItsKnotsAndHoldsItsEnds) {
+  ConfidenceCalibration c;
+  EXPECT_TRUE(c.Empty());
+  EXPECT_EQ(c.Apply(3, 0.37), 0.37);
+  c.confidence[3] = {0.2, 0.6, 1.0};
+  c.probability[3] = {0.1, 0.5, 0.9};
+  c.Validate();
+  EXPECT_FALSE(c.Empty());
+  EXPECT_DOUBLE_EQ(c.Apply(3, 0.0), 0.1);
+  EXPECT_DOUBLE_EQ(c.Apply(3, 0.2), 0.1);
+  EXPECT_DOUBLE_EQ(c.Apply(3, 0.4), 0.3);
+  EXPECT_DOUBLE_EQ(c.Apply(3, 0.8), 0.7);
+  EXPECT_DOUBLE_EQ(c.Apply(3, 1.0), 0.9);
+  EXPECT_EQ(c.Apply(4, 0.8), 0.8);
+  ConfidenceCalibration bad = c;
+  bad.probability[3] = {0.1, 0.5};
+  ExpectInvalidArgument([&] { bad.Validate(); }, "3 confidences but 2 probabilities");
+  bad = c;
+  bad.confidence[3] = {0.2, 0.2, 1.0};
+  ExpectInvalidArgument([&] { bad.Validate(); }, "the confidences must increase");
+  bad = c;
+  bad.probability[3] = {0.1, 0.5, 0.4};
+  ExpectInvalidArgument([&] { bad.Validate(); }, "the probabilities must not decrease");
+  bad = c;
+  bad.probability[3] = {0.1, 0.5, 1.5};
+  ExpectInvalidArgument([&] { bad.Validate(); }, "must lie in [0, 1]");
+  bad = c;
+  bad.confidence[3] = {0.5};
+  bad.probability[3] = {0.5};
+  ExpectInvalidArgument([&] { bad.Validate(); }, "at least 2 knots");
 }
 
 TEST(ModelSettings, MalformedSettingsAreRefusedByName) {
@@ -454,6 +495,13 @@ TEST(ModelSettings, MalformedSettingsAreRefusedByName) {
           "unknown joint 'nose'");
   refused(R"({"canonical_heading": true, "joint_offsets": {"head": {"constant_m": [0, 0], "pull_m": 0}}})",
           "constant_m");
+  refused(R"({"confidence_calibration": {"nose": {"confidence": [0, 1], "probability": [0, 1]}}})",
+          "unknown joint 'nose'");
+  refused(R"({"confidence_calibration": {"head": {"confidence": [0, 1]}}})", "probability");
+  refused(R"({"confidence_calibration": {"head": {"confidence": [0, "a"], "probability": [0, 1]}}})",
+          "confidence_calibration.head.confidence");
+  refused(R"({"confidence_calibration": {"head": {"confidence": [0, 1], "probability": [1, 0]}}})",
+          "model provenance.confidence_calibration: confidence calibration of 'head'");
   refused(R"([1, 2])", "model provenance");
   refused("{not json", "model provenance");
 }
