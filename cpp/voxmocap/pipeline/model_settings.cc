@@ -54,16 +54,20 @@ LimbRepairConfig LimbRepairOf(const Json& j, LimbRepairConfig c) {
   return c;
 }
 
+// The joint a provenance entry names (std::invalid_argument for a name no joint has).
+int JointOfKey(const std::string& key, const std::string& where) {
+  for (int k = 0; k < kNumJoints; ++k) {
+    if (key == kJointNames[k]) return k;
+  }
+  throw std::invalid_argument(where + ": unknown joint '" + key + "'");
+}
+
 void SetJointOffsets(const Json& j, PipelineConfig* c) {
   const std::string where = "model provenance.joint_offsets";
   if (j.is_null()) return;
   json_util::RequireObject(j, where);
   for (auto it = j.begin(); it != j.end(); ++it) {
-    int joint = -1;
-    for (int k = 0; k < kNumJoints; ++k) {
-      if (it.key() == kJointNames[k]) joint = k;
-    }
-    VOXMOCAP_CHECK(joint >= 0, where << ": unknown joint '" << it.key() << "'");
+    const int joint = JointOfKey(it.key(), where);
     const std::string at = where + "." + it.key();
     const Json& constant = json_util::Require(it.value(), "constant_m", at);
     VOXMOCAP_CHECK(constant.is_array() && constant.size() == 3,
@@ -82,11 +86,7 @@ ConfidenceCalibration ConfidenceCalibrationOf(const Json& j) {
   if (j.is_null()) return c;
   json_util::RequireObject(j, where);
   for (auto it = j.begin(); it != j.end(); ++it) {
-    int joint = -1;
-    for (int k = 0; k < kNumJoints; ++k) {
-      if (it.key() == kJointNames[k]) joint = k;
-    }
-    VOXMOCAP_CHECK(joint >= 0, where << ": unknown joint '" << it.key() << "'");
+    const int joint = JointOfKey(it.key(), where);
     const std::string at = where + "." + it.key();
     for (const char* field : {"confidence", "probability"}) {
       const Json& knots = json_util::Require(it.value(), field, at);
