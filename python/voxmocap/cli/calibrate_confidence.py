@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
-    from voxmocap.tracking.confidence_calibration import calibrate_model
+    from voxmocap.evaluation.calibrate_confidence import calibrate_model
 
     model = load_forest(args.model)
     datasets = [Dataset(Path(d)) for d in args.datasets]

@@ -112,7 +112,7 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     from voxmocap.evaluation.report import write_report
     from voxmocap.studio.simulate import simulate
     from voxmocap.training.train import label_frames, train_on_frames
-    from voxmocap.tracking.confidence_calibration import calibrate_model
+    from voxmocap.evaluation.calibrate_confidence import calibrate_model
 
     out = Path(out)
     train_cfg, test_cfg, forest_cfg = demo_configs(seed, quick, sensors)
