@@ -4,10 +4,13 @@ of joints found within 10 cm of the truth, fitted on held-out frames with true j
 Mean shift's confidence is the share of a joint's cloud inside its final window: it ranks
 joints well but is no probability (on motion the demo never trained on, joints at 0.5 are
 within 10 cm about 72% of the time, at 0.75 94%), and what it means differs by joint (a wrist's
-cloud spreads over the hand). Each joint's curve is the isotonic (non-decreasing) fit of
-"within 10 cm" on its confidence, by pooling adjacent violators, kept at KNOTS knots placed at
-quantiles of the confidences; the one-call pipeline interpolates between them
-(joints/confidence_calibration.h) and holds the end values beyond them.
+cloud spreads over the hand). A curve is the isotonic (non-decreasing) fit of "within 10 cm"
+on the confidence, by pooling adjacent violators, kept at KNOTS knots placed at quantiles of
+the confidences; the one-call pipeline interpolates between them
+(joints/confidence_calibration.h) and holds the end values beyond them. A joint found at
+least MIN_JOINTS times gets a curve of its own; with fewer, every joint takes the curve of all
+joints pooled (on the demo's 188 calibration frames, curves of their own were noisier than
+the shared one on unseen motion: docs/decisions.md).
 
 The frames must be held out from the forest: on its own training frames nearly every joint is
 right and every confidence would map to about 0.95. The curve fits the material it is fitted
