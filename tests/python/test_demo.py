@@ -39,6 +39,15 @@ def test_quick_main_demo_runs_end_to_end(tmp_path):
     assert (tmp_path / "demo" / "report" / "index.md").exists()
     assert (tmp_path / "demo" / "report" / "map_curve.png").exists()
     assert any("report:" in line for line in lines)
+    # The model's joint confidence is calibrated on held-out sequences of the training motions,
+    # which the demo's summary and the model file both carry.
+    calibration = results["context"]["confidence_calibration"]
+    assert calibration["frames"] > 0 and 0 <= calibration["expected_calibration_error_after"] <= 1
+    from voxmocap.io.model_file import load_forest
+    from voxmocap.skeleton import JOINT_NAMES
+    curves = load_forest(tmp_path / "demo" / "model.vxf").provenance["confidence_calibration"]
+    assert set(curves) == set(JOINT_NAMES)
+    assert any(line.startswith("joint confidence: expected calibration error") for line in lines)
     # The harder test: rigs of 3 and 2 sensors placed otherwise than the ring, another sensor model.
     unseen = results["unseen_rigs"]
     assert [len(s["rig"]) for s in unseen.values()] == [3, 2]
