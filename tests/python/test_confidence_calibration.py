@@ -80,6 +80,13 @@ def test_a_calibrated_model_maps_its_confidences_in_both_paths_and_on_the_comman
         expected = np.where(r.found, apply_confidence_calibration(r.confidence, curves), r.confidence)
         np.testing.assert_allclose(a.confidence, expected, atol=1e-12)
         np.testing.assert_allclose(b.confidence, a.confidence, atol=1e-9)
+    # Frames the forest trained on are refused by name (they would say every joint is right).
+    trained = tmp_path / "trained.vxf"
+    raw_model.update_provenance({"datasets": [{"dataset": str(ds_path.resolve()), "sequences": []}]})
+    raw_model.save(trained)
+    assert main(["calibrate-confidence", str(trained), str(ds_path)]) == 2
+    assert "the model was trained on this dataset" in capsys.readouterr().err
+    assert PROVENANCE_KEY not in load_forest(trained).provenance
     # Calibrating again starts from mean shift's own confidences, not the mapped ones.
     assert main(["calibrate-confidence", str(out), str(ds_path)]) == 0
     assert load_forest(out).provenance[PROVENANCE_KEY] == curves

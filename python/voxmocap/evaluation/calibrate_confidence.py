@@ -4,6 +4,8 @@ fitted on what they give."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from voxmocap.evaluation.evaluate import evaluate_fused
@@ -13,11 +15,27 @@ from voxmocap.tracking.confidence_calibration import (FITTED_ON_KEY, PROVENANCE_
 from voxmocap.tracking.joint_corrections import limb_repair_of_model
 
 
+def trained_on(model) -> set[Path]:
+    """The dataset folders a model's provenance says it was trained on (resolved)."""
+    out = set()
+    for d in model.provenance.get("datasets", []) or []:
+        path = d.get("dataset") if isinstance(d, dict) else d
+        if isinstance(path, str):
+            out.add(Path(path).resolve())
+    return out
+
+
 def calibrate_model(model, datasets, description: str, progress: bool = False) -> dict:
     """Fits the curves of `model` on dataset folders with true joints (evaluated as `voxmocap
     evaluate` does, through the model's settings but with its confidences unmapped) and
     stores them in its provenance. Returns the reliability before and after on those frames
     (report.reliability_table) and how many frames it used."""
+    seen = trained_on(model)
+    for ds in datasets:
+        if Path(ds.path).resolve() in seen:
+            raise ValueError(f"{ds.path}: the model was trained on this dataset; its confidence must be calibrated on "
+                             "frames the forest never saw (on its own training frames nearly every joint is right, "
+                             "and every confidence would map to about 0.95)")
     model.update_provenance({}, remove=(PROVENANCE_KEY, FITTED_ON_KEY))
     confidences, errors = [], []
     for ds in datasets:
