@@ -44,7 +44,7 @@ void BindJoints(py::module_& m) {
 
   py::class_<LimbRepairConfig>(m, "LimbRepairConfig",
                              "The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of "
-                             "reach of the joint above (joints/limb_repair.h).")
+                             "reach of the joint above, wrists drawn to their elbows (joints/limb_repair.h).")
       .def(py::init<>())
       .def_readwrite("enabled", &LimbRepairConfig::enabled)
       .def_readwrite("min_separation_m", &LimbRepairConfig::min_separation_m)
@@ -55,6 +55,12 @@ void BindJoints(py::module_& m) {
                      "an elbow is sought among its cells within this of its shoulder (0: off)")
       .def_readwrite("wrist_reach_m", &LimbRepairConfig::wrist_reach_m,
                      "a wrist is sought among its cells within this of its elbow (0: off)")
+      .def_readwrite("min_forearm_m", &LimbRepairConfig::min_forearm_m,
+                     "a wrist closer than this to its elbow is moved to the forearm's far end (0: off)")
+      .def_readwrite("forearm_end_min_weight", &LimbRepairConfig::forearm_end_min_weight,
+                     "the forearm's end is sought among cells of at least this wrist weight")
+      .def_readwrite("forearm_end_quantile", &LimbRepairConfig::forearm_end_quantile,
+                     "... as far from the elbow as this quantile of their distances (by voxels)")
       .def("validate", &LimbRepairConfig::Validate);
 
   m.def(

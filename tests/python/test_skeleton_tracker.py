@@ -182,12 +182,13 @@ def test_position_tests_and_the_models_mean_shift_in_both_paths(rig3, two_people
     fs = two_people_frame_set
     ms = {"target_radius_m": 0.15}
     # ... and the limb repairs they were fitted after.
-    repairs = {"wrist_reach_m": 0.3, "elbow_reach_m": 0.0}
+    repairs = {"wrist_reach_m": 0.3, "elbow_reach_m": 0.0, "min_forearm_m": 0.15}
     model = _model(True, heading_sign="forest", position_share=0.3, extra={"mean_shift": ms, "limb_pairs": repairs})
     assert model.uses_position
     tracker = SkeletonTracker(rig3, fs["backgrounds"], model)
     assert tracker.mean_shift.target_radius_m == 0.15
     assert (tracker.limb_repair.wrist_reach_m, tracker.limb_repair.elbow_reach_m) == (0.3, 0.0)
+    assert tracker.limb_repair.min_forearm_m == 0.15
     assert tracker.limb_repair.min_separation_m == _core.LimbRepairConfig().min_separation_m  # not recorded: default
     _assert_same(tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"]), False)
     bad = _model(True, heading_sign="forest", extra={"mean_shift": {"target_radius_m": -1.0}})
@@ -195,6 +196,9 @@ def test_position_tests_and_the_models_mean_shift_in_both_paths(rig3, two_people
         SkeletonTracker(rig3, fs["backgrounds"], bad)
     bad = _model(True, heading_sign="forest", extra={"limb_pairs": {"wrist_reach_m": -1.0}})
     with pytest.raises(ValueError, match="wrist_reach_m"):
+        SkeletonTracker(rig3, fs["backgrounds"], bad)
+    bad = _model(True, heading_sign="forest", extra={"limb_pairs": {"forearm_end_quantile": 2.0}})
+    with pytest.raises(ValueError, match="forearm_end_quantile"):
         SkeletonTracker(rig3, fs["backgrounds"], bad)
 
 

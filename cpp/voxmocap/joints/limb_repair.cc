@@ -1,5 +1,6 @@
 #include "voxmocap/joints/limb_repair.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <utility>
@@ -16,6 +17,11 @@ void LimbRepairConfig::Validate() const {
   VOXMOCAP_CHECK(min_second_share >= 0 && min_second_share <= 1, "limb_repair.min_second_share: must be in [0, 1]");
   VOXMOCAP_CHECK(std::isfinite(elbow_reach_m) && elbow_reach_m >= 0, "limb_repair.elbow_reach_m: must be >= 0");
   VOXMOCAP_CHECK(std::isfinite(wrist_reach_m) && wrist_reach_m >= 0, "limb_repair.wrist_reach_m: must be >= 0");
+  VOXMOCAP_CHECK(std::isfinite(min_forearm_m) && min_forearm_m >= 0, "limb_repair.min_forearm_m: must be >= 0");
+  VOXMOCAP_CHECK(forearm_end_min_weight >= 0 && forearm_end_min_weight <= 1,
+                 "limb_repair.forearm_end_min_weight: must be in [0, 1]");
+  VOXMOCAP_CHECK(forearm_end_quantile >= 0 && forearm_end_quantile <= 1,
+                 "limb_repair.forearm_end_quantile: must be in [0, 1]");
 }
 
 namespace {
@@ -86,6 +92,55 @@ void FeetFollowKnees(std::array<JointEstimate, kNumJoints>* joints) {
   if (crossed < kept) std::swap(j[kRFoot], j[kLFoot]);
 }
 
+// Rule 4 for one arm whose wrist has collapsed onto its elbow (the caller checks); see the
+// header. Leaves the wrist alone when no cell qualifies.
+void SeekForearmEnd(const float* points, const std::vector<float>& w, const float* cell_voxels,
+                    const MeanShiftConfig& ms, const LimbRepairConfig& config, const Eigen::Vector3d& elbow,
+                    JointEstimate* wrist) {
+  const double reach2 = config.wrist_reach_m * config.wrist_reach_m;
+  struct Near {
+    double distance, voxels;
+    size_t cell;
+  };
+  std::vector<Near> near;
+  double total = 0, voxels = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (!((w[i] >= ms.min_weight) & (w[i] > 0))) continue;
+    total += CellWeight(w[i], cell_voxels, static_cast<int64_t>(i));
+    if (w[i] < config.forearm_end_min_weight) continue;
+    const double d2 = SquaredDistance(points + 3 * i, elbow);
+    if (!(d2 < reach2)) continue;
+    const double v = cell_voxels ? cell_voxels[i] : 1.0;
+    near.push_back({std::sqrt(d2), v, i});
+    voxels += v;
+  }
+  if (near.empty() || !(total > 0)) return;
+  std::sort(near.begin(), near.end(), [](const Near& a, const Near& b) { return a.distance < b.distance; });
+  // The quantile of the distances with each cell counted by its voxels.
+  double below = 0, quantile = near.back().distance;
+  for (const Near& c : near) {
+    below += c.voxels;
+    if (below >= config.forearm_end_quantile * voxels) {
+      quantile = c.distance;
+      break;
+    }
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double mass = 0;
+  for (const Near& c : near) {
+    if (c.distance < quantile - kForearmEndBandM) continue;
+    const double m = CellWeight(w[c.cell], cell_voxels, static_cast<int64_t>(c.cell));
+    const float* p = points + 3 * c.cell;
+    sum += m * Eigen::Vector3d(p[0], p[1], p[2]);
+    mass += m;
+  }
+  if (!(mass > 0)) return;
+  wrist->position_m = sum / mass;
+  wrist->radius_m = ms.target_radius_m;
+  wrist->support = MassNear(points, w, cell_voxels, wrist->position_m, ms.target_radius_m);
+  wrist->confidence = wrist->support / total;
+}
+
 }  // namespace
 
 void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n, const std::vector<int>& parts,
@@ -132,6 +187,15 @@ void RepairLimbJoints(const float* points_m, const float* posteriors, int64_t n,
       const JointEstimate near = cells->ModeWithinReach(link.joint, j[link.from].position_m, link.reach);
       if (near.found) j[link.joint] = near;
     }
+  }
+  if (config.min_forearm_m <= 0) return;
+  for (const auto& [elbow, wrist] : {std::pair{kRElbow, kRWrist}, std::pair{kLElbow, kLWrist}}) {
+    if (!j[elbow].found || !j[wrist].found ||
+        (j[elbow].position_m - j[wrist].position_m).norm() >= config.min_forearm_m) {
+      continue;  // the common case: no weights to gather
+    }
+    SeekForearmEnd(points_m, JointWeights(posteriors, n, parts, wrist), cell_voxels, mean_shift, config,
+                   j[elbow].position_m, &j[wrist]);
   }
 }
 

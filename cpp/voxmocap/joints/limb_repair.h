@@ -24,6 +24,20 @@
 //     mean shift away from the hand, above all with the arms in front of the body
 //     (punches). A joint whose restricted cloud has no mode keeps its first one. The
 //     reaches are the best of those tried on held-out sets (docs/decisions.md).
+//
+// and a fourth, after it, for the forearm:
+//
+//  4. Short forearm: a wrist whose mode lies closer than min_forearm_m to its elbow's has
+//     been drawn towards the elbow (an adult's forearm is a rigid ~21 cm from joint to
+//     joint, the wrist's mode beyond it on the hand) by wrist weight the forest spreads
+//     over the forearm on motion it did not see, while the hand at the far end keeps
+//     some of it. The wrist moves to that far end: of the cells within wrist_reach_m of
+//     the elbow holding at least forearm_end_min_weight of the wrist, those whose distance
+//     from the elbow reaches forearm_end_quantile of theirs (counted by voxels) less
+//     kForearmEndBandM, their centroid by wrist weight. Its confidence is the share of the
+//     wrist's weight within mean shift's smallest window of it, as mean shift's is.
+//     Where the mode was right, the far end is less precise (every wrist so: mAP@5cm
+//     drops), hence the rule only below the threshold (docs/decisions.md).
 #pragma once
 
 #include <array>
@@ -43,8 +57,14 @@ struct LimbRepairConfig {
   bool feet_follow_knees = true;       // rule 2
   double elbow_reach_m = 0.40;         // rule 3: an elbow's cells within this of its shoulder; 0 = off
   double wrist_reach_m = 0.38;         // ... a wrist's within this of its elbow; 0 = off
+  double min_forearm_m = 0.22;         // rule 4: a wrist this close to its elbow is drawn to it; 0 = off
+  double forearm_end_min_weight = 0.3; // ... the forearm's end among cells of at least this wrist weight
+  double forearm_end_quantile = 0.8;   // ... as far from the elbow as this quantile of theirs
   void Validate() const;  // std::invalid_argument naming the field
 };
+
+// The band below the quantile whose cells make rule 4's wrist.
+inline constexpr double kForearmEndBandM = 0.05;
 
 // Repairs the knees, feet, elbows and wrists of `joints`, which EstimateJoints or EstimateJointsFromParts
 // found from the same cells: points N x 3, posteriors N x parts.size() (column c is part

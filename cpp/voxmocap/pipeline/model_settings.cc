@@ -50,6 +50,11 @@ LimbRepairConfig LimbRepairOf(const Json& j, LimbRepairConfig c) {
   if (j.contains("feet_follow_knees")) c.feet_follow_knees = BoolField(j, "feet_follow_knees", where);
   if (j.contains("elbow_reach_m")) c.elbow_reach_m = NumberField(j, "elbow_reach_m", where);
   if (j.contains("wrist_reach_m")) c.wrist_reach_m = NumberField(j, "wrist_reach_m", where);
+  if (j.contains("min_forearm_m")) c.min_forearm_m = NumberField(j, "min_forearm_m", where);
+  if (j.contains("forearm_end_min_weight")) {
+    c.forearm_end_min_weight = NumberField(j, "forearm_end_min_weight", where);
+  }
+  if (j.contains("forearm_end_quantile")) c.forearm_end_quantile = NumberField(j, "forearm_end_quantile", where);
   c.Validate();
   return c;
 }

@@ -60,7 +60,7 @@ def mean_shift_from_dict(d: dict) -> "_core.MeanShiftConfig":
 # the same ones.
 LIMB_REPAIR_KEY = "limb_pairs"
 _LP_FIELDS = ("enabled", "min_separation_m", "suppression_radius_m", "min_second_share", "feet_follow_knees",
-              "elbow_reach_m", "wrist_reach_m")
+              "elbow_reach_m", "wrist_reach_m", "min_forearm_m", "forearm_end_min_weight", "forearm_end_quantile")
 
 
 def limb_repair_to_dict(c: "_core.LimbRepairConfig") -> dict:

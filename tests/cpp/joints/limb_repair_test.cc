@@ -36,6 +36,7 @@ struct Cells {
   }
 };
 
+const Eigen::Vector3d kHandOfBentArm(0.53, -0.18, 1.38);
 constexpr int kRFootPart = kRFoot + 1, kLFootPart = kLFoot + 1, kRKneePart = kRKnee + 1, kLKneePart = kLKnee + 1;
 const Eigen::Vector3d kFootA(0.15, 0.0, 0.05), kFootB(-0.15, 0.0, 0.05), kUp(0.0, 0.0, 0.45);
 
@@ -211,6 +212,51 @@ TEST(LimbRepair, AnArmJointWithNothingWithinReachKeepsItsMode) {
   EXPECT_EQ(kept[kRWrist].position_m, first[kRWrist].position_m);
 }
 
+// A bent-in forearm as the forest labels it on unseen motion: wrist weight spread over the
+// elbow (a dense clump) and along the forearm to the hand 25 cm from the elbow, where less of
+// it is; mean shift's wrist lands on the elbow.
+Cells WristDrawnOntoElbow() {
+  Cells c;
+  const Eigen::Vector3d shoulder(0.0, -0.18, 1.40), elbow(0.28, -0.18, 1.38);
+  c.Add(shoulder, 300, {{kRShoulder + 1, 0.9f}});
+  c.Add(elbow, 250, {{kRElbow + 1, 0.5f}, {kRWrist + 1, 0.4f}});
+  for (int cm = 5; cm <= 25; cm += 2) {
+    c.Add(elbow + Eigen::Vector3d(0.01 * cm, 0.0, 0.0), 12, {{kRWrist + 1, 0.5f}});
+  }
+  c.Add(kHandOfBentArm, 40, {{kRWrist + 1, 0.6f}});
+  return c;
+}
+
+TEST(LimbRepair, AWristOnItsElbowMovesToTheForearmsFarEnd) {
+  const Cells c = WristDrawnOntoElbow();
+  LimbRepairConfig off;
+  off.min_forearm_m = 0;
+  const auto before = c.Joints(off);
+  ASSERT_TRUE(before[kRWrist].found && before[kRElbow].found);
+  ASSERT_LT((before[kRWrist].position_m - before[kRElbow].position_m).norm(), 0.10);
+  const auto after = c.Joints({});
+  ASSERT_TRUE(after[kRWrist].found);
+  EXPECT_LT((after[kRWrist].position_m - kHandOfBentArm).norm(), 0.05);
+  EXPECT_GT((after[kRWrist].position_m - after[kRElbow].position_m).norm(), 0.18);
+  // Its confidence is its window's share of the wrist's weight, as mean shift's: lower than
+  // the clump on the elbow held, and no more than 1.
+  EXPECT_GT(after[kRWrist].confidence, 0.0);
+  EXPECT_LT(after[kRWrist].confidence, before[kRWrist].confidence);
+  EXPECT_EQ(after[kRElbow].position_m, before[kRElbow].position_m);
+  // The other joints are not touched; neither is a wrist far enough from its elbow.
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (j == kRWrist || !before[j].found) continue;
+    EXPECT_EQ(after[j].position_m, before[j].position_m) << kJointNames[j];
+  }
+  const auto punch = PunchingArm().Joints({});
+  const auto punch_off = PunchingArm().Joints(off);
+  EXPECT_EQ(punch[kRWrist].position_m, punch_off[kRWrist].position_m);
+  // No cell of enough wrist weight within reach: the wrist keeps its mode.
+  LimbRepairConfig strict;
+  strict.forearm_end_min_weight = 0.95;
+  EXPECT_EQ(c.Joints(strict)[kRWrist].position_m, before[kRWrist].position_m);
+}
+
 TEST(LimbRepair, NoCellsAndMissingJointsAreNoError) {
   std::array<JointEstimate, kNumJoints> joints{};
   RepairLimbJoints(nullptr, nullptr, 0, MeanShiftConfig{}, LimbRepairConfig{}, &joints);
@@ -236,6 +282,17 @@ TEST(LimbRepair, ValidateNamesTheField) {
     FAIL() << "accepted a negative reach";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("limb_repair.wrist_reach_m"), std::string::npos);
+  }
+  c = LimbRepairConfig{};
+  c.min_forearm_m = -0.1;
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+  c = LimbRepairConfig{};
+  c.forearm_end_quantile = 1.5;
+  try {
+    c.Validate();
+    FAIL() << "accepted a quantile of 1.5";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("limb_repair.forearm_end_quantile"), std::string::npos);
   }
 }
 

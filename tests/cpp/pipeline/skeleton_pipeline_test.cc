@@ -405,7 +405,7 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   Forest f = LeaningForest(0.02);
   f.provenance_json = R"({"canonical_heading": true, "heading_sign": "forest",
     "mean_shift": {"target_radius_m": 0.15, "max_iterations": 12, "a_newer_field": 1},
-    "limb_pairs": {"enabled": false, "wrist_reach_m": 0.3},
+    "limb_pairs": {"enabled": false, "wrist_reach_m": 0.3, "min_forearm_m": 0.0, "forearm_end_quantile": 0.7},
     "joint_offsets": {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05}}})";
   PipelineConfig base;
   base.num_threads = 1;
@@ -422,6 +422,9 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   EXPECT_FALSE(c.limb_repair.enabled);
   EXPECT_EQ(c.limb_repair.wrist_reach_m, 0.3);
   EXPECT_EQ(c.limb_repair.elbow_reach_m, LimbRepairConfig{}.elbow_reach_m);
+  EXPECT_EQ(c.limb_repair.min_forearm_m, 0.0);
+  EXPECT_EQ(c.limb_repair.forearm_end_quantile, 0.7);
+  EXPECT_EQ(c.limb_repair.forearm_end_min_weight, LimbRepairConfig{}.forearm_end_min_weight);
   int wrist = -1;
   for (int j = 0; j < kNumJoints; ++j) {
     if (std::string(kJointNames[j]) == "r_wrist") wrist = j;
