@@ -1124,7 +1124,7 @@ class MeanShiftConfig:
         ...
 class LimbRepairConfig:
     """
-    The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of reach of the joint above (joints/limb_repair.h).
+    The repairs of limb joints after mean shift: knees and feet put on one limb, arm joints out of reach of the joint above, wrists drawn to their elbows (joints/limb_repair.h).
     """
     enabled: bool
     feet_follow_knees: bool
@@ -1139,6 +1139,30 @@ class LimbRepairConfig:
         """
     @elbow_reach_m.setter
     def elbow_reach_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def forearm_end_min_weight(self) -> float:
+        """
+        the forearm's end is sought among cells of at least this wrist weight
+        """
+    @forearm_end_min_weight.setter
+    def forearm_end_min_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def forearm_end_quantile(self) -> float:
+        """
+        ... as far from the elbow as this quantile of their distances (by voxels)
+        """
+    @forearm_end_quantile.setter
+    def forearm_end_quantile(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_forearm_m(self) -> float:
+        """
+        a wrist closer than this to its elbow is moved to the forearm's far end (0: off)
+        """
+    @min_forearm_m.setter
+    def min_forearm_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def min_second_share(self) -> float:
