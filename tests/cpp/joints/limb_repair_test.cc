@@ -5,6 +5,7 @@
 #include <initializer_list>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace voxmocap {
@@ -263,37 +264,35 @@ TEST(LimbRepair, NoCellsAndMissingJointsAreNoError) {
   for (const auto& j : joints) EXPECT_FALSE(j.found);
 }
 
+// Validate refuses the config, naming `field` in its message.
+void ExpectRefusedNaming(const LimbRepairConfig& c, const std::string& field) {
+  try {
+    c.Validate();
+    ADD_FAILURE() << "accepted a bad " << field;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("limb_repair." + field), std::string::npos) << e.what();
+  }
+}
+
 TEST(LimbRepair, ValidateNamesTheField) {
   LimbRepairConfig c;
   c.min_second_share = 1.5;
-  try {
-    c.Validate();
-    FAIL() << "accepted a share of 1.5";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("limb_repair.min_second_share"), std::string::npos);
-  }
+  ExpectRefusedNaming(c, "min_second_share");
   c = LimbRepairConfig{};
   c.suppression_radius_m = 0;
-  EXPECT_THROW(c.Validate(), std::invalid_argument);
+  ExpectRefusedNaming(c, "suppression_radius_m");
   c = LimbRepairConfig{};
   c.wrist_reach_m = -1;
-  try {
-    c.Validate();
-    FAIL() << "accepted a negative reach";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("limb_repair.wrist_reach_m"), std::string::npos);
-  }
+  ExpectRefusedNaming(c, "wrist_reach_m");
   c = LimbRepairConfig{};
   c.min_forearm_m = -0.1;
-  EXPECT_THROW(c.Validate(), std::invalid_argument);
+  ExpectRefusedNaming(c, "min_forearm_m");
   c = LimbRepairConfig{};
   c.forearm_end_quantile = 1.5;
-  try {
-    c.Validate();
-    FAIL() << "accepted a quantile of 1.5";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("limb_repair.forearm_end_quantile"), std::string::npos);
-  }
+  ExpectRefusedNaming(c, "forearm_end_quantile");
+  c = LimbRepairConfig{};
+  c.forearm_end_min_weight = -0.2;
+  ExpectRefusedNaming(c, "forearm_end_min_weight");
 }
 
 }  // namespace
