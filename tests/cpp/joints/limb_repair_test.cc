@@ -264,35 +264,29 @@ TEST(LimbRepair, NoCellsAndMissingJointsAreNoError) {
   for (const auto& j : joints) EXPECT_FALSE(j.found);
 }
 
-// Validate refuses the config, naming `field` in its message.
-void ExpectRefusedNaming(const LimbRepairConfig& c, const std::string& field) {
-  try {
-    c.Validate();
-    ADD_FAILURE() << "accepted a bad " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("limb_repair." + field), std::string::npos) << e.what();
-  }
-}
-
 TEST(LimbRepair, ValidateNamesTheField) {
-  LimbRepairConfig c;
-  c.min_second_share = 1.5;
-  ExpectRefusedNaming(c, "min_second_share");
-  c = LimbRepairConfig{};
-  c.suppression_radius_m = 0;
-  ExpectRefusedNaming(c, "suppression_radius_m");
-  c = LimbRepairConfig{};
-  c.wrist_reach_m = -1;
-  ExpectRefusedNaming(c, "wrist_reach_m");
-  c = LimbRepairConfig{};
-  c.min_forearm_m = -0.1;
-  ExpectRefusedNaming(c, "min_forearm_m");
-  c = LimbRepairConfig{};
-  c.forearm_end_quantile = 1.5;
-  ExpectRefusedNaming(c, "forearm_end_quantile");
-  c = LimbRepairConfig{};
-  c.forearm_end_min_weight = -0.2;
-  ExpectRefusedNaming(c, "forearm_end_min_weight");
+  // Each field spoilt alone: Validate refuses the config, naming that field.
+  const struct {
+    const char* field;
+    void (*spoil)(LimbRepairConfig&);
+  } cases[] = {
+      {"min_second_share", [](LimbRepairConfig& c) { c.min_second_share = 1.5; }},
+      {"suppression_radius_m", [](LimbRepairConfig& c) { c.suppression_radius_m = 0; }},
+      {"wrist_reach_m", [](LimbRepairConfig& c) { c.wrist_reach_m = -1; }},
+      {"min_forearm_m", [](LimbRepairConfig& c) { c.min_forearm_m = -0.1; }},
+      {"forearm_end_quantile", [](LimbRepairConfig& c) { c.forearm_end_quantile = 1.5; }},
+      {"forearm_end_min_weight", [](LimbRepairConfig& c) { c.forearm_end_min_weight = -0.2; }},
+  };
+  for (const auto& k : cases) {
+    LimbRepairConfig c;
+    k.spoil(c);
+    try {
+      c.Validate();
+      ADD_FAILURE() << "accepted a bad " << k.field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("limb_repair.") + k.field), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
