@@ -92,7 +92,7 @@ void FeetFollowKnees(std::array<JointEstimate, kNumJoints>* joints) {
   if (crossed < kept) std::swap(j[kRFoot], j[kLFoot]);
 }
 
-// Rule 4 for one arm whose wrist has collapsed onto its elbow (the caller checks); see the
+// Rule 4 for one arm whose wrist lies too near its elbow (the caller checks); see the
 // header. Leaves the wrist alone when no cell qualifies.
 void SeekForearmEnd(const float* points, const std::vector<float>& w, const float* cell_voxels,
                     const MeanShiftConfig& ms, const LimbRepairConfig& config, const Eigen::Vector3d& elbow,
@@ -137,8 +137,17 @@ void SeekForearmEnd(const float* points, const std::vector<float>& w, const floa
   if (!(mass > 0)) return;
   wrist->position_m = sum / mass;
   wrist->radius_m = ms.target_radius_m;
-  wrist->support = MassNear(points, w, cell_voxels, wrist->position_m, ms.target_radius_m);
-  wrist->confidence = wrist->support / total;
+  // Support and confidence over the cells mean shift would use (weight >= min_weight), as
+  // its own are, so that the confidence calibration reads them alike.
+  const double window2 = ms.target_radius_m * ms.target_radius_m;
+  double support = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    if ((w[i] >= ms.min_weight) & (w[i] > 0) && SquaredDistance(points + 3 * i, wrist->position_m) <= window2) {
+      support += CellWeight(w[i], cell_voxels, static_cast<int64_t>(i));
+    }
+  }
+  wrist->support = support;
+  wrist->confidence = support / total;
 }
 
 }  // namespace
