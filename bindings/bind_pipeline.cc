@@ -135,6 +135,17 @@ void BindPipeline(py::module_& m) {
           },
           "(13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).")
       .def_property(
+          "joint_child_pull_m",
+          [](const PipelineConfig& c) {
+            return ArrayFromVector(std::vector<double>(c.joint_child_pull_m.begin(), c.joint_child_pull_m.end()),
+                                   {kNumJoints});
+          },
+          [](PipelineConfig& c, const py::object& value) {
+            auto a = RequireArray<double>(value, "joint_child_pull_m", {kNumJoints});
+            std::copy(a.data(), a.data() + kNumJoints, c.joint_child_pull_m.begin());
+          },
+          "(13,) float64: each mode's pull towards its child joint, in metres (joint_corrections.py).")
+      .def_property(
           "confidence_calibration",
           [](const PipelineConfig& c) {
             py::dict out;

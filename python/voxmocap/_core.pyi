@@ -1306,6 +1306,14 @@ class PipelineConfig:
     def heading_trees(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def joint_child_pull_m(self) -> numpy.ndarray:
+        """
+        (13,) float64: each mode's pull towards its child joint, in metres (joint_corrections.py).
+        """
+    @joint_child_pull_m.setter
+    def joint_child_pull_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def joint_pull_m(self) -> numpy.ndarray:
         """
         (13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).

@@ -1,5 +1,6 @@
 """Learnt mode-to-joint corrections (joint_corrections.py): the fit recovers a known offset and
-pull, ignores modes on the wrong limb, and leaves alone a joint it cannot improve."""
+pull, a middle joint's shift into its bend, ignores modes on the wrong limb, and leaves alone
+a joint it cannot improve."""
 
 import numpy as np
 import pytest
@@ -7,7 +8,7 @@ import pytest
 from voxmocap.tracking.joint_corrections import apply_joint_offsets, fit_joint_offsets, offset_arrays
 from voxmocap.skeleton import JOINT_NAMES
 
-W, E = JOINT_NAMES.index("r_wrist"), JOINT_NAMES.index("r_elbow")
+W, E, S = JOINT_NAMES.index("r_wrist"), JOINT_NAMES.index("r_elbow"), JOINT_NAMES.index("r_shoulder")
 
 
 def _frames(n=300, seed=0):
@@ -37,6 +38,36 @@ def test_the_fit_recovers_a_known_pull_and_constant():
             assert np.linalg.norm(offsets[name]["constant_m"]) < 0.002 and abs(offsets[name]["pull_m"]) < 0.002
 
 
+def test_the_fit_moves_a_bent_elbow_out_of_its_bend():
+    # Arms of a 28 cm upper arm and a 25 cm forearm bent by 0-120 degrees; the elbow's mode
+    # lies inside the bend: 2 cm towards the shoulder and 2 cm towards the wrist (3.5 cm in
+    # all at a right angle, nothing on a straight arm, where the two cancel).
+    rng = np.random.default_rng(1)
+    n = 400
+    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
+    up = rng.normal(size=(n, 3))
+    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    side = np.cross(up, rng.normal(size=(n, 3)))
+    side /= np.linalg.norm(side, axis=1, keepdims=True)
+    bend = np.radians(rng.uniform(0, 120, n))[:, None]
+    truths[:, S] = truths[:, E] + 0.28 * up
+    truths[:, W] = truths[:, E] - 0.25 * (np.cos(bend) * up + np.sin(bend) * side)
+    modes = truths + rng.normal(0, 0.003, truths.shape)
+
+    def unit(v):
+        return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+    modes[:, E] += 0.02 * unit(truths[:, S] - truths[:, E]) + 0.02 * unit(truths[:, W] - truths[:, E])
+    offsets = fit_joint_offsets(modes, truths)
+    e = offsets["r_elbow"]
+    assert e["pull_m"] == pytest.approx(-0.02, abs=0.004) and e["child_pull_m"] == pytest.approx(-0.02, abs=0.004)
+    corrected = np.array([apply_joint_offsets(m, offsets)[E] for m in modes])
+    assert np.median(np.linalg.norm(corrected - truths[:, E], axis=1)) < 0.008
+    assert np.median(np.linalg.norm(modes[:, E] - truths[:, E], axis=1)) > 0.02
+    # A joint with no child (the wrist) gets no child pull.
+    assert "child_pull_m" not in offsets.get("r_wrist", {})
+
+
 def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
     modes, _ = _frames(1)
     m = modes[0].copy()
@@ -47,11 +78,17 @@ def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
 
 
 def test_offset_arrays_check_their_input():
-    c, p = offset_arrays({"r_wrist": {"constant_m": [1, 2, 3], "pull_m": 0.5}})
-    assert c.shape == (13, 3) and p.shape == (13,) and c[W].tolist() == [1, 2, 3] and p[W] == 0.5
+    c, p, q = offset_arrays({"r_wrist": {"constant_m": [1, 2, 3], "pull_m": 0.5},
+                             "r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0.1, "child_pull_m": -0.2}})
+    assert c.shape == (13, 3) and p.shape == (13,) and q.shape == (13,) and c[W].tolist() == [1, 2, 3] and p[W] == 0.5
+    assert q[W] == 0 and q[E] == -0.2
     with pytest.raises(ValueError, match="unknown joint"):
         offset_arrays({"nose": {"constant_m": [0, 0, 0], "pull_m": 0}})
     with pytest.raises(ValueError, match="constant_m"):
         offset_arrays({"head": {"pull_m": 0}})
     with pytest.raises(ValueError, match="finite"):
         offset_arrays({"head": {"constant_m": [0, float("nan"), 0], "pull_m": 0}})
+    with pytest.raises(ValueError, match="finite"):
+        offset_arrays({"r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0, "child_pull_m": float("inf")}})
+    with pytest.raises(ValueError, match="child_pull_m"):
+        offset_arrays({"r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0, "child_pull_m": "far"}})

@@ -24,7 +24,9 @@ def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: st
     if heading_sign is not None:
         provenance["heading_sign"] = heading_sign
         provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
-                                       "head": {"constant_m": [0.0, 0.02, -0.04], "pull_m": 0.0}}
+                                       "head": {"constant_m": [0.0, 0.02, -0.04], "pull_m": 0.0},
+                                       "l_elbow": {"constant_m": [0.0, 0.0, 0.0], "pull_m": -0.02,
+                                                   "child_pull_m": -0.03}}
     return train_forest(frames, config, provenance=provenance)
 
 
@@ -254,7 +256,7 @@ def test_bad_input_is_refused(rig3, two_people_frame_set, models):
 
 def test_a_default_pipeline_config_corrects_no_joint():
     c = _core.PipelineConfig()
-    assert not c.turned_joint_constant_m.any() and not c.joint_pull_m.any()
+    assert not c.turned_joint_constant_m.any() and not c.joint_pull_m.any() and not c.joint_child_pull_m.any()
     assert c.heading_sign == "feet" and c.sign_sample_every == 24
     with pytest.raises(ValueError, match="heading_sign"):
         c.heading_sign = "nose"

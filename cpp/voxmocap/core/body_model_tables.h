@@ -33,6 +33,18 @@ extern const std::array<const char*, kNumJoints> kJointNames;
 constexpr std::array<int, kNumJoints> kJointParent = {
     -1, -1, kRShoulder, kRElbow, -1, kLShoulder, kLElbow, -1, kRHip, kRKnee, -1, kLHip, kLKnee};
 
+// The next joint down each limb (kJointParent's inverse: the limbs are chains); -1 for the
+// head, wrists and feet. The corrections pull a middle joint towards it too.
+constexpr std::array<int, kNumJoints> kJointChild = {
+    -1, kRElbow, kRWrist, -1, kLElbow, kLWrist, -1, kRKnee, kRFoot, -1, kLKnee, kLFoot, -1};
+static_assert([] {
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (kJointChild[j] >= 0 && kJointParent[kJointChild[j]] != j) return false;
+    if (kJointParent[j] >= 0 && kJointChild[kJointParent[j]] != j) return false;
+  }
+  return true;
+}(), "kJointChild must be kJointParent's inverse");
+
 // A point of the skeleton from which a part's labels grow: the joint `a` itself
 // (b == a, t == 0) or the point a + t (b - a) on the segment between two joints.
 struct SkeletonPoint {

@@ -82,6 +82,8 @@ void SetJointOffsets(const Json& j, PipelineConfig* c) {
       c->turned_joint_constant_m[3 * joint + a] = constant[a].get<double>();
     }
     c->joint_pull_m[joint] = NumberField(it.value(), "pull_m", at);
+    // Absent in models from before the child pull: no pull.
+    if (it.value().contains("child_pull_m")) c->joint_child_pull_m[joint] = NumberField(it.value(), "child_pull_m", at);
   }
 }
 
@@ -134,6 +136,7 @@ PipelineConfig PipelineConfigOfModel(const forest::Forest& model, PipelineConfig
                                                                          : LimbRepairConfig{};
   c.turned_joint_constant_m.fill(0.0);
   c.joint_pull_m.fill(0.0);
+  c.joint_child_pull_m.fill(0.0);
   // The corrections live in the turned frame: a model trained unturned has none to apply.
   if (c.canonical_heading && p.contains("joint_offsets")) SetJointOffsets(p["joint_offsets"], &c);
   c.confidence_calibration =

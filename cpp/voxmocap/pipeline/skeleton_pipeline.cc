@@ -90,11 +90,12 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
     if (!modes[j].found) continue;
     Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.turned_joint_constant_m[3 * j], c.turned_joint_constant_m[3 * j + 1],
                                                               c.turned_joint_constant_m[3 * j + 2]);
-    const int parent = kJointParent[j];
-    if (parent >= 0 && modes[parent].found) {
-      const Eigen::Vector3d d = modes[parent].position_m - modes[j].position_m;
+    for (const auto& [other, pull] : {std::pair{kJointParent[j], c.joint_pull_m[j]},
+                                      std::pair{kJointChild[j], c.joint_child_pull_m[j]}}) {
+      if (other < 0 || !modes[other].found) continue;
+      const Eigen::Vector3d d = modes[other].position_m - modes[j].position_m;
       const double n = d.norm();
-      if (n > 1e-9) p += c.joint_pull_m[j] * (d / n);
+      if (n > 1e-9) p += pull * (d / n);
     }
     (*joints)[j].position_m = p;
   }
@@ -113,7 +114,8 @@ void PipelineConfig::Validate() const {
   confidence_calibration.Validate();
   for (int j = 0; j < kNumJoints; ++j) {
     VOXMOCAP_CHECK(std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
-                       std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]),
+                       std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]) &&
+                       std::isfinite(joint_child_pull_m[j]),
                    "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);

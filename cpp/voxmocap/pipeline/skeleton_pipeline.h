@@ -99,11 +99,13 @@ struct PipelineConfig {
   bool heading_axis_from_earlier = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
-  // the parent joint - mode) (python/voxmocap/tracking/joint_corrections.py fits them and says why).
+  // the parent joint - mode) + joint_child_pull_m * unit(mode of the child joint - mode)
+  // (python/voxmocap/tracking/joint_corrections.py fits them and says why).
   // Zero leaves a mode as it is. (Plain doubles: {} zeroes them, where Eigen vectors would
   // be left uninitialised.) turned_joint_constant_m holds (x, y, z) a joint.
   std::array<double, 3 * kNumJoints> turned_joint_constant_m{};
   std::array<double, kNumJoints> joint_pull_m{};
+  std::array<double, kNumJoints> joint_child_pull_m{};
   // What each joint's confidence is mapped to (joints/confidence_calibration.h; the model's
   // provenance "confidence_calibration"); empty leaves mean shift's confidence as it is.
   ConfidenceCalibration confidence_calibration;

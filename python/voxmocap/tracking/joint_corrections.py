@@ -4,10 +4,16 @@ Mean shift finds the densest place of a part, and for the end joints that is not
 the wrist part holds the whole hand, which reaches 15-20 cm beyond the wrist, and the foot
 part the whole foot, ahead of the ankle. Shotton et al. push their modes back by a learnt
 depth offset for the same reason; here, in the turned frame of the canonical heading, each
-joint gets a constant offset plus a pull towards its parent joint (the wrist's mode lies
-out along the hand, which points away from the elbow):
+joint gets a constant offset, a pull towards its parent joint (the wrist's mode lies out
+along the hand, which points away from the elbow) and one towards its child joint:
 
     joint = mode + constant_m + pull_m * unit(mode[parent] - mode)
+                 + child_pull_m * unit(mode[child] - mode)
+
+The two pulls together move a middle joint across its bend: an elbow's or knee's part holds
+the ends of both bones, so on a bent limb its mode lies inside the angle, towards both
+neighbours, by more the more the limb bends, and not at all on a straight one (on unseen
+motion a bent elbow's mode sat ~3.5 cm inside the bend, a straight one's on the joint).
 
 fitted by least squares on training frames (truth minus mode), on the frames where the mode
 lies within INLIER_M of the truth (a mode on the wrong limb says nothing about the offset),
@@ -92,17 +98,26 @@ def mean_shift_of_model(model) -> "_core.MeanShiftConfig":
     return _core.pipeline_config_of_model(model.to_bytes()).mean_shift
 
 
-# The joint each end or middle joint is pulled towards (the engine's table, kJointParent).
+# The joint each end or middle joint is pulled towards (the engine's table, kJointParent),
+# and the one below each root or middle joint (its child: the limbs are chains).
 PARENT_INDEX = np.array(_core.JOINT_PARENTS)
+CHILD_INDEX = np.array([next((c for c, p in enumerate(PARENT_INDEX) if p == j), -1) for j in range(len(PARENT_INDEX))])
+
+
+def _direction_to(modes: np.ndarray, j: int, k: int) -> np.ndarray | None:
+    if k < 0 or not np.isfinite(modes[k]).all():
+        return None
+    d = modes[k] - modes[j]
+    n = float(np.linalg.norm(d))
+    return d / n if n > 1e-9 else None
 
 
 def _direction_to_parent(modes: np.ndarray, j: int) -> np.ndarray | None:
-    p = PARENT_INDEX[j]
-    if p < 0 or not np.isfinite(modes[p]).all():
-        return None
-    d = modes[p] - modes[j]
-    n = float(np.linalg.norm(d))
-    return d / n if n > 1e-9 else None
+    return _direction_to(modes, j, PARENT_INDEX[j])
+
+
+def _direction_to_child(modes: np.ndarray, j: int) -> np.ndarray | None:
+    return _direction_to(modes, j, CHILD_INDEX[j])
 
 
 def apply_joint_offsets(modes_m: np.ndarray, offsets: dict | None) -> np.ndarray:
@@ -116,9 +131,10 @@ def apply_joint_offsets(modes_m: np.ndarray, offsets: dict | None) -> np.ndarray
         if o is None or not np.isfinite(modes_m[j]).all():
             continue
         out[j] += np.asarray(o["constant_m"], dtype=np.float64)
-        u = _direction_to_parent(modes_m, j)
-        if u is not None:
-            out[j] += float(o["pull_m"]) * u
+        for u, pull in ((_direction_to_parent(modes_m, j), o["pull_m"]),
+                        (_direction_to_child(modes_m, j), o.get("child_pull_m", 0.0))):
+            if u is not None:
+                out[j] += float(pull) * u
     return out
 
 
@@ -134,19 +150,21 @@ def fit_joint_offsets(modes: np.ndarray, truths: np.ndarray) -> dict:
             r = t[j] - m[j]
             if np.linalg.norm(r) > INLIER_M:
                 continue
-            u = _direction_to_parent(m, j)
-            rows.append(np.hstack([np.eye(3), (u if u is not None else np.zeros(3))[:, None]]))
+            up, uc = _direction_to_parent(m, j), _direction_to_child(m, j)
+            rows.append(np.hstack([np.eye(3)] + [(u if u is not None else np.zeros(3))[:, None] for u in (up, uc)]))
             targets.append(r)
             before.append(float(np.linalg.norm(r)))
         if len(rows) < 20:
             continue
         a, b = np.vstack(rows), np.concatenate(targets)
         # A little ridge: for a foot the pull (towards the knee, nearly vertical) and the
-        # constant's z are close to collinear.
-        x = np.linalg.solve(a.T @ a + 1e-3 * len(rows) * np.diag([0, 0, 0, 1.0]), a.T @ b)
+        # constant's z are close to collinear, and so are a straight limb's two pulls.
+        x = np.linalg.solve(a.T @ a + 1e-3 * len(rows) * np.diag([0, 0, 0, 1.0, 1.0]), a.T @ b)
         after = np.linalg.norm((b - a @ x).reshape(-1, 3), axis=1)
         if np.median(after) < np.median(before):
             offsets[name] = {"constant_m": [round(float(v), 5) for v in x[:3]], "pull_m": round(float(x[3]), 5)}
+            if CHILD_INDEX[j] >= 0:
+                offsets[name]["child_pull_m"] = round(float(x[4]), 5)
     return offsets
 
 
@@ -168,18 +186,22 @@ def modes_of_frames(model, frames, mean_shift: _core.MeanShiftConfig | None = No
     return np.array(modes).reshape(-1, len(JOINT_NAMES), 3), np.array(truths).reshape(-1, len(JOINT_NAMES), 3)
 
 
-def offset_arrays(offsets: dict | None) -> tuple[np.ndarray, np.ndarray]:
-    """The offsets as the one-call pipeline takes them: constants (13, 3) and pulls (13,),
-    zero for a joint without a correction. ValueError for an unknown joint or a bad entry."""
-    constant, pull = np.zeros((len(JOINT_NAMES), 3)), np.zeros(len(JOINT_NAMES))
+def offset_arrays(offsets: dict | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The offsets as the one-call pipeline takes them: constants (13, 3), pulls (13,) and
+    child pulls (13,), zero for a joint without a correction (and a child pull for an entry
+    without one). ValueError for an unknown joint or a bad entry."""
+    constant, pull, child_pull = np.zeros((len(JOINT_NAMES), 3)), np.zeros(len(JOINT_NAMES)), np.zeros(len(JOINT_NAMES))
     for name, o in (offsets or {}).items():
         if name not in JOINT_NAMES:
             raise ValueError(f"joint offsets: unknown joint {name!r}")
+        j = JOINT_NAMES.index(name)
         try:
-            constant[JOINT_NAMES.index(name)] = np.asarray(o["constant_m"], dtype=np.float64).reshape(3)
-            pull[JOINT_NAMES.index(name)] = float(o["pull_m"])
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"joint offsets of {name!r}: expected constant_m (3 numbers) and pull_m, got {o!r}") from e
-    if not (np.isfinite(constant).all() and np.isfinite(pull).all()):
+            constant[j] = np.asarray(o["constant_m"], dtype=np.float64).reshape(3)
+            pull[j] = float(o["pull_m"])
+            child_pull[j] = float(o.get("child_pull_m", 0.0))
+        except (AttributeError, KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"joint offsets of {name!r}: expected constant_m (3 numbers), pull_m and "
+                             f"optionally child_pull_m, got {o!r}") from e
+    if not (np.isfinite(constant).all() and np.isfinite(pull).all() and np.isfinite(child_pull).all()):
         raise ValueError("joint offsets must be finite")
-    return constant, pull
+    return constant, pull, child_pull

@@ -406,7 +406,8 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   f.provenance_json = R"({"canonical_heading": true, "heading_sign": "forest",
     "mean_shift": {"target_radius_m": 0.15, "max_iterations": 12, "a_newer_field": 1},
     "limb_pairs": {"enabled": false, "wrist_reach_m": 0.3, "min_forearm_m": 0.0, "forearm_end_quantile": 0.7},
-    "joint_offsets": {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05}}})";
+    "joint_offsets": {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
+                      "r_elbow": {"constant_m": [0, 0, 0], "pull_m": -0.01, "child_pull_m": -0.02}}})";
   PipelineConfig base;
   base.num_threads = 1;
   base.padding_m = 0.07;
@@ -433,6 +434,9 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   EXPECT_EQ(c.turned_joint_constant_m[3 * wrist + 1], -0.02);
   EXPECT_EQ(c.joint_pull_m[wrist], 0.05);
   EXPECT_EQ(c.joint_pull_m[0], 0.0);
+  EXPECT_EQ(c.joint_child_pull_m[kRElbow], -0.02);
+  EXPECT_EQ(c.joint_pull_m[kRElbow], -0.01);
+  EXPECT_EQ(c.joint_child_pull_m[wrist], 0.0);  // absent: none
 
   // A model trained unturned has no turned-frame corrections to apply; none given, defaults.
   f.provenance_json = R"({"joint_offsets": {"r_wrist": {"constant_m": [1, 1, 1], "pull_m": 1}}})";
@@ -498,6 +502,8 @@ TEST(ModelSettings, MalformedSettingsAreRefusedByName) {
           "unknown joint 'nose'");
   refused(R"({"canonical_heading": true, "joint_offsets": {"head": {"constant_m": [0, 0], "pull_m": 0}}})",
           "constant_m");
+  refused(R"({"canonical_heading": true, "joint_offsets": {"r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0, "child_pull_m": "x"}}})",
+          "child_pull_m");
   refused(R"({"confidence_calibration": {"nose": {"confidence": [0, 1], "probability": [0, 1]}}})",
           "unknown joint 'nose'");
   refused(R"({"confidence_calibration": {"head": {"confidence": [0, 1]}}})", "probability");
