@@ -25,6 +25,8 @@ def add_parser(sub) -> None:
                    help="draw the sensor model's parameters per sequence (domain randomisation)")
     p.add_argument("--mixed-poses", type=float, dest="mixed_pose_share", metavar="SHARE",
                    help="share of the motion sequences whose trunk, arms and head come from another clip")
+    p.add_argument("--one-leg-poses", type=float, dest="one_leg_pose_share", metavar="SHARE",
+                   help="share of the random poses that stand on one leg and raise the other (default 0.5)")
     p.add_argument("--bone-map", dest="bone_map",
                    help="JSON {landmark: joint name} for BVH skeletons the mapping cannot place "
                         "(keys: pelvis, neck, head, l_hip, l_knee, l_ankle, l_shoulder, l_elbow, l_wrist, "
@@ -41,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
 
     config = SimulateConfig.load(args.config) if args.config else SimulateConfig()
     for key in ("sequences", "frames", "sensors", "seed", "workers", "frame_stride", "calibration_target",
-                "mixed_pose_share"):
+                "mixed_pose_share", "one_leg_pose_share"):
         value = getattr(args, key)
         if value is not None:
             setattr(config, key, value)

@@ -18,7 +18,8 @@ import numpy as np
 
 from .retarget import AnnyBody, Retargeted, _rot_z, _unit, pose_anny
 
-__all__ = ["LEFT_LIMITS_DEG", "joint_limits", "sample_poses", "axis_angle_matrix"]
+__all__ = ["LEFT_LIMITS_DEG", "STANCE_LEG_LIMITS_DEG", "FREE_LEG_LIMITS_DEG", "ONE_LEG_SHARE", "joint_limits",
+           "sample_poses", "axis_angle_matrix"]
 
 # Left side and middle. Signs (rest pose, world axes): +X about a downward limb swings it
 # back, about the spine bends forward; -Y about a left limb lifts it sideways; -Z about a
@@ -38,6 +39,21 @@ LEFT_LIMITS_DEG: dict[str, tuple[tuple[str, float, float], ...]] = {
     "LeftForeArm": (("hinge", 0.0, 140.0), ("twist", -60.0, 60.0)),
     "LeftHand": (("x", -30.0, 30.0), ("y", -30.0, 30.0), ("z", -20.0, 20.0)),
 }
+
+# One-leg poses: a kick, a dance step or a stride lifts one leg high (a foot at hip height or
+# sideways) while the other stands. Independent legs within LEFT_LIMITS_DEG almost never do
+# that, and the forest then takes a raised foot for a hand or a thigh. In ONE_LEG_SHARE of the
+# poses one leg (either side, evenly) stands within the stance limits and the other swings
+# within the free-leg ones; the axes are LEFT_LIMITS_DEG's, in the same order.
+STANCE_LEG_LIMITS_DEG: dict[str, tuple[tuple[str, float, float], ...]] = {
+    "LeftUpLeg": (("x", -45.0, 15.0), ("y", -15.0, 10.0), ("z", -20.0, 25.0)),
+    "LeftLeg": (("x", 0.0, 70.0),),
+}
+FREE_LEG_LIMITS_DEG: dict[str, tuple[tuple[str, float, float], ...]] = {
+    "LeftUpLeg": (("x", -120.0, 35.0), ("y", -85.0, 10.0), ("z", -40.0, 45.0)),
+    "LeftLeg": (("x", 0.0, 130.0),),
+}
+ONE_LEG_SHARE = 0.5
 
 
 def joint_limits(left: Mapping[str, Sequence[tuple[str, float, float]]] = LEFT_LIMITS_DEG):
@@ -62,8 +78,12 @@ def axis_angle_matrix(axis: np.ndarray, angle_rad: np.ndarray) -> np.ndarray:
 def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = None, *,
                  limits: Mapping[str, Sequence[tuple[str, float, float]]] | None = None,
                  yaw: bool = True, area_half_extent_m: float = 0.0,
-                 center_xy: Sequence[float] = (0.0, 0.0), on_floor: bool = True) -> Retargeted:
+                 center_xy: Sequence[float] = (0.0, 0.0), on_floor: bool = True,
+                 one_leg_share: float = ONE_LEG_SHARE) -> Retargeted:
     """``count`` independent random poses (frames at 30 Hz, for convenience).
+
+    ``one_leg_share`` of them stand on one leg and swing the other (STANCE_LEG_LIMITS_DEG,
+    FREE_LEG_LIMITS_DEG), whatever ``limits`` say of the legs.
 
     Each pose gets a uniform yaw about Z (``yaw``), a root position uniform in the square
     of half side ``area_half_extent_m`` about ``center_xy``, and is lifted so that its
@@ -73,10 +93,23 @@ def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = N
     names = body.bone_names
     parents = body.parents
     u_rest = _unit(body.rest_tails - body.rest_heads)
+    if not 0.0 <= one_leg_share <= 1.0:
+        raise ValueError("sample_poses: one_leg_share must be in [0, 1]")
+    one_leg = rng.random(count) < one_leg_share
+    left_free = rng.random(count) < 0.5
+    stance, free = joint_limits(STANCE_LEG_LIMITS_DEG), joint_limits(FREE_LEG_LIMITS_DEG)
     local = np.broadcast_to(np.eye(3), (count, len(names), 3, 3)).copy()
     for b, name in enumerate(names):
-        for ax, lo, hi in limits.get(name, ()):
-            angles = np.radians(rng.uniform(lo, hi, size=count))
+        for i, (ax, lo, hi) in enumerate(limits.get(name, ())):
+            angles = rng.uniform(lo, hi, size=count)
+            if name in stance:
+                # Drawn for every pose, so that the other angles are the same with or without.
+                is_free = left_free == name.startswith("Left")
+                (s_ax, s_lo, s_hi), (f_ax, f_lo, f_hi) = stance[name][i], free[name][i]
+                assert s_ax == f_ax == ax, (name, ax)
+                angles = np.where(~one_leg, angles, np.where(is_free, rng.uniform(f_lo, f_hi, size=count),
+                                                             rng.uniform(s_lo, s_hi, size=count)))
+            angles = np.radians(angles)
             if ax in ("x", "y", "z"):
                 axis = np.eye(3)["xyz".index(ax)]
             elif ax == "twist":

@@ -40,6 +40,9 @@ class SimulateConfig:
     # Share of the motion sequences whose trunk, arms and head come from another clip
     # (retarget.mix_upper_body): combinations of upper and lower body no clip holds.
     mixed_pose_share: float = 0.0
+    # Share of the random poses standing on one leg with the other raised (pose_sampler; None:
+    # the sampler's ONE_LEG_SHARE).
+    one_leg_pose_share: float | None = None
     random_yaw: bool = True
     area_half_extent_m: float = 0.3  # the root stays within this square around the centre
     adults: bool = True
@@ -73,6 +76,8 @@ class SimulateConfig:
             raise ValueError("simulate: random_pose_share must be in [0, 1]")
         if not 0.0 <= self.mixed_pose_share <= 1.0:
             raise ValueError("simulate: mixed_pose_share must be in [0, 1]")
+        if self.one_leg_pose_share is not None and not 0.0 <= self.one_leg_pose_share <= 1.0:
+            raise ValueError("simulate: one_leg_pose_share must be in [0, 1]")
         if self.background_frames < 1:
             raise ValueError("simulate: background_frames must be >= 1 (segmentation needs them)")
         if self.workers < 1:
@@ -281,7 +286,8 @@ def _pose_sequence(plan: dict, config: SimulateConfig, body, rng: np.random.Gene
 
     a = config.area_half_extent_m
     if plan["kind"] == "random_poses":
-        return sample_poses(config.frames, rng, body.body, yaw=config.random_yaw, area_half_extent_m=a), {}
+        one_leg = {} if config.one_leg_pose_share is None else {"one_leg_share": config.one_leg_pose_share}
+        return sample_poses(config.frames, rng, body.body, yaw=config.random_yaw, area_half_extent_m=a, **one_leg), {}
     span = config.frames * config.frame_stride
 
     def window_of(path):
