@@ -39,7 +39,7 @@ def test_sampled_poses(body):
         thigh = tails[:, i(side + "UpLeg")] - heads[:, i(side + "UpLeg")]
         shin = tails[:, i(side + "Leg")] - heads[:, i(side + "Leg")]
         cos = np.sum(thigh * shin, -1) / np.linalg.norm(thigh, axis=-1) / np.linalg.norm(shin, axis=-1)
-        assert np.all(np.degrees(np.arccos(np.clip(cos, -1, 1))) < FREE_LEG_LIMITS_DEG["LeftLeg"][0][2] + 5.0)
+        assert np.all(np.degrees(np.arccos(np.clip(cos, -1, 1))) < FREE_LEG_LIMITS_DEG["LeftLeg"][0][2] + 10.0)
         # Knees bend backwards: the shin's swing is away from the front of the thigh.
     # The head stays above the hips.
     assert np.all(heads[:, i("Head"), 2] > heads[:, i("Hips"), 2])
@@ -54,24 +54,28 @@ def _knee_bend_deg(heads, tails, side):
 
 
 def test_one_leg_poses_stand_on_one_leg_and_raise_the_other(body):
-    posed = pose_anny(body, sample_poses(200, np.random.default_rng(2), body, one_leg_share=1.0))
-    heads, tails = posed["heads"], posed["tails"]
     i = ANNY_BONES.index
-    feet = np.stack([heads[:, i("LeftFoot"), 2], heads[:, i("RightFoot"), 2]], 1)
-    high = feet.argmax(1)
-    bends = np.stack([_knee_bend_deg(heads, tails, s) for s in ("Left", "Right")], 1)
+
+    def measure(share):
+        posed = pose_anny(body, sample_poses(300, np.random.default_rng(2), body, one_leg_share=share))
+        heads, tails = posed["heads"], posed["tails"]
+        feet = np.stack([heads[:, i("LeftFoot"), 2], heads[:, i("RightFoot"), 2]], 1)
+        high = feet.argmax(1)
+        bends = np.stack([_knee_bend_deg(heads, tails, s) for s in ("Left", "Right")], 1)
+        raised = feet[np.arange(len(feet)), high]
+        return bends, raised, bends[np.arange(len(feet)), high]
+
+    bends, raised, raised_bend = measure(1.0)
     # One knee (the standing leg's) is within the stance's 70 degrees in every pose (and the
-    # rest pose's few degrees between the bones).
-    assert np.all(bends.min(1) < 80.0)
-    # Raised feet near hip height, and nearly straight raised legs (kicks), are common.
-    raised = feet[np.arange(200), high]
-    hips_z = heads[:, i("Hips"), 2]
-    assert np.mean(raised > hips_z - 0.1) > 0.1
-    assert np.mean((raised > 0.5) & (bends[np.arange(200), high] < 30.0)) > 0.05
-    # Without them, hardly any pose lifts a foot that high.
-    plain = pose_anny(body, sample_poses(200, np.random.default_rng(2), body, one_leg_share=0.0))
-    plain_raised = np.maximum(plain["heads"][:, i("LeftFoot"), 2], plain["heads"][:, i("RightFoot"), 2])
-    assert np.mean(plain_raised > plain["heads"][:, i("Hips"), 2] - 0.1) < np.mean(raised > hips_z - 0.1) / 2
+    # rest pose's ~9 degrees between thigh and shin).
+    assert np.all(bends.min(1) < 70.0 + 12.0)
+    # Raised feet (above 0.6 m) and nearly straight raised legs (kicks) are common ...
+    assert np.mean(raised > 0.6) > 0.2
+    assert np.mean((raised > 0.5) & (raised_bend < 30.0)) > 0.06
+    # ... and rare without them.
+    _, plain_raised, plain_bend = measure(0.0)
+    assert np.mean(plain_raised > 0.6) < 0.15
+    assert np.mean((plain_raised > 0.5) & (plain_bend < 30.0)) < 0.05
 
 
 def test_a_share_outside_0_1_is_refused(body):

@@ -18,7 +18,8 @@ import numpy as np
 
 from .retarget import AnnyBody, Retargeted, _rot_z, _unit, pose_anny
 
-__all__ = ["LEFT_LIMITS_DEG", "STANCE_LEG_LIMITS_DEG", "FREE_LEG_LIMITS_DEG", "ONE_LEG_SHARE", "joint_limits",
+__all__ = ["LEFT_LIMITS_DEG", "STANCE_LEG_LIMITS_DEG", "FREE_LEG_LIMITS_DEG", "ONE_LEG_TRUNK_LIMITS_DEG", "ONE_LEG_SHARE",
+           "joint_limits",
            "sample_poses", "axis_angle_matrix"]
 
 # Left side and middle. Signs (rest pose, world axes): +X about a downward limb swings it
@@ -53,6 +54,11 @@ FREE_LEG_LIMITS_DEG: dict[str, tuple[tuple[str, float, float], ...]] = {
     "LeftUpLeg": (("x", -120.0, 35.0), ("y", -85.0, 10.0), ("z", -40.0, 45.0)),
     "LeftLeg": (("x", 0.0, 130.0),),
 }
+# ... and the trunk leans further, as it does to balance a raised leg (a kick leans it back).
+ONE_LEG_TRUNK_LIMITS_DEG: dict[str, tuple[tuple[str, float, float], ...]] = {
+    "LowerBack": (("x", -25.0, 25.0), ("y", -20.0, 20.0), ("z", -12.0, 12.0)),
+    "Spine": (("x", -20.0, 25.0), ("y", -15.0, 15.0), ("z", -12.0, 12.0)),
+}
 ONE_LEG_SHARE = 0.5
 
 
@@ -83,7 +89,8 @@ def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = N
     """``count`` independent random poses (frames at 30 Hz, for convenience).
 
     ``one_leg_share`` of them stand on one leg and swing the other (STANCE_LEG_LIMITS_DEG,
-    FREE_LEG_LIMITS_DEG), whatever ``limits`` say of the legs.
+    FREE_LEG_LIMITS_DEG) with the lower trunk leaning within ONE_LEG_TRUNK_LIMITS_DEG, whatever
+    ``limits`` say of those bones.
 
     Each pose gets a uniform yaw about Z (``yaw``), a root position uniform in the square
     of half side ``area_half_extent_m`` about ``center_xy``, and is lifted so that its
@@ -98,6 +105,7 @@ def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = N
     one_leg = rng.random(count) < one_leg_share
     left_free = rng.random(count) < 0.5
     stance, free = joint_limits(STANCE_LEG_LIMITS_DEG), joint_limits(FREE_LEG_LIMITS_DEG)
+    trunk = joint_limits(ONE_LEG_TRUNK_LIMITS_DEG)
     local = np.broadcast_to(np.eye(3), (count, len(names), 3, 3)).copy()
     for b, name in enumerate(names):
         for i, (ax, lo, hi) in enumerate(limits.get(name, ())):
@@ -109,6 +117,10 @@ def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = N
                 assert s_ax == f_ax == ax, (name, ax)
                 angles = np.where(~one_leg, angles, np.where(is_free, rng.uniform(f_lo, f_hi, size=count),
                                                              rng.uniform(s_lo, s_hi, size=count)))
+            elif name in trunk:
+                t_ax, t_lo, t_hi = trunk[name][i]
+                assert t_ax == ax, (name, ax)
+                angles = np.where(one_leg, rng.uniform(t_lo, t_hi, size=count), angles)
             angles = np.radians(angles)
             if ax in ("x", "y", "z"):
                 axis = np.eye(3)["xyz".index(ax)]
