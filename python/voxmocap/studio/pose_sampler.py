@@ -6,7 +6,8 @@ and Z (up), a ``hinge`` axis (knee-like flexion that brings the bone forward, fo
 or the bone's own axis (``twist``). Each angle is uniform within its limits (degrees),
 and the rotations compose in the listed order. Right-side limits mirror the left's (angles
 about Y and Z change sign). The result is a :class:`~voxmocap.studio.retarget.Retargeted`
-(world orientations, root positions), so the same :func:`pose_anny` poses it.
+(world orientations, root positions), so the same :func:`pose_anny` poses it. Half the poses
+(ONE_LEG_SHARE) stand on one leg and raise the other, as kicks and dance steps do.
 """
 
 from __future__ import annotations
@@ -19,8 +20,7 @@ import numpy as np
 from .retarget import AnnyBody, Retargeted, _rot_z, _unit, pose_anny
 
 __all__ = ["LEFT_LIMITS_DEG", "STANCE_LEG_LIMITS_DEG", "FREE_LEG_LIMITS_DEG", "ONE_LEG_TRUNK_LIMITS_DEG", "ONE_LEG_SHARE",
-           "joint_limits",
-           "sample_poses", "axis_angle_matrix"]
+           "joint_limits", "sample_poses", "axis_angle_matrix"]
 
 # Left side and middle. Signs (rest pose, world axes): +X about a downward limb swings it
 # back, about the spine bends forward; -Y about a left limb lifts it sideways; -Z about a
