@@ -111,7 +111,8 @@ def sample_poses(count: int, rng: np.random.Generator, body: AnnyBody | None = N
         for i, (ax, lo, hi) in enumerate(limits.get(name, ())):
             angles = rng.uniform(lo, hi, size=count)
             if name in stance:
-                # Drawn for every pose, so that the other angles are the same with or without.
+                # Both roles' angles are drawn for every pose (and the trunk's below), so that
+                # one_leg_share changes no other bone's angles.
                 is_free = left_free == name.startswith("Left")
                 (s_ax, s_lo, s_hi), (f_ax, f_lo, f_hi) = stance[name][i], free[name][i]
                 assert s_ax == f_ax == ax, (name, ax)
