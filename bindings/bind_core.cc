@@ -78,6 +78,10 @@ void BindCore(py::module_& m) {
       .def_property_readonly("centre_m", [](const Sensor& s) { return Eigen::Vector3d(s.CameraCentreWorld()); })
       .def_readonly("time_offset_us", &Sensor::time_offset_us)
       .def_readonly("device", &Sensor::device, "The device's serial or URI for live capture ('' = enumeration order).")
+      .def(
+          "has_in_view",
+          [](const Sensor& s, const Eigen::Vector3d& world_m) { return s.HasInView(world_m); }, "world_m"_a,
+          "Whether a world point (3,) lies in front of the sensor and on a pixel of its image.")
       .def("__repr__", [](const Sensor& s) { return "Sensor('" + s.name + "')"; });
 
   py::class_<Rig>(m, "Rig", "The sensor rig (rig.json).")
@@ -90,6 +94,9 @@ void BindCore(py::module_& m) {
       .def_readonly("sensors", &Rig::sensors)
       .def("__len__", [](const Rig& r) { return r.sensors.size(); })
       .def("index_of", &Rig::IndexOf, "name"_a)
+      .def(
+          "sensors_with_in_view", [](const Rig& r, const Eigen::Vector3d& world_m) { return r.SensorsWithInView(world_m); },
+          "world_m"_a, "How many sensors have a world point (3,) in front of them and on a pixel of their image.")
       .def("to_json", &Rig::ToJson)
       .def_static("from_json", &Rig::FromJson, "text"_a)
       .def_static("load", &Rig::Load, "path"_a)

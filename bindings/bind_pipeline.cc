@@ -174,6 +174,11 @@ void BindPipeline(py::module_& m) {
           },
           "{joint name: (confidences, probabilities)}: the knots each joint's confidence is mapped through "
           "(tracking/confidence_calibration.py); {} leaves mean shift's share as it is.")
+      .def_readwrite("min_person_voxels", &PipelineConfig::min_person_voxels,
+                     "A person carved to fewer voxels is not reported (no skeleton, no heading to follow).")
+      .def_readwrite("min_joint_views", &PipelineConfig::min_joint_views,
+                     "A joint placed where fewer sensors than this, or than all but one of the rig's, have it in "
+                     "view is not found; 0: off.")
       .def_readwrite("keep_voxels", &PipelineConfig::keep_voxels,
                      "Keep each person's grid and full posteriors (diagnostics).")
       .def_readwrite("num_threads", &PipelineConfig::num_threads, "The forest's threads; 0 = every core.")

@@ -90,6 +90,10 @@ class Sensor:
         ...
     def __repr__(self) -> str:
         ...
+    def has_in_view(self, world_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> bool:
+        """
+        Whether a world point (3,) lies in front of the sensor and on a pixel of its image.
+        """
     @property
     def camera_from_world(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
         ...
@@ -131,6 +135,10 @@ class Rig:
         ...
     def save(self, path: str) -> None:
         ...
+    def sensors_with_in_view(self, world_m: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> int:
+        """
+        How many sensors have a world point (3,) in front of them and on a pixel of their image.
+        """
     def to_json(self) -> str:
         ...
     @property
@@ -1336,6 +1344,22 @@ class PipelineConfig:
         """
     @keep_voxels.setter
     def keep_voxels(self, arg0: bool) -> None:
+        ...
+    @property
+    def min_joint_views(self) -> int:
+        """
+        A joint placed where fewer sensors than this, or than all but one of the rig's, have it in view is not found; 0: off.
+        """
+    @min_joint_views.setter
+    def min_joint_views(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_person_voxels(self) -> int:
+        """
+        A person carved to fewer voxels is not reported (no skeleton, no heading to follow).
+        """
+    @min_person_voxels.setter
+    def min_person_voxels(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def num_threads(self) -> int:

@@ -102,6 +102,45 @@ def test_heading_refinement_passes_in_both_paths(rig3, two_people_frame_set, mod
         _core.SkeletonPipeline(rig3, list(fs["backgrounds"]), models["forest"].to_bytes(), bad)
 
 
+def test_a_person_too_small_and_joints_too_few_sensors_see_alike_in_both_paths(rig3, two_people_frame_set, models):
+    """PipelineConfig.min_person_voxels and min_joint_views: the one call (C++) and the
+    composed stages (Python) report the same people and find the same joints."""
+    fs = two_people_frame_set
+    everyone = SkeletonTracker(rig3, fs["backgrounds"], models["forest"]).process(fs["depths"])
+    sizes = sorted(s.num_voxels for s in everyone.skeletons)
+    assert len(sizes) == 2 and sizes[0] < sizes[1]
+    tracker = _tracker_with(rig3, fs, models["forest"], min_person_voxels=sizes[0] + 1, min_joint_views=2)
+    one_call, by_stages = tracker.process(fs["depths"]), tracker.process_by_stages(fs["depths"])
+    assert [s.num_voxels for s in one_call.skeletons] == [s.num_voxels for s in by_stages.skeletons] == [sizes[1]]
+    a, b = one_call.skeletons[0], by_stages.skeletons[0]
+    np.testing.assert_array_equal(a.found, b.found)
+    np.testing.assert_allclose(a.joints_m, b.joints_m, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(a.confidence, b.confidence)
+    assert len(one_call.headings) == 1
+
+
+def test_joints_too_few_sensors_have_in_view_are_not_found(rig3, two_people_frame_set, models):
+    """The composed stages' rule: fewer than min_joint_views sensors (or than all but one)
+    with the joint in view drop it; the ring's middle is in all three views."""
+    fs = two_people_frame_set
+    tracker = _tracker_with(rig3, fs, models["forest"], min_joint_views=2)
+    middle, above, near = np.array([0.0, 0.0, 0.9]), np.array([0.0, 0.0, 9.0]), None
+    eye = np.asarray(rig3.sensors[0].centre_m)
+    for k in range(1, 40):  # a point in front of the first sensor alone
+        p = eye + (middle - eye) * k / 100 + np.array([0.0, 0.0, 0.05])
+        if rig3.sensors[0].has_in_view(p) and rig3.sensors_with_in_view(p) == 1:
+            near = p
+            break
+    assert near is not None
+    positions = np.stack([middle, above, near, middle])
+    found = np.array([True, True, True, False])
+    np.testing.assert_array_equal(tracker._in_enough_views(positions, found), [True, False, False, False])
+    tracker._settings.min_joint_views = 1
+    np.testing.assert_array_equal(tracker._in_enough_views(positions, found), [True, False, True, False])
+    tracker._settings.min_joint_views = 0
+    np.testing.assert_array_equal(tracker._in_enough_views(positions, found), found)
+
+
 @pytest.mark.parametrize("axes, every", [(4, 48), (8, 24), (3, 7)])
 def test_heading_axes_searched_alike_in_both_paths(rig3, two_people_frame_set, models, axes, every):
     """A frame set decided afresh with several axes scored (PipelineConfig.heading_axes): the

@@ -27,6 +27,21 @@ Eigen::Matrix4d Sensor::CameraFromWorld() const {
   return inv;
 }
 
+bool Sensor::HasInView(const Eigen::Vector3d& world_m) const {
+  const Eigen::Matrix3d r = world_from_camera.block<3, 3>(0, 0);
+  const Eigen::Vector3d p = r.transpose() * (world_m - world_from_camera.block<3, 1>(0, 3));
+  if (!(p.z() > 0)) return false;
+  const Eigen::Vector2d uv = intrinsics.Project(p);
+  int col = 0, row = 0;
+  return PixelOf(intrinsics, uv.x(), uv.y(), &col, &row);
+}
+
+int Rig::SensorsWithInView(const Eigen::Vector3d& world_m) const {
+  int n = 0;
+  for (const Sensor& s : sensors) n += s.HasInView(world_m);
+  return n;
+}
+
 void CheckRigidTransform(const Eigen::Matrix4d& m, const std::string& where) {
   VOXMOCAP_CHECK(m.allFinite(), where << ": must be finite");
   VOXMOCAP_CHECK(m(3, 0) == 0 && m(3, 1) == 0 && m(3, 2) == 0 && m(3, 3) == 1,

@@ -39,6 +39,9 @@ struct Sensor {
 
   Eigen::Matrix4d CameraFromWorld() const;
   Eigen::Vector3d CameraCentreWorld() const { return world_from_camera.block<3, 1>(0, 3); }
+  // Whether a world point lies in front of the sensor and on a pixel of its image (whatever
+  // the depth there: in view, not necessarily seen).
+  bool HasInView(const Eigen::Vector3d& world_m) const;
 };
 
 struct Rig {
@@ -48,6 +51,9 @@ struct Rig {
   // are not plain path components, a time offset beyond kMaxTimeOffsetUs, invalid intrinsics,
   // a world_from_camera that is not a rigid transform.
   void Validate() const;
+
+  // How many sensors have the world point in view (Sensor::HasInView).
+  int SensorsWithInView(const Eigen::Vector3d& world_m) const;
 
   // Index of the sensor called `name`; throws std::invalid_argument when there is none.
   int IndexOf(const std::string& name) const;

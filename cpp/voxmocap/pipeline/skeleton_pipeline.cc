@@ -110,6 +110,9 @@ void PipelineConfig::Validate() const {
   limb_repair.Validate();
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
+  VOXMOCAP_CHECK(min_person_voxels >= 0, "pipeline.min_person_voxels: must be >= 0, got " << min_person_voxels);
+  VOXMOCAP_CHECK(min_joint_views >= 0 && min_joint_views <= kMaxSensors,
+                 "pipeline.min_joint_views: must be in [0, " << kMaxSensors << "], got " << min_joint_views);
   CheckThreadCount(num_threads, "pipeline.num_threads");
   confidence_calibration.Validate();
   for (int j = 0; j < kNumJoints; ++j) {
@@ -178,6 +181,16 @@ namespace {
 // What the next frame set follows of a turned person.
 EarlierHeading EarlierOf(const PersonSkeleton& s) { return {s.heading, s.heading_evidence}; }
 
+// PipelineConfig::min_joint_views, against the sensors of this frame set (an absent one has
+// nothing in view).
+void ForgetJointsOutOfViews(const Rig& rig, int min_views, std::array<JointEstimate, kNumJoints>* joints) {
+  const int needed = std::min(min_views, static_cast<int>(rig.sensors.size()) - 1);
+  if (needed <= 0) return;
+  for (JointEstimate& j : *joints) {
+    if (j.found && rig.SensorsWithInView(j.position_m) < needed) j = JointEstimate{};
+  }
+}
+
 void CheckEarlier(const EarlierHeadings& earlier) {
   for (const EarlierHeading& e : earlier) {
     VOXMOCAP_CHECK(std::isfinite(e.heading.yaw_rad) && e.heading.pivot_m.allFinite() && std::isfinite(e.evidence),
@@ -242,7 +255,8 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
   const int followed_axes = hand_off.followed_axes > 0 ? hand_off.followed_axes : config_.heading_axes_followed;
   std::vector<TurnedPerson> turned;
   for (size_t p = 0; p < seg.persons.size(); ++p) {
-    if (carved[p].NumOccupied() == 0) continue;  // seen, but nothing survived carving
+    // Seen, but nothing (or too little to be a body) survived carving.
+    if (carved[p].NumOccupied() == 0 || carved[p].NumOccupied() < config_.min_person_voxels) continue;
     turned.push_back(TurnPerson(seg.persons[p].id, std::move(carved[p]), earlier, followed_axes, &out.timings));
   }
   if (hand_off.settled) {
@@ -250,7 +264,10 @@ PipelineResult SkeletonPipeline::ProcessSensors(const Rig& rig, const std::vecto
     for (const TurnedPerson& t : turned) headings.push_back(EarlierOf(t.skeleton));
     hand_off.settled(headings);
   }
-  for (TurnedPerson& t : turned) out.skeletons.push_back(JointsOfPerson(std::move(t), &out.timings));
+  for (TurnedPerson& t : turned) {
+    out.skeletons.push_back(JointsOfPerson(std::move(t), &out.timings));
+    ForgetJointsOutOfViews(rig, config_.min_joint_views, &out.skeletons.back().joints);
+  }
   out.timings.total_ms = MillisecondsSince(start);
   return out;
 }

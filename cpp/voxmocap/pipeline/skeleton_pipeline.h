@@ -34,6 +34,17 @@ struct PipelineConfig {
   // Around each person's fused points: none by default. What a few views carve beyond the
   // points' box is the visual hull's ghost, not the person (docs/decisions.md has the figures).
   double padding_m = 0.0;
+  // A person carved to fewer voxels is not reported (no skeleton, no heading to follow): of a
+  // body entering the views at their edge a limb or two survive carving, and the heading
+  // guessed from them sends the next frame sets the wrong way. 20 litres: an adult carves to
+  // 60-120, a small child to more than 20.
+  int64_t min_person_voxels = 20000;
+  // A joint placed where fewer sensors than this, or than all but one of the rig's, have it in
+  // view is not found: one sensor's carving bounds a limb only in front (the other sensors
+  // abstain outside their images), and mean shift there places a walk's first steps into the
+  // rig 0.2-0.9 m off. With two sensors one view is what much of the volume has (two at 90
+  // degrees share a wedge), and such joints are placed as well as they can be.
+  int min_joint_views = 2;
   MeanShiftConfig mean_shift;
   // Limb joints repaired before the learnt corrections (joints/limb_repair.h): knees and
   // feet that mean shift put on one limb, feet on the wrong knee, arm joints out of reach.

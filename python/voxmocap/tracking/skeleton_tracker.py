@@ -104,6 +104,13 @@ class SkeletonTracker:
                               s.yaw_rad, np.asarray(s.pivot_m)) for s in result.skeletons]
         return FrameSetSkeletons(skeletons, result.timings_ms, result.headings())
 
+    def _in_enough_views(self, positions_m: np.ndarray, found: np.ndarray) -> np.ndarray:
+        """The found joints less those too few sensors have in view (PipelineConfig.min_joint_views)."""
+        needed = min(self._settings.min_joint_views, len(self.rig) - 1)
+        if needed <= 0:
+            return found
+        return np.array([f and self.rig.sensors_with_in_view(p) >= needed for f, p in zip(found, positions_m)])
+
     def process_by_stages(self, depths: list[np.ndarray]) -> FrameSetSkeletons:
         """The same skeletons composed from the Python-visible stages, one crossing a stage
         (what process did before the one-call pipeline): the reference that tests and
@@ -112,11 +119,13 @@ class SkeletonTracker:
         rec = reconstruct(self.rig, self.backgrounds, depths, self.reconstruction)
         timings = dict(rec.timings_ms, turn=0.0, classify=0.0, joints=0.0)
         skeletons = []
+        c = self._settings
         for p in rec.persons:
+            if p.carved.num_occupied < c.min_person_voxels:
+                continue  # too little of a body to report (PipelineConfig.min_person_voxels)
             t0 = time.perf_counter()
             carved, yaw, pivot = p.carved, 0.0, np.zeros(2)
             if self.canonical_heading and self.heading_sign == FOREST_SIGN:
-                c = self._settings
                 carved, yaw, pivot, _ = turn_by_forest(carved, self.model, sample_every=c.sign_sample_every,
                                                        refine=c.refine_heading, mean_shift=self.mean_shift,
                                                        refine_passes=c.refine_heading_passes,
@@ -146,10 +155,12 @@ class SkeletonTracker:
             t3 = time.perf_counter()
             for stage, dt in (("turn", t1 - t0), ("classify", t2 - t1), ("joints", t3 - t2)):
                 timings[stage] += 1e3 * dt
-            confidence = np.where(joints["found"], apply_confidence_calibration(joints["confidence"],
-                                                                                self.confidence_calibration),
-                                  joints["confidence"])
-            skeletons.append(Skeleton(p.person.id, positions, joints["found"], confidence,
+            found = self._in_enough_views(positions, np.array(joints["found"], dtype=bool))
+            dropped = found != np.asarray(joints["found"], dtype=bool)  # as the pipeline: nothing of them kept
+            positions = np.where(found[:, None], positions, np.nan)
+            raw = np.where(dropped, 0.0, joints["confidence"])
+            confidence = np.where(found, apply_confidence_calibration(raw, self.confidence_calibration), raw)
+            skeletons.append(Skeleton(p.person.id, positions, found, confidence,
                                       p.carved.num_occupied, carved if self.keep_voxels else None,
                                       posteriors if self.keep_voxels else None, yaw, pivot))
         timings["total"] = sum(timings[k] for k in ("segment", "carve", "turn", "classify", "joints"))

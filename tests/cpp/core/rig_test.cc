@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <Eigen/Geometry>
 
 #include "test_scenes.h"
@@ -54,6 +56,37 @@ TEST(Rig, CameraFromWorldInvertsWorldFromCamera) {
   for (const auto& s : rig.sensors) {
     EXPECT_TRUE((s.CameraFromWorld() * s.world_from_camera).isIdentity(1e-12));
   }
+}
+
+// A point is in a sensor's view when it projects in front of it onto a pixel of its image,
+// whatever lies there: the middle of the ring is in every view, points around it in 0-3.
+TEST(Rig, SensorsWithInViewCountsTheImagesAPointFallsOn) {
+  Rig rig = testing::RingRig(3);
+  rig.sensors[1].intrinsics.distortion = {-0.05, 0.01, 0, 0, 0};
+  EXPECT_EQ(rig.SensorsWithInView(Eigen::Vector3d(0, 0, 0.9)), 3);
+  std::array<int, 4> counts{};
+  for (double x = -3.5; x <= 3.5; x += 0.25) {
+    for (double y = -3.5; y <= 3.5; y += 0.25) {
+      for (double z : {0.0, 0.9, 2.4}) {
+        const Eigen::Vector3d w(x, y, z);
+        int n = 0;
+        for (const Sensor& s : rig.sensors) {
+          const Eigen::Vector4d p = s.CameraFromWorld() * w.homogeneous();
+          bool in = p.z() > 0;
+          if (in) {
+            const Eigen::Vector2d uv = s.intrinsics.Project(p.head<3>());
+            in = uv.x() >= -0.5 && uv.x() < s.intrinsics.width - 0.5 && uv.y() >= -0.5 &&
+                 uv.y() < s.intrinsics.height - 0.5;
+          }
+          EXPECT_EQ(s.HasInView(w), in) << s.name << " at " << w.transpose();
+          n += in;
+        }
+        ASSERT_EQ(rig.SensorsWithInView(w), n) << w.transpose();
+        ++counts[n];
+      }
+    }
+  }
+  for (int n = 0; n <= 3; ++n) EXPECT_GT(counts[n], 10) << "too few points in " << n << " views";
 }
 
 TEST(Rig, RejectsMalformedInputNamingTheField) {

@@ -30,7 +30,7 @@ struct Scene {
   std::vector<std::vector<uint16_t>> backgrounds;
   std::vector<std::vector<uint16_t>> depths;
 
-  explicit Scene(const std::vector<Solid>& people) {
+  explicit Scene(const std::vector<Solid>& people, Rig r = RingRig(3)) : rig(std::move(r)) {
     backgrounds = RenderScene(rig, {Room()}).depth;
     std::vector<Solid> all = Room();
     all.insert(all.end(), people.begin(), people.end());
@@ -268,16 +268,6 @@ TEST(SkeletonPipeline, TheHandOffsFollowedAxesStandForTheConfigsInOneFrameSet) {
   }
 }
 
-TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
-  const Scene scene({});
-  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
-                                  std::make_shared<const VoxelForestPredictor>(LeaningForest()), {});
-  const PipelineResult r = pipeline.Process(scene.Views(scene.backgrounds));
-  EXPECT_TRUE(r.skeletons.empty());
-  EXPECT_GE(r.timings.total_ms, r.timings.segment_ms);
-  EXPECT_EQ(r.timings.classify_ms, 0.0);
-}
-
 // Runs f, which must throw std::invalid_argument whose message holds `expected`.
 template <class F>
 void ExpectInvalidArgument(F&& f, const std::string& expected) {
@@ -288,6 +278,104 @@ void ExpectInvalidArgument(F&& f, const std::string& expected) {
     EXPECT_NE(std::string(e.what()).find(expected), std::string::npos)
         << "message '" << e.what() << "' does not say '" << expected << "'";
   }
+}
+
+// A person carved to fewer than min_person_voxels is not reported, nor is its heading
+// handed on; the others are as without the rule.
+TEST(SkeletonPipeline, APersonTooSmallToBeABodyIsNotReported) {
+  const Scene scene = TwoPeople();
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  PipelineConfig c;
+  c.canonical_heading = true;
+  c.min_person_voxels = 0;
+  const auto all = scene.Views(scene.depths);
+  const PipelineResult both = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
+  ASSERT_EQ(both.skeletons.size(), 2u);
+  const PersonSkeleton &a = both.skeletons[0], &b = both.skeletons[1];
+  ASSERT_NE(a.num_voxels, b.num_voxels);
+  const PersonSkeleton& larger = a.num_voxels > b.num_voxels ? a : b;
+  c.min_person_voxels = std::min(a.num_voxels, b.num_voxels) + 1;
+  const PipelineResult one = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
+  ASSERT_EQ(one.skeletons.size(), 1u);
+  EXPECT_EQ(one.skeletons[0].person_id, larger.person_id);
+  EXPECT_EQ(one.skeletons[0].heading.yaw_rad, larger.heading.yaw_rad);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_EQ(one.skeletons[0].joints[j].found, larger.joints[j].found);
+    if (larger.joints[j].found) EXPECT_EQ(one.skeletons[0].joints[j].position_m, larger.joints[j].position_m);
+  }
+  EXPECT_EQ(HeadingsOf(one).size(), 1u);
+  c.min_person_voxels = std::max(a.num_voxels, b.num_voxels) + 1;
+  EXPECT_TRUE(SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all).skeletons.empty());
+  c.min_person_voxels = -1;
+  ExpectInvalidArgument([&] { c.Validate(); }, "pipeline.min_person_voxels: must be >= 0, got -1");
+}
+
+// Sensors of a narrow field of view each see part of a person: a joint that fewer than
+// min_joint_views of them (or than all but one) have in view is not found, the others are
+// as without the rule; with one sensor absent the rule counts the two present.
+TEST(SkeletonPipeline, AJointTooFewSensorsHaveInViewIsNotFound) {
+  Rig narrow = RingRig(3);
+  for (Sensor& s : narrow.sensors) s.intrinsics.fx = s.intrinsics.fy = 1400.0;  // ~25 degrees
+  const Scene scene(BoxPerson(0.25, 0.1, 1), narrow);
+  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
+  PipelineConfig c;
+  c.canonical_heading = true;
+  c.min_joint_views = 0;
+  const auto all = scene.Views(scene.depths);
+  const PipelineResult every = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
+  c.min_joint_views = 2;
+  const SkeletonPipeline ruled(scene.rig, scene.backgrounds, forest, c);
+  const PipelineResult kept = ruled.Process(all);
+  ASSERT_EQ(every.skeletons.size(), 1u);
+  ASSERT_EQ(kept.skeletons.size(), 1u);
+  int dropped = 0, found = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const JointEstimate &before = every.skeletons[0].joints[j], &after = kept.skeletons[0].joints[j];
+    if (!before.found) {
+      EXPECT_FALSE(after.found);
+      continue;
+    }
+    const bool enough = scene.rig.SensorsWithInView(before.position_m) >= 2;
+    EXPECT_EQ(after.found, enough) << kJointNames[j];
+    if (enough) {
+      ++found;
+      EXPECT_EQ(after.position_m, before.position_m);
+      EXPECT_EQ(after.confidence, before.confidence);
+    } else {
+      ++dropped;
+      EXPECT_EQ(after.confidence, 0.0);
+      EXPECT_TRUE(after.position_m.array().isNaN().all());
+    }
+  }
+  EXPECT_GT(dropped, 0) << "every joint was in two views: the rule went untested";
+  EXPECT_GT(found, 0);
+  // Sensor 2 absent: two remain, and one view of them is enough.
+  const std::vector<bool> two_present = {true, true, false};
+  c.min_joint_views = 0;
+  const PipelineResult two = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all, two_present);
+  const PipelineResult two_ruled = ruled.Process(all, two_present);
+  ASSERT_EQ(two.skeletons.size(), two_ruled.skeletons.size());
+  for (size_t p = 0; p < two.skeletons.size(); ++p) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      const JointEstimate& e = two.skeletons[p].joints[j];
+      Rig present;
+      present.sensors = {scene.rig.sensors[0], scene.rig.sensors[1]};
+      EXPECT_EQ(two_ruled.skeletons[p].joints[j].found, e.found && present.SensorsWithInView(e.position_m) >= 1)
+          << kJointNames[j];
+    }
+  }
+  c.min_joint_views = 65;
+  ExpectInvalidArgument([&] { c.Validate(); }, "pipeline.min_joint_views: must be in [0, 64], got 65");
+}
+
+TEST(SkeletonPipeline, NobodyInViewGivesNoSkeletonAndNoError) {
+  const Scene scene({});
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
+                                  std::make_shared<const VoxelForestPredictor>(LeaningForest()), {});
+  const PipelineResult r = pipeline.Process(scene.Views(scene.backgrounds));
+  EXPECT_TRUE(r.skeletons.empty());
+  EXPECT_GE(r.timings.total_ms, r.timings.segment_ms);
+  EXPECT_EQ(r.timings.classify_ms, 0.0);
 }
 
 TEST(SkeletonPipeline, RefusesBadInputWithClearErrors) {
