@@ -282,20 +282,27 @@ void ExpectInvalidArgument(F&& f, const std::string& expected) {
 
 // A person carved to fewer than min_person_voxels is not reported, nor is its heading
 // handed on; the others are as without the rule.
+// The skeletons of a scene's people under a config (canonical heading, the leaning forest),
+// with the sensors `present` (empty: every one).
+PipelineResult TurnedSkeletons(const Scene& scene, PipelineConfig c, const std::vector<bool>& present = {}) {
+  c.canonical_heading = true;
+  const SkeletonPipeline pipeline(scene.rig, scene.backgrounds,
+                                  std::make_shared<const VoxelForestPredictor>(LeaningForest()), c);
+  const auto all = scene.Views(scene.depths);
+  return present.empty() ? pipeline.Process(all) : pipeline.Process(all, present);
+}
+
 TEST(SkeletonPipeline, APersonTooSmallToBeABodyIsNotReported) {
   const Scene scene = TwoPeople();
-  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
   PipelineConfig c;
-  c.canonical_heading = true;
   c.min_person_voxels = 0;
-  const auto all = scene.Views(scene.depths);
-  const PipelineResult both = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
+  const PipelineResult both = TurnedSkeletons(scene, c);
   ASSERT_EQ(both.skeletons.size(), 2u);
   const PersonSkeleton &a = both.skeletons[0], &b = both.skeletons[1];
   ASSERT_NE(a.num_voxels, b.num_voxels);
   const PersonSkeleton& larger = a.num_voxels > b.num_voxels ? a : b;
   c.min_person_voxels = std::min(a.num_voxels, b.num_voxels) + 1;
-  const PipelineResult one = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
+  const PipelineResult one = TurnedSkeletons(scene, c);
   ASSERT_EQ(one.skeletons.size(), 1u);
   EXPECT_EQ(one.skeletons[0].person_id, larger.person_id);
   EXPECT_EQ(one.skeletons[0].heading.yaw_rad, larger.heading.yaw_rad);
@@ -305,7 +312,7 @@ TEST(SkeletonPipeline, APersonTooSmallToBeABodyIsNotReported) {
   }
   EXPECT_EQ(HeadingsOf(one).size(), 1u);
   c.min_person_voxels = std::max(a.num_voxels, b.num_voxels) + 1;
-  EXPECT_TRUE(SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all).skeletons.empty());
+  EXPECT_TRUE(TurnedSkeletons(scene, c).skeletons.empty());
   c.min_person_voxels = -1;
   ExpectInvalidArgument([&] { c.Validate(); }, "pipeline.min_person_voxels: must be >= 0, got -1");
 }
@@ -317,15 +324,10 @@ TEST(SkeletonPipeline, AJointTooFewSensorsHaveInViewIsNotFound) {
   Rig narrow = RingRig(3);
   for (Sensor& s : narrow.sensors) s.intrinsics.fx = s.intrinsics.fy = 1400.0;  // ~25 degrees
   const Scene scene(BoxPerson(0.25, 0.1, 1), narrow);
-  auto forest = std::make_shared<const VoxelForestPredictor>(LeaningForest());
-  PipelineConfig c;
-  c.canonical_heading = true;
+  PipelineConfig c, ruled;
   c.min_joint_views = 0;
-  const auto all = scene.Views(scene.depths);
-  const PipelineResult every = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all);
-  c.min_joint_views = 2;
-  const SkeletonPipeline ruled(scene.rig, scene.backgrounds, forest, c);
-  const PipelineResult kept = ruled.Process(all);
+  ruled.min_joint_views = 2;
+  const PipelineResult every = TurnedSkeletons(scene, c), kept = TurnedSkeletons(scene, ruled);
   ASSERT_EQ(every.skeletons.size(), 1u);
   ASSERT_EQ(kept.skeletons.size(), 1u);
   int dropped = 0, found = 0;
@@ -351,9 +353,8 @@ TEST(SkeletonPipeline, AJointTooFewSensorsHaveInViewIsNotFound) {
   EXPECT_GT(found, 0);
   // Sensor 2 absent: two remain, and one view of them is enough.
   const std::vector<bool> two_present = {true, true, false};
-  c.min_joint_views = 0;
-  const PipelineResult two = SkeletonPipeline(scene.rig, scene.backgrounds, forest, c).Process(all, two_present);
-  const PipelineResult two_ruled = ruled.Process(all, two_present);
+  const PipelineResult two = TurnedSkeletons(scene, c, two_present);
+  const PipelineResult two_ruled = TurnedSkeletons(scene, ruled, two_present);
   ASSERT_EQ(two.skeletons.size(), two_ruled.skeletons.size());
   for (size_t p = 0; p < two.skeletons.size(); ++p) {
     for (int j = 0; j < kNumJoints; ++j) {
