@@ -9,7 +9,7 @@ import shlex
 import sys
 
 # Modules of this package, in the order `voxmocap --help` lists their commands.
-COMMANDS = ("demo", "devices", "record", "import_recording", "simulate", "train", "evaluate", "score",
+COMMANDS = ("demo", "devices", "record", "import_recording", "simulate", "train", "fit_offsets", "evaluate", "score",
             "train_baseline", "calibrate", "calibrate_confidence", "capture", "export", "view")
 
 

@@ -105,6 +105,15 @@ def calibration_configs(train, seed: int, quick: bool) -> list:
     return out
 
 
+# What the joint corrections are fitted on (training/held_out_offsets.py): other sequences of
+# the training motions, bodies and ring, which the forest never saw.
+OFFSET_SEQUENCES = 20
+
+
+def offsets_config(train, seed: int, quick: bool):
+    return dataclasses.replace(train, sequences=2 if quick else OFFSET_SEQUENCES, seed=seed * 1000 + 31)
+
+
 def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 3, print_fn=print) -> dict:
     from voxmocap.evaluation.report import print_summary
     from voxmocap.io.dataset import Dataset
@@ -113,6 +122,7 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     from voxmocap.studio.simulate import simulate
     from voxmocap.training.train import label_frames, train_on_frames
     from voxmocap.evaluation.calibrate_confidence import calibrate_model
+    from voxmocap.training.held_out_offsets import fit_offsets_on_held_out
 
     out = Path(out)
     train_cfg, test_cfg, forest_cfg = demo_configs(seed, quick, sensors)
@@ -128,7 +138,12 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
     frames = label_frames(train_ds)
     print_fn(f"3/4 training {forest_cfg.num_trees} trees of depth {forest_cfg.max_depth} on {len(frames)} frames "
              "and their mirror images")
-    model = train_on_frames(frames, forest_cfg, {"datasets": [str(out / "train")], "demo_seed": seed}, mirror=True)
+    model = train_on_frames(frames, forest_cfg, {"datasets": [str(out / "train")], "demo_seed": seed}, mirror=True,
+                            fit_offsets=False)
+    print_fn("   fitting the joint corrections on held-out sequences of the training motions")
+    simulate(offsets_config(train_cfg, seed, quick), out / "offsets", overwrite=True)
+    offsets = fit_offsets_on_held_out(model, [Dataset(out / "offsets")], "voxmocap demo: held-out sequences of the "
+                                      "training motions in the ring")
     print_fn("   calibrating the joint confidence on held-out frames of the training motions")
     calibration_sets = []
     for i, cfg in enumerate(calibration_configs(train_cfg, seed, quick)):
@@ -146,6 +161,9 @@ def run_main_demo(out: Path, seed: int = 0, quick: bool = False, sensors: int = 
                            "test": f"{test_cfg.sequences} sequences of held-out motions ({', '.join(TEST_MOTIONS)}) "
                                    "and bodies, random yaw",
                            "sensors": sensors, "seed": seed,
+                           "joint_corrections": f"fitted on {offsets['frames']} frames of "
+                                                f"{offsets_config(train_cfg, seed, quick).sequences} held-out sequences "
+                                                "of the training motions",
                            "confidence_calibration": {"frames": calibration["frames"],
                                                       "expected_calibration_error_before":
                                                           calibration["before"]["expected_calibration_error"],

@@ -31,6 +31,9 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--frame-step", type=int, default=1, help="use every k-th frame")
     p.add_argument("--folds", type=int, default=1, help="k-fold cross-validation by sequence first")
+    p.add_argument("--offsets-on", nargs="+", metavar="DATASET",
+                   help="fit the mode-to-joint corrections on these held-out folders (other sequences of the "
+                        "training motions) instead of the training frames: closer to what capture meets")
     p.add_argument("--strict", action="store_true",
                    help="stop at the first frame that cannot be read (default: skip it, count it and list it)")
     p.set_defaults(func=run)
@@ -59,6 +62,10 @@ def run(args: argparse.Namespace) -> int:
     from voxmocap.training.train import cross_validate, label_frames, train_on_frames
 
     config = forest_config(args)
+    overlap = {str(Path(d).resolve()) for d in args.offsets_on or []} & {str(Path(d).resolve()) for d in args.datasets}
+    if overlap:  # before training, not after it
+        raise ValueError(f"--offsets-on {', '.join(sorted(overlap))}: also a training dataset; the corrections must "
+                         "be fitted on frames the forest never saw")
     frames = []
     sources = []
     skipped: list[dict] = []
@@ -75,7 +82,14 @@ def run(args: argparse.Namespace) -> int:
     if skipped:
         provenance["skipped_frames"] = skipped
         print(f"skipped {len(skipped)} frames that could not be read (listed in the model's provenance)")
-    model = train_on_frames(frames, config, provenance, progress=not args.quiet, mirror=args.mirror)
+    held_out = [Dataset(d) for d in args.offsets_on or []]
+    model = train_on_frames(frames, config, provenance, progress=not args.quiet, mirror=args.mirror,
+                            fit_offsets=not held_out)
+    if held_out:
+        from voxmocap.cli.fit_offsets import fit_and_report
+
+        fit_and_report(model, held_out, "voxmocap train --offsets-on " + " ".join(args.offsets_on),
+                       progress=not args.quiet)
     model.save(args.out)
     print(f"model written: {args.out} ({model})")
     return 0

@@ -145,9 +145,11 @@ def mirrored_view(occupancy: np.ndarray, indices: np.ndarray, labels: np.ndarray
 
 
 def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenance: dict | None = None,
-                    progress: bool = True, canonical_heading: bool = True, mirror: bool = False) -> ForestModel:
+                    progress: bool = True, canonical_heading: bool = True, mirror: bool = False,
+                    fit_offsets: bool = True) -> ForestModel:
     """mirror: also train on every frame reflected left to right (`mirrored`); only in the
-    canonical heading, where x is the body's left-right axis."""
+    canonical heading, where x is the body's left-right axis. fit_offsets=False leaves the
+    joint corrections to a fit on held-out frames (held_out_offsets.py), which is better."""
     if not frames:
         raise ValueError("train: no labelled frames (no skeletons in the data, or nobody carved)")
     if mirror and not canonical_heading:
@@ -171,8 +173,9 @@ def train_on_frames(frames: list[LabelledFrame], config: ForestConfig, provenanc
         # The mode-to-joint corrections, on the training frames (joint_corrections.py), with the
         # mean shift and limb repairs that capture will then use (the model carries all three).
         mean_shift, limb_repair = fused_mean_shift(), _core.LimbRepairConfig()
-        modes, truths = modes_of_frames(model, frames, mean_shift, limb_repair=limb_repair)
-        provenance[OFFSETS_KEY] = fit_joint_offsets(modes, truths)
+        if fit_offsets:
+            modes, truths = modes_of_frames(model, frames, mean_shift, limb_repair=limb_repair)
+            provenance[OFFSETS_KEY] = fit_joint_offsets(modes, truths)
         provenance[MEAN_SHIFT_KEY] = mean_shift_to_dict(mean_shift)
         provenance[LIMB_REPAIR_KEY] = limb_repair_to_dict(limb_repair)
         model._core.provenance_json = json.dumps(provenance, sort_keys=True)
