@@ -48,6 +48,10 @@ def test_quick_main_demo_runs_end_to_end(tmp_path):
     curves = load_forest(tmp_path / "demo" / "model.vxf").provenance["confidence_calibration"]
     assert set(curves) == set(JOINT_NAMES)
     assert any(line.startswith("joint confidence: expected calibration error") for line in lines)
+    # The joint corrections are fitted on held-out sequences of the training motions too.
+    provenance = load_forest(tmp_path / "demo" / "model.vxf").provenance
+    assert "held-out sequences of the training motions" in provenance["joint_offsets_fitted_on"]
+    assert results["context"]["joint_corrections"].startswith("fitted on ")
     # The harder test: rigs of 3 and 2 sensors placed otherwise than the ring, another sensor model.
     unseen = results["unseen_rigs"]
     assert [len(s["rig"]) for s in unseen.values()] == [3, 2]
