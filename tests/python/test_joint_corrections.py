@@ -68,6 +68,31 @@ def test_the_fit_moves_a_bent_elbow_out_of_its_bend():
     assert "child_pull_m" not in offsets.get("r_wrist", {})
 
 
+def test_the_head_is_pulled_towards_the_neck_on_a_leaning_body():
+    # Bodies leaning by up to 60 degrees every way; the head's mode lies 5 cm beyond the joint
+    # along the neck (the skull's centre), which no constant follows once the body leans.
+    rng = np.random.default_rng(2)
+    n = 300
+    H, LS, RS = (JOINT_NAMES.index(k) for k in ("head", "l_shoulder", "r_shoulder"))
+    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
+    lean = np.radians(rng.uniform(0, 60, n))
+    turn = rng.uniform(0, 2 * np.pi, n)
+    up = np.stack([np.sin(lean) * np.cos(turn), np.sin(lean) * np.sin(turn), np.cos(lean)], axis=1)
+    neck = truths[:, H] - 0.25 * up
+    truths[:, LS], truths[:, RS] = neck + [0.18, 0, 0], neck - [0.18, 0, 0]
+    modes = truths + rng.normal(0, 0.003, truths.shape)
+    modes[:, H] += 0.05 * up
+    head = fit_joint_offsets(modes, truths)["head"]
+    assert head["pull_m"] == pytest.approx(0.05, abs=0.005)
+    np.testing.assert_allclose(head["constant_m"], 0, atol=0.004)
+    corrected = np.array([apply_joint_offsets(m, {"head": head})[H] for m in modes])
+    assert np.median(np.linalg.norm(corrected - truths[:, H], axis=1)) < 0.01
+    # Without both shoulders there is no neck to pull towards: the constant alone.
+    m = modes[0].copy()
+    m[LS] = np.nan
+    np.testing.assert_allclose(apply_joint_offsets(m, {"head": head})[H], m[H] + head["constant_m"])
+
+
 def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
     modes, _ = _frames(1)
     m = modes[0].copy()

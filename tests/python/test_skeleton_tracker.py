@@ -24,7 +24,7 @@ def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: st
     if heading_sign is not None:
         provenance["heading_sign"] = heading_sign
         provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
-                                       "head": {"constant_m": [0.0, 0.02, -0.04], "pull_m": 0.0},
+                                       "head": {"constant_m": [0.0, 0.02, -0.01], "pull_m": 0.04},
                                        "l_elbow": {"constant_m": [0.0, 0.0, 0.0], "pull_m": -0.02,
                                                    "child_pull_m": -0.03}}
     return train_forest(frames, config, provenance=provenance)

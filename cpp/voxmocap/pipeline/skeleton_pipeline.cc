@@ -83,6 +83,20 @@ bool SideAxisYaw(const std::array<JointEstimate, kNumJoints>& j, double* yaw) {
   return true;
 }
 
+// Where a joint's pull (towards its parent) points: the parent joint's mode, and for the
+// head, which has none, the midpoint of the shoulders' (the neck, below the skull whose
+// centre the head part's mode finds: a constant alone misses it on a bent or leaning body).
+bool ParentPullTarget(const std::array<JointEstimate, kNumJoints>& modes, int j, Eigen::Vector3d* target) {
+  if (j == kHead) {
+    if (!modes[kLShoulder].found || !modes[kRShoulder].found) return false;
+    *target = 0.5 * (modes[kLShoulder].position_m + modes[kRShoulder].position_m);
+    return true;
+  }
+  if (kJointParent[j] < 0 || !modes[kJointParent[j]].found) return false;
+  *target = modes[kJointParent[j]].position_m;
+  return true;
+}
+
 // The learnt corrections of the modes (in the turned frame), each from the uncorrected modes.
 void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJoints>* joints) {
   const std::array<JointEstimate, kNumJoints> modes = *joints;
@@ -90,12 +104,15 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
     if (!modes[j].found) continue;
     Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.turned_joint_constant_m[3 * j], c.turned_joint_constant_m[3 * j + 1],
                                                               c.turned_joint_constant_m[3 * j + 2]);
-    for (const auto& [other, pull] : {std::pair{kJointParent[j], c.joint_pull_m[j]},
-                                      std::pair{kJointChild[j], c.joint_child_pull_m[j]}}) {
-      if (other < 0 || !modes[other].found) continue;
-      const Eigen::Vector3d d = modes[other].position_m - modes[j].position_m;
+    const auto pull_towards = [&](const Eigen::Vector3d& target, double pull) {
+      const Eigen::Vector3d d = target - modes[j].position_m;
       const double n = d.norm();
       if (n > 1e-9) p += pull * (d / n);
+    };
+    Eigen::Vector3d target;
+    if (ParentPullTarget(modes, j, &target)) pull_towards(target, c.joint_pull_m[j]);
+    if (kJointChild[j] >= 0 && modes[kJointChild[j]].found) {
+      pull_towards(modes[kJointChild[j]].position_m, c.joint_child_pull_m[j]);
     }
     (*joints)[j].position_m = p;
   }

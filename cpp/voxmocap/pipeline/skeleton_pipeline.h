@@ -110,7 +110,8 @@ struct PipelineConfig {
   bool heading_axis_from_earlier = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
-  // the parent joint - mode) + joint_child_pull_m * unit(mode of the child joint - mode)
+  // the parent joint - mode) + joint_child_pull_m * unit(mode of the child joint - mode); the
+  // head's "parent" is the midpoint of the shoulders' modes
   // (python/voxmocap/tracking/joint_corrections.py fits them and says why).
   // Zero leaves a mode as it is. (Plain doubles: {} zeroes them, where Eigen vectors would
   // be left uninitialised.) turned_joint_constant_m holds (x, y, z) a joint.

@@ -5,7 +5,9 @@ the wrist part holds the whole hand, which reaches 15-20 cm beyond the wrist, an
 part the whole foot, ahead of the ankle. Shotton et al. push their modes back by a learnt
 depth offset for the same reason; here, in the turned frame of the canonical heading, each
 joint gets a constant offset, a pull towards its parent joint (the wrist's mode lies out
-along the hand, which points away from the elbow) and one towards its child joint:
+along the hand, which points away from the elbow; the head's parent is the neck, midway
+between the shoulders: its mode lies at the skull's centre, above the joint along the neck,
+which a constant alone follows only on an upright body) and one towards its child joint:
 
     joint = mode + constant_m + pull_m * unit(mode[parent] - mode)
                  + child_pull_m * unit(mode[child] - mode)
@@ -112,7 +114,17 @@ def _direction_to(modes: np.ndarray, j: int, k: int) -> np.ndarray | None:
     return d / n if n > 1e-9 else None
 
 
+HEAD, SHOULDERS = JOINT_NAMES.index("head"), (JOINT_NAMES.index("l_shoulder"), JOINT_NAMES.index("r_shoulder"))
+
+
 def _direction_to_parent(modes: np.ndarray, j: int) -> np.ndarray | None:
+    if j == HEAD:  # the neck, between the shoulders (skeleton_pipeline.cc's ParentPullTarget says why)
+        neck = 0.5 * (modes[SHOULDERS[0]] + modes[SHOULDERS[1]])
+        if not np.isfinite(neck).all():
+            return None
+        d = neck - modes[j]
+        n = float(np.linalg.norm(d))
+        return d / n if n > 1e-9 else None
     return _direction_to(modes, j, PARENT_INDEX[j])
 
 
