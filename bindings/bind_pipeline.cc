@@ -127,24 +127,25 @@ void BindPipeline(py::module_& m) {
       .def_property(
           "joint_pull_m",
           [](const PipelineConfig& c) {
-            return ArrayFromVector(std::vector<double>(c.joint_pull_m.begin(), c.joint_pull_m.end()), {kNumJoints});
+            return ArrayFromVector(std::vector<double>(c.joint_pull_m.begin(), c.joint_pull_m.end()), {kNumJoints, 3, 3});
           },
           [](PipelineConfig& c, const py::object& value) {
-            auto a = RequireArray<double>(value, "joint_pull_m", {kNumJoints});
-            std::copy(a.data(), a.data() + kNumJoints, c.joint_pull_m.begin());
+            auto a = RequireArray<double>(value, "joint_pull_m", {kNumJoints, 3, 3});
+            std::copy(a.data(), a.data() + 9 * kNumJoints, c.joint_pull_m.begin());
           },
-          "(13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).")
+          "(13, 3, 3) float64: each mode's pull towards its parent joint (a matrix times the unit direction, "
+          "in metres; joint_corrections.py).")
       .def_property(
           "joint_child_pull_m",
           [](const PipelineConfig& c) {
-            return ArrayFromVector(std::vector<double>(c.joint_child_pull_m.begin(), c.joint_child_pull_m.end()),
-                                   {kNumJoints});
+            return ArrayFromVector(std::vector<double>(c.joint_child_pull_m.begin(), c.joint_child_pull_m.end()), {kNumJoints, 3, 3});
           },
           [](PipelineConfig& c, const py::object& value) {
-            auto a = RequireArray<double>(value, "joint_child_pull_m", {kNumJoints});
-            std::copy(a.data(), a.data() + kNumJoints, c.joint_child_pull_m.begin());
+            auto a = RequireArray<double>(value, "joint_child_pull_m", {kNumJoints, 3, 3});
+            std::copy(a.data(), a.data() + 9 * kNumJoints, c.joint_child_pull_m.begin());
           },
-          "(13,) float64: each mode's pull towards its child joint, in metres (joint_corrections.py).")
+          "(13, 3, 3) float64: each mode's pull towards its child joint (a matrix times the unit direction, "
+          "in metres; joint_corrections.py).")
       .def_property(
           "confidence_calibration",
           [](const PipelineConfig& c) {

@@ -1316,7 +1316,7 @@ class PipelineConfig:
     @property
     def joint_child_pull_m(self) -> numpy.ndarray:
         """
-        (13,) float64: each mode's pull towards its child joint, in metres (joint_corrections.py).
+        (13, 3, 3) float64: each mode's pull towards its child joint (a matrix times the unit direction, in metres; joint_corrections.py).
         """
     @joint_child_pull_m.setter
     def joint_child_pull_m(self, arg1: typing.Any) -> None:
@@ -1324,7 +1324,7 @@ class PipelineConfig:
     @property
     def joint_pull_m(self) -> numpy.ndarray:
         """
-        (13,) float64: each mode's pull towards its parent joint, in metres (joint_corrections.py).
+        (13, 3, 3) float64: each mode's pull towards its parent joint (a matrix times the unit direction, in metres; joint_corrections.py).
         """
     @joint_pull_m.setter
     def joint_pull_m(self, arg1: typing.Any) -> None:

@@ -27,7 +27,7 @@ def test_the_fit_recovers_a_known_pull_and_constant():
     modes[:30, W] += 0.5  # a tenth of the frames on the wrong limb: left out of the fit
     offsets = fit_joint_offsets(modes, truths)
     w = offsets["r_wrist"]
-    assert w["pull_m"] == pytest.approx(0.06, abs=0.004)
+    np.testing.assert_allclose(w["pull_m"], 0.06 * np.eye(3), atol=0.004)
     np.testing.assert_allclose(w["constant_m"], [0, 0, 0.01], atol=0.003)
     corrected = apply_joint_offsets(modes[30], offsets)
     assert np.linalg.norm(corrected[W] - truths[30, W]) < 0.02 < np.linalg.norm(modes[30, W] - truths[30, W])
@@ -35,7 +35,7 @@ def test_the_fit_recovers_a_known_pull_and_constant():
     # is not kept, or is negligible.
     for name in ("head", "l_knee"):
         if name in offsets:
-            assert np.linalg.norm(offsets[name]["constant_m"]) < 0.002 and abs(offsets[name]["pull_m"]) < 0.002
+            assert np.linalg.norm(offsets[name]["constant_m"]) < 0.002 and np.abs(offsets[name]["pull_m"]).max() < 0.002
 
 
 def test_the_fit_moves_a_bent_elbow_out_of_its_bend():
@@ -60,7 +60,8 @@ def test_the_fit_moves_a_bent_elbow_out_of_its_bend():
     modes[:, E] += 0.02 * unit(truths[:, S] - truths[:, E]) + 0.02 * unit(truths[:, W] - truths[:, E])
     offsets = fit_joint_offsets(modes, truths)
     e = offsets["r_elbow"]
-    assert e["pull_m"] == pytest.approx(-0.02, abs=0.004) and e["child_pull_m"] == pytest.approx(-0.02, abs=0.004)
+    np.testing.assert_allclose(e["pull_m"], -0.02 * np.eye(3), atol=0.004)
+    np.testing.assert_allclose(e["child_pull_m"], -0.02 * np.eye(3), atol=0.004)
     corrected = np.array([apply_joint_offsets(m, offsets)[E] for m in modes])
     assert np.median(np.linalg.norm(corrected - truths[:, E], axis=1)) < 0.008
     assert np.median(np.linalg.norm(modes[:, E] - truths[:, E], axis=1)) > 0.02
@@ -83,7 +84,7 @@ def test_the_head_is_pulled_towards_the_neck_on_a_leaning_body():
     modes = truths + rng.normal(0, 0.003, truths.shape)
     modes[:, H] += 0.05 * up
     head = fit_joint_offsets(modes, truths)["head"]
-    assert head["pull_m"] == pytest.approx(0.05, abs=0.005)
+    np.testing.assert_allclose(head["pull_m"], 0.05 * np.eye(3), atol=0.005)
     np.testing.assert_allclose(head["constant_m"], 0, atol=0.004)
     corrected = np.array([apply_joint_offsets(m, {"head": head})[H] for m in modes])
     assert np.median(np.linalg.norm(corrected - truths[:, H], axis=1)) < 0.01
@@ -91,6 +92,26 @@ def test_the_head_is_pulled_towards_the_neck_on_a_leaning_body():
     m = modes[0].copy()
     m[LS] = np.nan
     np.testing.assert_allclose(apply_joint_offsets(m, {"head": head})[H], m[H] + head["constant_m"])
+
+
+def test_a_pull_that_depends_on_where_the_limb_points_is_learnt():
+    # The shoulder's mode lies 3 cm behind its joint when the upper arm hangs down and on it
+    # when the arm reaches forward or out: a pull along the direction (a number) cannot say
+    # that, a matrix of the direction can (here: y += 0.03 * the direction's -z).
+    rng = np.random.default_rng(3)
+    n = 400
+    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
+    arm = rng.normal(size=(n, 3))
+    arm /= np.linalg.norm(arm, axis=1, keepdims=True)
+    truths[:, E] = truths[:, S] + 0.28 * arm
+    modes = truths + rng.normal(0, 0.002, truths.shape)
+    pull = np.zeros((3, 3))
+    pull[1, 2] = 0.03
+    modes[:, S] -= arm @ pull.T
+    shoulder = fit_joint_offsets(modes, truths)["r_shoulder"]
+    np.testing.assert_allclose(shoulder["child_pull_m"], pull, atol=0.004)
+    corrected = np.array([apply_joint_offsets(m, {"r_shoulder": shoulder})[S] for m in modes])
+    assert np.median(np.linalg.norm(corrected - truths[:, S], axis=1)) < 0.006
 
 
 def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
@@ -105,8 +126,13 @@ def test_missing_joints_stay_missing_and_no_offsets_change_nothing():
 def test_offset_arrays_check_their_input():
     c, p, q = offset_arrays({"r_wrist": {"constant_m": [1, 2, 3], "pull_m": 0.5},
                              "r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0.1, "child_pull_m": -0.2}})
-    assert c.shape == (13, 3) and p.shape == (13,) and q.shape == (13,) and c[W].tolist() == [1, 2, 3] and p[W] == 0.5
-    assert q[W] == 0 and q[E] == -0.2
+    assert c.shape == (13, 3) and p.shape == q.shape == (13, 3, 3) and c[W].tolist() == [1, 2, 3]
+    np.testing.assert_array_equal(p[W], 0.5 * np.eye(3))  # a number: the identity times it
+    assert not q[W].any() and (q[E] == -0.2 * np.eye(3)).all()
+    matrix = offset_arrays({"r_elbow": {"constant_m": [0, 0, 0], "pull_m": [[1, 2, 3], [4, 5, 6], [7, 8, 9]]}})[1]
+    assert matrix[E].ravel().tolist() == list(range(1, 10))
+    with pytest.raises(ValueError, match="3 rows of 3"):
+        offset_arrays({"r_elbow": {"constant_m": [0, 0, 0], "pull_m": [[1, 2, 3], [4, 5, 6]]}})
     with pytest.raises(ValueError, match="unknown joint"):
         offset_arrays({"nose": {"constant_m": [0, 0, 0], "pull_m": 0}})
     with pytest.raises(ValueError, match="constant_m"):

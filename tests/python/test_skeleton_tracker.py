@@ -26,7 +26,8 @@ def _model(canonical_heading: bool, voxel_size_m: float = 0.01, heading_sign: st
         provenance["joint_offsets"] = {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
                                        "head": {"constant_m": [0.0, 0.02, -0.01], "pull_m": 0.04},
                                        "l_elbow": {"constant_m": [0.0, 0.0, 0.0], "pull_m": -0.02,
-                                                   "child_pull_m": -0.03}}
+                                                   "child_pull_m": [[-0.03, 0.01, 0.0], [0.0, -0.02, 0.02],
+                                                                    [0.01, 0.0, -0.03]]}}
     return train_forest(frames, config, provenance=provenance)
 
 

@@ -67,6 +67,25 @@ int JointOfKey(const std::string& key, const std::string& where) {
   throw std::invalid_argument(where + ": unknown joint '" + key + "'");
 }
 
+// A pull: a number (that many metres along the direction: models from before the matrices)
+// or a 3 x 3 matrix as three rows of three numbers.
+void SetPull(const Json& v, const std::string& where, int joint, std::array<double, 9 * kNumJoints>* pulls) {
+  double* m = pulls->data() + 9 * joint;
+  if (v.is_number()) {
+    for (int k = 0; k < 9; ++k) m[k] = (k % 4 == 0) ? v.get<double>() : 0.0;
+    return;
+  }
+  const auto bad = [&] { return where + ": expected a number or 3 rows of 3 numbers, got " + v.dump(); };
+  VOXMOCAP_CHECK(v.is_array() && v.size() == 3, bad());
+  for (int r = 0; r < 3; ++r) {
+    VOXMOCAP_CHECK(v[r].is_array() && v[r].size() == 3, bad());
+    for (int k = 0; k < 3; ++k) {
+      VOXMOCAP_CHECK(v[r][k].is_number(), bad());
+      m[3 * r + k] = v[r][k].get<double>();
+    }
+  }
+}
+
 void SetJointOffsets(const Json& j, PipelineConfig* c) {
   const std::string where = "model provenance.joint_offsets";
   if (j.is_null()) return;
@@ -81,9 +100,11 @@ void SetJointOffsets(const Json& j, PipelineConfig* c) {
       VOXMOCAP_CHECK(constant[a].is_number(), at << ".constant_m: expected 3 numbers, got " << constant.dump());
       c->turned_joint_constant_m[3 * joint + a] = constant[a].get<double>();
     }
-    c->joint_pull_m[joint] = NumberField(it.value(), "pull_m", at);
+    SetPull(json_util::Require(it.value(), "pull_m", at), at + ".pull_m", joint, &c->joint_pull_m);
     // Absent in models from before the child pull: no pull.
-    if (it.value().contains("child_pull_m")) c->joint_child_pull_m[joint] = NumberField(it.value(), "child_pull_m", at);
+    if (it.value().contains("child_pull_m")) {
+      SetPull(it.value().at("child_pull_m"), at + ".child_pull_m", joint, &c->joint_child_pull_m);
+    }
   }
 }
 

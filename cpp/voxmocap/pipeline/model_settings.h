@@ -10,7 +10,8 @@
 //   mean_shift          {start_radius_m, target_radius_m, ...}        the engine's default
 //   limb_pairs          {enabled, min_separation_m, ...}              the engine's default
 //   joint_offsets       {joint name: {constant_m: [x, y, z], pull_m,   none (turned models only)
-//                        child_pull_m (absent: 0)}}
+//                        child_pull_m (absent: 0)}}, a pull a number
+//                        (times the identity) or 3 rows of 3 numbers
 //   confidence_calibration {joint name: {confidence: [...], probability: [...]}}  none (mean shift's share)
 //
 // Fields a settings object does not know are ignored (a newer trainer may add some).

@@ -104,15 +104,15 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
     if (!modes[j].found) continue;
     Eigen::Vector3d p = modes[j].position_m + Eigen::Vector3d(c.turned_joint_constant_m[3 * j], c.turned_joint_constant_m[3 * j + 1],
                                                               c.turned_joint_constant_m[3 * j + 2]);
-    const auto pull_towards = [&](const Eigen::Vector3d& target, double pull) {
+    const auto pull_towards = [&](const Eigen::Vector3d& target, const std::array<double, 9 * kNumJoints>& pulls) {
       const Eigen::Vector3d d = target - modes[j].position_m;
       const double n = d.norm();
-      if (n > 1e-9) p += pull * (d / n);
+      if (n > 1e-9) p += Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(pulls.data() + 9 * j) * (d / n);
     };
     Eigen::Vector3d target;
-    if (ParentPullTarget(modes, j, &target)) pull_towards(target, c.joint_pull_m[j]);
+    if (ParentPullTarget(modes, j, &target)) pull_towards(target, c.joint_pull_m);
     if (kJointChild[j] >= 0 && modes[kJointChild[j]].found) {
-      pull_towards(modes[kJointChild[j]].position_m, c.joint_child_pull_m[j]);
+      pull_towards(modes[kJointChild[j]].position_m, c.joint_child_pull_m);
     }
     (*joints)[j].position_m = p;
   }
@@ -133,10 +133,10 @@ void PipelineConfig::Validate() const {
   CheckThreadCount(num_threads, "pipeline.num_threads");
   confidence_calibration.Validate();
   for (int j = 0; j < kNumJoints; ++j) {
-    VOXMOCAP_CHECK(std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
-                       std::isfinite(turned_joint_constant_m[3 * j + 2]) && std::isfinite(joint_pull_m[j]) &&
-                       std::isfinite(joint_child_pull_m[j]),
-                   "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
+    bool finite = std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
+                  std::isfinite(turned_joint_constant_m[3 * j + 2]);
+    for (int k = 0; k < 9; ++k) finite = finite && std::isfinite(joint_pull_m[9 * j + k]) && std::isfinite(joint_child_pull_m[9 * j + k]);
+    VOXMOCAP_CHECK(finite, "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);
   VOXMOCAP_CHECK(refine_heading_passes >= 1 && refine_heading_passes <= 10,

@@ -110,14 +110,16 @@ struct PipelineConfig {
   bool heading_axis_from_earlier = true;
   // Learnt corrections from each mean-shift mode to its joint, in the turned frame (only
   // with canonical_heading): joint = mode + turned_joint_constant_m + joint_pull_m * unit(mode of
-  // the parent joint - mode) + joint_child_pull_m * unit(mode of the child joint - mode); the
-  // head's "parent" is the midpoint of the shoulders' modes
+  // the parent joint - mode) + joint_child_pull_m * unit(mode of the child joint - mode), the
+  // pulls 3 x 3 matrices (row-major, nine numbers a joint: how far a mode lies off its joint
+  // depends on which way the limb points, not only on how far it reaches); the head's
+  // "parent" is the midpoint of the shoulders' modes
   // (python/voxmocap/tracking/joint_corrections.py fits them and says why).
   // Zero leaves a mode as it is. (Plain doubles: {} zeroes them, where Eigen vectors would
   // be left uninitialised.) turned_joint_constant_m holds (x, y, z) a joint.
   std::array<double, 3 * kNumJoints> turned_joint_constant_m{};
-  std::array<double, kNumJoints> joint_pull_m{};
-  std::array<double, kNumJoints> joint_child_pull_m{};
+  std::array<double, 9 * kNumJoints> joint_pull_m{};
+  std::array<double, 9 * kNumJoints> joint_child_pull_m{};
   // What each joint's confidence is mapped to (joints/confidence_calibration.h; the model's
   // provenance "confidence_calibration"); empty leaves mean shift's confidence as it is.
   ConfidenceCalibration confidence_calibration;

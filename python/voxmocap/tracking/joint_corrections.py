@@ -9,13 +9,17 @@ along the hand, which points away from the elbow; the head's parent is the neck,
 between the shoulders: its mode lies at the skull's centre, above the joint along the neck,
 which a constant alone follows only on an upright body) and one towards its child joint:
 
-    joint = mode + constant_m + pull_m * unit(mode[parent] - mode)
-                 + child_pull_m * unit(mode[child] - mode)
+    joint = mode + constant_m + pull_m @ unit(mode[parent] - mode)
+                 + child_pull_m @ unit(mode[child] - mode)
 
 The two pulls together move a middle joint across its bend: an elbow's or knee's part holds
 the ends of both bones, so on a bent limb its mode lies inside the angle, towards both
 neighbours, by more the more the limb bends, and not at all on a straight one (on unseen
 motion a bent elbow's mode sat ~3.5 cm inside the bend, a straight one's on the joint).
+The pulls are 3 x 3 matrices, not lengths: how far and which way a mode lies off its joint
+depends on where the limb points in the body's frame (a shoulder's mode with the arm hanging
+beside the trunk lies elsewhere than with the arm raised or reaching forward). A pull of a
+number (models before session 29) is that number times the identity.
 
 fitted by least squares on training frames (truth minus mode), on the frames where the mode
 lies within INLIER_M of the truth (a mode on the wrong limb says nothing about the offset),
@@ -132,6 +136,16 @@ def _direction_to_child(modes: np.ndarray, j: int) -> np.ndarray | None:
     return _direction_to(modes, j, CHILD_INDEX[j])
 
 
+def pull_matrix(pull) -> np.ndarray:
+    """A pull as a 3 x 3 matrix: a number is that many metres along the direction."""
+    a = np.asarray(pull, dtype=np.float64)
+    if a.shape == ():
+        return np.diag(np.full(3, float(a)))
+    if a.shape != (3, 3):
+        raise ValueError(f"a pull is a number or 3 rows of 3 numbers, got {pull!r}")
+    return a
+
+
 def apply_joint_offsets(modes_m: np.ndarray, offsets: dict | None) -> np.ndarray:
     """Corrected joints (13, 3) of mean-shift modes (13, 3) in the turned frame; every pull
     is computed from the uncorrected modes. Missing joints (NaN) stay missing."""
@@ -146,14 +160,19 @@ def apply_joint_offsets(modes_m: np.ndarray, offsets: dict | None) -> np.ndarray
         for u, pull in ((_direction_to_parent(modes_m, j), o["pull_m"]),
                         (_direction_to_child(modes_m, j), o.get("child_pull_m", 0.0))):
             if u is not None:
-                out[j] += float(pull) * u
+                out[j] += pull_matrix(pull) @ u
     return out
+
+
+def _rounded(a: np.ndarray) -> list:
+    return np.round(a, 5).tolist()
 
 
 def fit_joint_offsets(modes: np.ndarray, truths: np.ndarray) -> dict:
     """The offsets of each joint from (F, 13, 3) modes and truths in the turned frame: only
     the joints where the fit lowers the median error (see the module docstring)."""
     offsets = {}
+    eye = np.eye(3)
     for j, name in enumerate(JOINT_NAMES):
         rows, targets, before = [], [], []
         for m, t in zip(modes, truths):
@@ -163,20 +182,22 @@ def fit_joint_offsets(modes: np.ndarray, truths: np.ndarray) -> dict:
             if np.linalg.norm(r) > INLIER_M:
                 continue
             up, uc = _direction_to_parent(m, j), _direction_to_child(m, j)
-            rows.append(np.hstack([np.eye(3)] + [(u if u is not None else np.zeros(3))[:, None] for u in (up, uc)]))
+            # Unknowns: the constant (3), then each pull's matrix row by row (9 + 9).
+            rows.append(np.hstack([eye] + [np.kron(eye, (u if u is not None else np.zeros(3))[None]) for u in (up, uc)]))
             targets.append(r)
             before.append(float(np.linalg.norm(r)))
         if len(rows) < 20:
             continue
         a, b = np.vstack(rows), np.concatenate(targets)
-        # A little ridge: for a foot the pull (towards the knee, nearly vertical) and the
-        # constant's z are close to collinear, and so are a straight limb's two pulls.
-        x = np.linalg.solve(a.T @ a + 1e-3 * len(rows) * np.diag([0, 0, 0, 1.0, 1.0]), a.T @ b)
+        # A little ridge on the pulls: for a foot the pull (towards the knee, nearly vertical)
+        # and the constant's z are close to collinear, and so are a straight limb's two pulls.
+        ridge = np.r_[np.zeros(3), np.full(18, 1e-3 * len(rows))]
+        x = np.linalg.solve(a.T @ a + np.diag(ridge), a.T @ b)
         after = np.linalg.norm((b - a @ x).reshape(-1, 3), axis=1)
         if np.median(after) < np.median(before):
-            offsets[name] = {"constant_m": [round(float(v), 5) for v in x[:3]], "pull_m": round(float(x[3]), 5)}
+            offsets[name] = {"constant_m": _rounded(x[:3]), "pull_m": _rounded(x[3:12].reshape(3, 3))}
             if CHILD_INDEX[j] >= 0:
-                offsets[name]["child_pull_m"] = round(float(x[4]), 5)
+                offsets[name]["child_pull_m"] = _rounded(x[12:21].reshape(3, 3))
     return offsets
 
 
@@ -199,21 +220,22 @@ def modes_of_frames(model, frames, mean_shift: _core.MeanShiftConfig | None = No
 
 
 def offset_arrays(offsets: dict | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The offsets as the one-call pipeline takes them: constants (13, 3), pulls (13,) and
-    child pulls (13,), zero for a joint without a correction (and a child pull for an entry
-    without one). ValueError for an unknown joint or a bad entry."""
-    constant, pull, child_pull = np.zeros((len(JOINT_NAMES), 3)), np.zeros(len(JOINT_NAMES)), np.zeros(len(JOINT_NAMES))
+    """The offsets as the one-call pipeline takes them: constants (13, 3), pulls (13, 3, 3)
+    and child pulls (13, 3, 3), zero for a joint without a correction (and a child pull for an
+    entry without one). ValueError for an unknown joint or a bad entry."""
+    n = len(JOINT_NAMES)
+    constant, pull, child_pull = np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     for name, o in (offsets or {}).items():
         if name not in JOINT_NAMES:
             raise ValueError(f"joint offsets: unknown joint {name!r}")
         j = JOINT_NAMES.index(name)
         try:
             constant[j] = np.asarray(o["constant_m"], dtype=np.float64).reshape(3)
-            pull[j] = float(o["pull_m"])
-            child_pull[j] = float(o.get("child_pull_m", 0.0))
+            pull[j] = pull_matrix(o["pull_m"])
+            child_pull[j] = pull_matrix(o.get("child_pull_m", 0.0))
         except (AttributeError, KeyError, TypeError, ValueError) as e:
             raise ValueError(f"joint offsets of {name!r}: expected constant_m (3 numbers), pull_m and "
-                             f"optionally child_pull_m, got {o!r}") from e
+                             f"optionally child_pull_m (each a number or 3 rows of 3), got {o!r}") from e
     if not (np.isfinite(constant).all() and np.isfinite(pull).all() and np.isfinite(child_pull).all()):
         raise ValueError("joint offsets must be finite")
     return constant, pull, child_pull

@@ -16,7 +16,7 @@ import numpy as np
 from voxmocap.evaluation.calibrate_confidence import trained_on
 from voxmocap.io.dataset import Dataset
 from voxmocap.tracking.confidence_calibration import PROVENANCE_KEY as CONFIDENCE_KEY
-from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY, fit_joint_offsets, limb_repair_of_model,
+from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY, pull_matrix, fit_joint_offsets, limb_repair_of_model,
                                                  mean_shift_of_model, modes_of_frames)
 from voxmocap.training.train import label_frames
 
@@ -57,7 +57,8 @@ def fit_offsets_on_held_out(model, datasets: list[Dataset], description: str, ma
 
 def _terms(o: dict | None) -> np.ndarray:
     o = o or {}
-    return np.array([*o.get("constant_m", (0.0, 0.0, 0.0)), o.get("pull_m", 0.0), o.get("child_pull_m", 0.0)])
+    return np.concatenate([np.asarray(o.get("constant_m", (0.0, 0.0, 0.0)), dtype=np.float64),
+                           pull_matrix(o.get("pull_m", 0.0)).ravel(), pull_matrix(o.get("child_pull_m", 0.0)).ravel()])
 
 
 def _largest_change(old: dict, new: dict) -> float:

@@ -496,7 +496,8 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
     "mean_shift": {"target_radius_m": 0.15, "max_iterations": 12, "a_newer_field": 1},
     "limb_pairs": {"enabled": false, "wrist_reach_m": 0.3, "min_forearm_m": 0.0, "forearm_end_quantile": 0.7},
     "joint_offsets": {"r_wrist": {"constant_m": [0.01, -0.02, 0.03], "pull_m": 0.05},
-                      "r_elbow": {"constant_m": [0, 0, 0], "pull_m": -0.01, "child_pull_m": -0.02}}})";
+                      "r_elbow": {"constant_m": [0, 0, 0], "pull_m": -0.01, "child_pull_m": -0.02},
+                      "l_knee": {"constant_m": [0, 0, 0], "pull_m": [[1, 2, 3], [4, 5, 6], [7, 8, 9]]}}})";
   PipelineConfig base;
   base.num_threads = 1;
   base.padding_m = 0.07;
@@ -521,18 +522,23 @@ TEST(ModelSettings, AModelCarriesItsPipelineSettings) {
   }
   ASSERT_GE(wrist, 0);
   EXPECT_EQ(c.turned_joint_constant_m[3 * wrist + 1], -0.02);
-  EXPECT_EQ(c.joint_pull_m[wrist], 0.05);
-  EXPECT_EQ(c.joint_pull_m[0], 0.0);
-  EXPECT_EQ(c.joint_child_pull_m[kRElbow], -0.02);
-  EXPECT_EQ(c.joint_pull_m[kRElbow], -0.01);
-  EXPECT_EQ(c.joint_child_pull_m[wrist], 0.0);  // absent: none
+  // A number pulls by that much along the direction (the identity times it); a matrix row by row.
+  const auto pull = [](const std::array<double, 9 * kNumJoints>& pulls, int joint) {
+    return std::vector<double>(pulls.begin() + 9 * joint, pulls.begin() + 9 * joint + 9);
+  };
+  EXPECT_EQ(pull(c.joint_pull_m, wrist), (std::vector<double>{0.05, 0, 0, 0, 0.05, 0, 0, 0, 0.05}));
+  EXPECT_EQ(pull(c.joint_pull_m, 0), std::vector<double>(9, 0.0));
+  EXPECT_EQ(pull(c.joint_child_pull_m, kRElbow), (std::vector<double>{-0.02, 0, 0, 0, -0.02, 0, 0, 0, -0.02}));
+  EXPECT_EQ(pull(c.joint_pull_m, kRElbow)[8], -0.01);
+  EXPECT_EQ(pull(c.joint_child_pull_m, wrist), std::vector<double>(9, 0.0));  // absent: none
+  EXPECT_EQ(pull(c.joint_pull_m, kLKnee), (std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8, 9}));
 
   // A model trained unturned has no turned-frame corrections to apply; none given, defaults.
   f.provenance_json = R"({"joint_offsets": {"r_wrist": {"constant_m": [1, 1, 1], "pull_m": 1}}})";
   const PipelineConfig plain = PipelineConfigOfModel(f);
   EXPECT_FALSE(plain.canonical_heading);
   EXPECT_EQ(plain.heading_sign, PipelineConfig::HeadingSign::kFeet);
-  EXPECT_EQ(plain.joint_pull_m[wrist], 0.0);
+  EXPECT_EQ(plain.joint_pull_m[9 * wrist], 0.0);
   EXPECT_EQ(plain.mean_shift.target_radius_m, MeanShiftConfig{}.target_radius_m);
   EXPECT_TRUE(plain.confidence_calibration.Empty());
 
@@ -593,6 +599,8 @@ TEST(ModelSettings, MalformedSettingsAreRefusedByName) {
           "constant_m");
   refused(R"({"canonical_heading": true, "joint_offsets": {"r_elbow": {"constant_m": [0, 0, 0], "pull_m": 0, "child_pull_m": "x"}}})",
           "child_pull_m");
+  refused(R"({"canonical_heading": true, "joint_offsets": {"r_knee": {"constant_m": [0, 0, 0], "pull_m": [[1, 2, 3], [4, 5]]}}})",
+          "r_knee.pull_m: expected a number or 3 rows of 3 numbers");
   refused(R"({"confidence_calibration": {"nose": {"confidence": [0, 1], "probability": [0, 1]}}})",
           "unknown joint 'nose'");
   refused(R"({"confidence_calibration": {"head": {"confidence": [0, 1]}}})", "probability");
