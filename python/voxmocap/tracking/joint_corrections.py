@@ -21,7 +21,8 @@ depends on where the limb points in the body's frame (a shoulder's mode with the
 beside the trunk lies elsewhere than with the arm raised or reaching forward). A pull of a
 number (models before session 29) is that number times the identity.
 
-fitted by least squares on training frames (truth minus mode), on the frames where the mode
+fitted by least squares on frames with true joints (truth minus mode: held-out frames of the
+training motions, training/held_out_offsets.py, or the training frames), on those where the mode
 lies within INLIER_M of the truth (a mode on the wrong limb says nothing about the offset),
 and kept for a joint only where it lowers the median error on those frames. The wrists and
 hips gain most: a wrist mode lies on the forearm, a hip mode on the surface of the pelvis.
@@ -38,7 +39,9 @@ from voxmocap.skeleton import JOINT_NAMES
 
 PROVENANCE_KEY = "joint_offsets"
 MEAN_SHIFT_KEY = "mean_shift"  # the mean-shift settings the offsets were fitted with
-INLIER_M = 0.15
+# Wide enough for the matrices' spread of directions, narrow enough to leave out most modes
+# on the wrong limb (0.15 -> 0.25: validation draw 48.3 -> 48.0 mm; docs/decisions.md).
+INLIER_M = 0.25
 # The fused method's final mean-shift window. The engine's default (6 cm) finds the densest
 # spot of a part's cloud, which on a noisy forest is often a stray clump; a 15 cm window
 # averages the part. Chosen on a validation set of unseen sequences and confirmed on the
