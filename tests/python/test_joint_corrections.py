@@ -22,6 +22,14 @@ def _frames(n=300, seed=0):
     return modes, truths
 
 
+def _bodies_and_directions(seed: int, n: int):
+    """A generator, n random skeletons (n, 13, 3) and n random unit directions (n, 3)."""
+    rng = np.random.default_rng(seed)
+    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
+    directions = rng.normal(size=(n, 3))
+    return rng, truths, directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
 def test_the_fit_recovers_a_known_pull_and_constant():
     modes, truths = _frames()
     modes[:30, W] += 0.5  # a tenth of the frames on the wrong limb: left out of the fit
@@ -42,11 +50,8 @@ def test_the_fit_moves_a_bent_elbow_out_of_its_bend():
     # Arms of a 28 cm upper arm and a 25 cm forearm bent by 0-120 degrees; the elbow's mode
     # lies inside the bend: 2 cm towards the shoulder and 2 cm towards the wrist (3.5 cm in
     # all at a right angle, nothing on a straight arm, where the two cancel).
-    rng = np.random.default_rng(1)
-    n = 400
-    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
-    up = rng.normal(size=(n, 3))
-    up /= np.linalg.norm(up, axis=1, keepdims=True)
+    rng, truths, up = _bodies_and_directions(seed=1, n=400)
+    n = len(truths)
     side = np.cross(up, rng.normal(size=(n, 3)))
     side /= np.linalg.norm(side, axis=1, keepdims=True)
     bend = np.radians(rng.uniform(0, 120, n))[:, None]
@@ -98,11 +103,7 @@ def test_a_pull_that_depends_on_where_the_limb_points_is_learnt():
     # The shoulder's mode lies 3 cm behind its joint when the upper arm hangs down and on it
     # when the arm reaches forward or out: a pull along the direction (a number) cannot say
     # that, a matrix of the direction can (here: y += 0.03 * the direction's -z).
-    rng = np.random.default_rng(3)
-    n = 400
-    truths = rng.normal(0, 0.3, (n, len(JOINT_NAMES), 3))
-    arm = rng.normal(size=(n, 3))
-    arm /= np.linalg.norm(arm, axis=1, keepdims=True)
+    rng, truths, arm = _bodies_and_directions(seed=3, n=400)
     truths[:, E] = truths[:, S] + 0.28 * arm
     modes = truths + rng.normal(0, 0.002, truths.shape)
     pull = np.zeros((3, 3))

@@ -25,17 +25,22 @@ def trained_on(model) -> set[Path]:
     return out
 
 
+def refuse_training_datasets(model, datasets, why: str) -> None:
+    """ValueError naming the first dataset folder the model was trained on, and why not."""
+    seen = trained_on(model)
+    for ds in datasets:
+        if Path(ds.path).resolve() in seen:
+            raise ValueError(f"{ds.path}: the model was trained on this dataset; {why}")
+
+
 def calibrate_model(model, datasets, description: str, progress: bool = False) -> dict:
     """Fits the curves of `model` on dataset folders with true joints (evaluated as `voxmocap
     evaluate` does, through the model's settings but with its confidences unmapped) and
     stores them in its provenance. Returns the reliability before and after on those frames
     (report.reliability_table) and how many frames it used."""
-    seen = trained_on(model)
-    for ds in datasets:
-        if Path(ds.path).resolve() in seen:
-            raise ValueError(f"{ds.path}: the model was trained on this dataset; its confidence must be calibrated on "
-                             "frames the forest never saw (on its own training frames nearly every joint is right, "
-                             "and every confidence would map to about 0.95)")
+    refuse_training_datasets(model, datasets, "its confidence must be calibrated on frames the forest never saw "
+                             "(on its own training frames nearly every joint is right, and every confidence would "
+                             "map to about 0.95)")
     model.update_provenance({}, remove=(PROVENANCE_KEY, FITTED_ON_KEY))
     confidences, errors = [], []
     for ds in datasets:

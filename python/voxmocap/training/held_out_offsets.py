@@ -9,11 +9,9 @@ and limb repairs are kept; only its offsets change."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from voxmocap.evaluation.calibrate_confidence import trained_on
+from voxmocap.evaluation.calibrate_confidence import refuse_training_datasets
 from voxmocap.io.dataset import Dataset
 from voxmocap.tracking.confidence_calibration import PROVENANCE_KEY as CONFIDENCE_KEY
 from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY, pull_matrix, fit_joint_offsets, limb_repair_of_model,
@@ -35,12 +33,8 @@ def fit_offsets_on_held_out(model, datasets: list[Dataset], description: str, ma
     if not model.provenance.get("canonical_heading", False):
         raise ValueError("fit offsets: the model was trained without the canonical heading; its corrections "
                          "are defined in the turned frame of a canonical-heading model")
-    seen = trained_on(model)
-    for ds in datasets:
-        if Path(ds.path).resolve() in seen:
-            raise ValueError(f"{ds.path}: the model was trained on this dataset; fit its corrections on frames "
-                             "the forest never saw (on its training frames the modes sit where well-labelled "
-                             "parts put them, not where capture finds them)")
+    refuse_training_datasets(model, datasets, "fit its corrections on frames the forest never saw (on its training "
+                             "frames the modes sit where well-labelled parts put them, not where capture finds them)")
     frames = []
     for ds in datasets:
         frames += label_frames(ds, progress=progress)
