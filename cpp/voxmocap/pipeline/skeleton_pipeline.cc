@@ -107,7 +107,8 @@ void ApplyJointOffsets(const PipelineConfig& c, std::array<JointEstimate, kNumJo
     const auto pull_towards = [&](const Eigen::Vector3d& target, const std::array<double, 9 * kNumJoints>& pulls) {
       const Eigen::Vector3d d = target - modes[j].position_m;
       const double n = d.norm();
-      if (n > 1e-9) p += Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(pulls.data() + 9 * j) * (d / n);
+      using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+      if (n > 1e-9) p += Eigen::Map<const RowMajor3>(pulls.data() + 9 * j) * (d / n);
     };
     Eigen::Vector3d target;
     if (ParentPullTarget(modes, j, &target)) pull_towards(target, c.joint_pull_m);
@@ -135,7 +136,9 @@ void PipelineConfig::Validate() const {
   for (int j = 0; j < kNumJoints; ++j) {
     bool finite = std::isfinite(turned_joint_constant_m[3 * j]) && std::isfinite(turned_joint_constant_m[3 * j + 1]) &&
                   std::isfinite(turned_joint_constant_m[3 * j + 2]);
-    for (int k = 0; k < 9; ++k) finite = finite && std::isfinite(joint_pull_m[9 * j + k]) && std::isfinite(joint_child_pull_m[9 * j + k]);
+    for (int k = 0; k < 9; ++k) {
+      finite = finite && std::isfinite(joint_pull_m[9 * j + k]) && std::isfinite(joint_child_pull_m[9 * j + k]);
+    }
     VOXMOCAP_CHECK(finite, "pipeline: the offsets of joint '" << kJointNames[j] << "' must be finite");
   }
   VOXMOCAP_CHECK(sign_sample_every >= 1, "pipeline.sign_sample_every: must be >= 1, got " << sign_sample_every);

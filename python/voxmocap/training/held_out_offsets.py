@@ -14,8 +14,8 @@ import numpy as np
 from voxmocap.evaluation.calibrate_confidence import refuse_training_datasets
 from voxmocap.io.dataset import Dataset
 from voxmocap.tracking.confidence_calibration import PROVENANCE_KEY as CONFIDENCE_KEY
-from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY, pull_matrix, fit_joint_offsets, limb_repair_of_model,
-                                                 mean_shift_of_model, modes_of_frames)
+from voxmocap.tracking.joint_corrections import (PROVENANCE_KEY, fit_joint_offsets, limb_repair_of_model,
+                                                 mean_shift_of_model, modes_of_frames, pull_matrix)
 from voxmocap.training.train import label_frames
 
 FITTED_ON_KEY = "joint_offsets_fitted_on"
