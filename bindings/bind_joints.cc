@@ -7,6 +7,7 @@
 
 #include "bindings.h"
 #include "voxmocap/core/check.h"
+#include "voxmocap/joints/leg_continuity.h"
 #include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 
@@ -15,6 +16,17 @@ namespace voxmocap::bindings {
 using namespace pybind11::literals;
 
 namespace {
+// A (13, 3) array of joint positions as SkeletonJoints: a joint is found where it is finite.
+SkeletonJoints JointsOfArray(const py::handle& obj, const std::string& name) {
+  auto a = RequireArray<double>(obj, name, {kNumJoints, 3});
+  SkeletonJoints joints;
+  for (int j = 0; j < kNumJoints; ++j) {
+    joints[j].position_m = Eigen::Vector3d(a.at(j, 0), a.at(j, 1), a.at(j, 2));
+    joints[j].found = joints[j].position_m.allFinite();
+  }
+  return joints;
+}
+
 py::dict EstimateToDict(const JointEstimate& e) {
   py::dict d;
   d["position_m"] = py::make_tuple(e.position_m.x(), e.position_m.y(), e.position_m.z());
@@ -62,6 +74,31 @@ void BindJoints(py::module_& m) {
       .def_readwrite("forearm_end_quantile", &LimbRepairConfig::forearm_end_quantile,
                      "... as far from the elbow as this quantile of their distances (by voxels)")
       .def("validate", &LimbRepairConfig::Validate);
+
+  py::class_<LegContinuityConfig>(m, "LegContinuityConfig",
+                                  "Legs traded back to follow the frame set before (joints/leg_continuity.h).")
+      .def(py::init<>())
+      .def_readwrite("swap_ratio", &LegContinuityConfig::swap_ratio,
+                     "traded when the traded knees and feet lie under this share of the labelled ones' distance "
+                     "from the earlier ones (0: never)")
+      .def_readwrite("match_radius_m", &LegContinuityConfig::match_radius_m,
+                     "a person's earlier skeleton: the one whose hips' midpoint lies nearest, within this")
+      .def("validate", &LegContinuityConfig::Validate);
+
+  m.def(
+      "follow_earlier_legs",
+      [](const py::list& earlier, const py::list& now, const LegContinuityConfig& config) {
+        std::vector<SkeletonJoints> before, current;
+        for (size_t i = 0; i < earlier.size(); ++i) before.push_back(JointsOfArray(earlier[i], "earlier[" + std::to_string(i) + "]"));
+        for (size_t i = 0; i < now.size(); ++i) current.push_back(JointsOfArray(now[i], "now[" + std::to_string(i) + "]"));
+        std::vector<SkeletonJoints*> pointers;
+        for (SkeletonJoints& j : current) pointers.push_back(&j);
+        return FollowEarlierLegs(before, &pointers, config);
+      },
+      "earlier"_a, "now"_a, "config"_a = LegContinuityConfig{},
+      "Which of the skeletons `now` (a list of (13, 3) joint positions, NaN where not found) are to have their knees "
+      "and feet traded to follow the frame set before (`earlier`, the same), as live capture trades them. A list of "
+      "bools; the arrays are not changed.");
 
   m.def(
       "mean_shift_mode",

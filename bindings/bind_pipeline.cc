@@ -70,6 +70,9 @@ void BindPipeline(py::module_& m) {
       .def_readwrite("padding_m", &PipelineConfig::padding_m)
       .def_readwrite("mean_shift", &PipelineConfig::mean_shift)
       .def_readwrite("limb_repair", &PipelineConfig::limb_repair)
+      .def_readwrite("leg_continuity", &PipelineConfig::leg_continuity,
+                     "Legs traded back to follow the frame set before: applied by live capture and by "
+                     "SkeletonTracker.process given the frame set before, not by process itself.")
       .def_readwrite("canonical_heading", &PipelineConfig::canonical_heading,
                      "Turn each person to its canonical heading before the forest (as the model was trained).")
       .def_property(

@@ -10,7 +10,7 @@ faster setting may be the default.
         --variant "every tree: heading_trees=0" --variant "two trees: heading_trees=2" \\
         [--sequences 3] [--frame-step 2] [--per-joint]
 
-Each sequence's frames run in order and each frame set follows the headings of the one before
+Each sequence's frames run in order and each frame set follows the headings and legs of the one before
 (as evaluation and live capture do: tracking.skeleton_tracker.follows); --afresh decides every
 frame set alone.
 
@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     from voxmocap.evaluation.metrics import average_precision, joint_errors, map_curve, mean_average_precision, mpjpe_m
     from voxmocap.io.dataset import Dataset
     from voxmocap.io.model_file import load_forest
-    from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
+    from voxmocap.tracking.skeleton_tracker import Skeleton, SkeletonTracker, follow_earlier_legs, follows
 
     model = load_forest(args.model)
     variants = [parse_variant(v) for v in args.variant]
@@ -103,7 +103,7 @@ def main(argv=None) -> int:
     n = 0
     for folder in args.dataset:
         ds = Dataset(folder)
-        pipelines = {}
+        pipelines, configs = {}, {}
         for name, settings in variants:
             config = SkeletonTracker(ds.rig, ds.backgrounds(), model)._pipeline_config()
             for key, value in settings.items():
@@ -117,11 +117,15 @@ def main(argv=None) -> int:
                         target = getattr(target, part)
                 setattr(target, field, value)
             pipelines[name] = _core.SkeletonPipeline(ds.rig, list(ds.backgrounds()), model.to_bytes(), config)
+            configs[name] = config
         first = len(truths)
         sequences = ds.sequence_names[: args.sequences] if args.sequences > 0 else ds.sequence_names
         for seq_name in sequences:
             seq = ds.sequence(seq_name)
-            earlier = {name: None for name in names}   # the headings each variant's next frame set follows
+            # The headings and skeletons each variant's next frame set follows (its legs too, as
+            # SkeletonTracker.process and live capture follow them).
+            earlier = {name: None for name in names}
+            before = {name: [] for name in names}
             previous_us = None
             for f in range(0, seq.num_frames, args.frame_step):
                 depths = list(seq.depth(f))
@@ -135,9 +139,14 @@ def main(argv=None) -> int:
                 for name in order:
                     result = pipelines[name].process(depths, earlier[name] if follow else None)
                     earlier[name] = result.headings()
+                    people = [Skeleton(p.person_id, p.joints_m, p.found, p.confidence, p.num_voxels)
+                              for p in result.skeletons]
+                    if follow:
+                        follow_earlier_legs(before[name], people, configs[name].leg_continuity)
+                    before[name] = people
                     timings[name].append(result.timings_ms)
                     if truth is not None:
-                        estimates[name].append(nearest_estimate(result.skeletons, truth))
+                        estimates[name].append(nearest_estimate(people, truth))
                 n += 1
         per_dataset.append((folder, first, len(truths)))
     base = names[0]

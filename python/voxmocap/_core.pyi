@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOLLOW_MAX_GAP_US', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'block_cells', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'follows_earlier', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
+__all__: list[str] = ['AnalyticScene', 'BackgroundModel', 'BallDetectorConfig', 'CaptureDevice', 'CaptureRecording', 'CaptureSource', 'CarveConfig', 'CarvePolicy', 'CarveResult', 'DepthFrame', 'FOLLOW_MAX_GAP_US', 'FOREST_FORMAT_VERSION', 'FloorConfig', 'FloorPlane', 'Forest', 'ForestTrainConfig', 'ForestTrainProgress', 'FrameSet', 'GridLayout', 'GridSpec', 'Intrinsics', 'JOINT_NAMES', 'JOINT_PARENTS', 'LegContinuityConfig', 'LimbRepairConfig', 'MeanShiftConfig', 'NUM_PARTS', 'Person', 'PersonSkeleton', 'PipelineConfig', 'PipelineResult', 'PixelFeatureConfig', 'PixelForest', 'Rig', 'SegmentConfig', 'Segmentation', 'Sensor', 'SensorModelConfig', 'SensorRegistration', 'SkeletonPipeline', 'Solid', 'SourceOptions', 'SyncConfig', 'TestFamily', 'TrackRegistration', 'TrackRegistrationConfig', 'VectorIsa', 'apply_sensor_model', 'apply_sensor_model_rig', 'back_project', 'block_cells', 'body_tables_json', 'carve', 'carve_persons', 'detect_balls', 'estimate_heading', 'estimate_joints', 'fit_floor_plane', 'fit_sphere_fixed_radius', 'follow_earlier_legs', 'follows_earlier', 'forest_body_scene', 'forest_box_scene', 'grid_around_points', 'group_into_blocks', 'half_turn', 'inspect_oni_file', 'list_capture_devices', 'mean_shift_mode', 'open_dataset_source', 'open_devices', 'open_oni_files', 'open_recording', 'overlap_mask', 'pipeline_config_of_model', 'pivot_on_half_voxels', 'pixel_features', 'position_reference', 'propagate_labels', 'read_png16', 'read_png8', 'register_tracks', 'render_meshes', 'render_meshes_rig', 'rigid_align', 'run_capture', 'segment_frame_set', 'train_forest', 'train_pixel_forest', 'turn_to_heading', 'vector_kernel_available', 'vector_kernel_name', 'voxel_feature_codes', 'world_from_floor', 'write_oni_sound_prefix', 'write_png16', 'write_png8']
 class Intrinsics:
     """
     Pinhole intrinsics with k1, k2, p1, p2, k3 distortion.
@@ -1198,6 +1198,30 @@ class LimbRepairConfig:
     @wrist_reach_m.setter
     def wrist_reach_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class LegContinuityConfig:
+    """
+    Legs traded back to follow the frame set before (joints/leg_continuity.h).
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def match_radius_m(self) -> float:
+        """
+        a person's earlier skeleton: the one whose hips' midpoint lies nearest, within this
+        """
+    @match_radius_m.setter
+    def match_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def swap_ratio(self) -> float:
+        """
+        traded when the traded knees and feet lie under this share of the labelled ones' distance from the earlier ones (0: never)
+        """
+    @swap_ratio.setter
+    def swap_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class PipelineConfig:
     """
     Everything the one-call pipeline runs with, but the model.
@@ -1344,6 +1368,14 @@ class PipelineConfig:
         """
     @keep_voxels.setter
     def keep_voxels(self, arg0: bool) -> None:
+        ...
+    @property
+    def leg_continuity(self) -> LegContinuityConfig:
+        """
+        Legs traded back to follow the frame set before: applied by live capture and by SkeletonTracker.process given the frame set before, not by process itself.
+        """
+    @leg_continuity.setter
+    def leg_continuity(self, arg0: LegContinuityConfig) -> None:
         ...
     @property
     def min_joint_views(self) -> int:
@@ -2038,6 +2070,10 @@ def fit_floor_plane(depths: list, intrinsics: collections.abc.Sequence[Intrinsic
 def fit_sphere_fixed_radius(points: typing.Any, start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius_m: typing.SupportsFloat | typing.SupportsIndex, threshold_m: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"], float, int]:
     """
     Least-squares sphere of a known radius through points (N, 3): (centre, rms_m, num_inliers).
+    """
+def follow_earlier_legs(earlier: list, now: list, config: LegContinuityConfig = ...) -> list[bool]:
+    """
+    Which of the skeletons `now` (a list of (13, 3) joint positions, NaN where not found) are to have their knees and feet traded to follow the frame set before (`earlier`, the same), as live capture trades them. A list of bools; the arrays are not changed.
     """
 def follows_earlier(previous_us: typing.Any, timestamp_us: typing.SupportsInt | typing.SupportsIndex) -> bool:
     """

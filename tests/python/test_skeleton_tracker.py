@@ -435,3 +435,100 @@ def test_follows_only_a_recent_earlier_frame_set():
     assert not follows(None, 0)
     assert follows(0, 33_333) and follows(0, FOLLOW_MAX_GAP_US)
     assert not follows(0, FOLLOW_MAX_GAP_US + 1) and not follows(33_333, 33_333) and not follows(66_666, 33_333)
+
+
+
+def _kicking(x: float, right_raised: bool = True) -> np.ndarray:
+    """A standing skeleton at x (the right side on -x) with its right leg raised sideways to
+    hip height (or the left), as a side kick holds it."""
+    joints = np.array([[0, 0, 1.6], [-0.18, 0, 1.4], [-0.2, 0, 1.1], [-0.2, 0, 0.85], [0.18, 0, 1.4], [0.2, 0, 1.1],
+                       [0.2, 0, 0.85], [-0.1, 0, 0.9], [-0.1, 0, 0.5], [-0.1, 0, 0.05], [0.1, 0, 0.9], [0.1, 0, 0.5],
+                       [0.1, 0, 0.05]], dtype=np.float64)
+    knee, foot = (8, 9) if right_raised else (11, 12)
+    side = -1 if right_raised else 1
+    joints[knee], joints[foot] = [side * 0.5, 0, 0.95], [side * 0.9, 0, 1.0]
+    joints[:, 0] += x
+    return joints
+
+
+def _skeleton(joints: np.ndarray, person_id: int = 0):
+    from voxmocap.tracking.skeleton_tracker import Skeleton
+
+    return Skeleton(person_id, joints, np.isfinite(joints).all(axis=1), np.linspace(0.3, 0.9, 13), 20000)
+
+
+def test_legs_traded_back_to_follow_the_frame_set_before():
+    """A person whose raised right leg took the left leg's labels (knees and feet both, as
+    limb repair keeps them together) gets them traded back, positions, flags and confidences,
+    when the frame set before had them the right way round; another person, matched to its
+    own earlier skeleton, keeps its legs; a person with no earlier skeleton near decides alone."""
+    from voxmocap.tracking.skeleton_tracker import follow_earlier_legs
+
+    earlier = [_skeleton(_kicking(0.0)), _skeleton(_kicking(1.5), 1)]
+    mislabelled = _kicking(0.02)
+    mislabelled[[8, 9, 11, 12]] = mislabelled[[11, 12, 8, 9]]
+    now = [_skeleton(mislabelled), _skeleton(_kicking(1.52), 1), _skeleton(_kicking(3.5), 2)]
+    now[2].joints_m[[8, 9, 11, 12]] = now[2].joints_m[[11, 12, 8, 9]]
+    confidence = now[0].confidence.copy()
+    assert follow_earlier_legs(earlier, now) == [True, False, False]
+    np.testing.assert_array_equal(now[0].joints_m, _kicking(0.02))
+    np.testing.assert_array_equal(now[0].confidence[[8, 9, 11, 12]], confidence[[11, 12, 8, 9]])
+    np.testing.assert_array_equal(now[1].joints_m, _kicking(1.52))
+    # Off (swap_ratio 0), or a knee not found: nothing traded.
+    again = [_skeleton(mislabelled)]
+    off = _core.LegContinuityConfig()
+    off.swap_ratio = 0.0
+    assert follow_earlier_legs(earlier, again, off) == [False]
+    missing = mislabelled.copy()
+    missing[11] = np.nan
+    assert follow_earlier_legs(earlier, [_skeleton(missing)]) == [False]
+    with pytest.raises(ValueError, match="now\\[0\\]"):
+        _core.follow_earlier_legs([], [np.zeros((12, 3))])
+    bad = _core.LegContinuityConfig()
+    bad.match_radius_m = -1.0
+    with pytest.raises(ValueError, match="leg_continuity.match_radius_m"):
+        bad.validate()
+
+
+def test_process_follows_the_legs_of_the_frame_set_it_is_given(rig3, two_people_frame_set, models):
+    """process(depths, earlier) with the frame set before (its FrameSetSkeletons) trades the
+    pipeline's legs as follow_earlier_legs does, with the headings followed as the list alone
+    follows them; given the list alone, the legs are as the pipeline found them."""
+    from voxmocap.tracking.skeleton_tracker import FrameSetSkeletons, follow_earlier_legs
+
+    fs = two_people_frame_set
+    tracker = SkeletonTracker(rig3, fs["backgrounds"], models["forest"])
+    afresh = tracker.process(fs["depths"])
+    # The stand-in model finds few legs: the pipeline's skeletons are given known legs, the
+    # first person's the other way round from its earlier skeleton's.
+    pipeline = tracker._pipeline
+    order = [[0, 1, 2, 3, 4, 5, 6, 7, 11, 12, 10, 8, 9], list(range(13))]
+
+    class KnownLegs:
+        def process(self, depths, headings):
+            result = pipeline.process(depths, headings)
+
+            class Result:
+                skeletons = [type("S", (), dict(person_id=s.person_id, joints_m=_kicking(s.joints_m[0, 0])[order[i]],
+                                                found=np.ones(13, bool), confidence=s.confidence,
+                                                num_voxels=s.num_voxels, carved=s.carved, posteriors=s.posteriors,
+                                                yaw_rad=s.yaw_rad, pivot_m=s.pivot_m))
+                             for i, s in enumerate(result.skeletons)]
+                timings_ms = result.timings_ms
+
+                @staticmethod
+                def headings():
+                    return result.headings()
+            return Result
+
+    tracker._pipeline = KnownLegs()
+    before = FrameSetSkeletons([_skeleton(_kicking(s.joints_m[0, 0]), s.person_id) for s in afresh.skeletons],
+                               {}, afresh.headings)
+    followed = tracker.process(fs["depths"], before)
+    alone = tracker.process(fs["depths"], afresh.headings)
+    assert [s.yaw_rad for s in followed.skeletons] == [s.yaw_rad for s in alone.skeletons]
+    np.testing.assert_array_equal(followed.skeletons[0].joints_m, _kicking(afresh.skeletons[0].joints_m[0, 0]))
+    np.testing.assert_array_equal(alone.skeletons[0].joints_m, _kicking(afresh.skeletons[0].joints_m[0, 0])[order[0]])
+    for s, t in zip(followed.skeletons[1:], alone.skeletons[1:]):
+        np.testing.assert_array_equal(s.joints_m, t.joints_m)
+    assert follow_earlier_legs(before.skeletons, alone.skeletons) == [True, False]

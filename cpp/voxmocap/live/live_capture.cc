@@ -124,6 +124,11 @@ struct LiveCapture::State {
   int64_t last_headings_us = -1;
   int64_t headings_settled = 0;   // frame sets taken whose headings are settled
 
+  // The skeletons of the latest frame set handed on, whose legs the next one's follow
+  // (joints/leg_continuity.h); only InOrder's hand-ons touch them, one at a time.
+  std::vector<SkeletonJoints> last_legs;
+  int64_t last_legs_us = -1;
+
   std::mutex lines_mutex;
   std::condition_variable lines_changed;
   std::deque<PendingLine> lines;
@@ -173,6 +178,8 @@ struct LiveCapture::State {
   // Settles the headings of the frame set taken `taken`-th (at timestamp_us), once every set
   // taken before it has: `headings` become the ones the next set follows (null: unchanged).
   void Settle(int64_t taken, int64_t timestamp_us, const EarlierHeadings* headings);
+  // Inside InOrder: each person's legs follow the frame set handed on before (FollowsEarlier).
+  void FollowLegs(int64_t timestamp_us, std::vector<PersonSkeleton>* skeletons);
   // Runs `hand_on` once every earlier frame set taken has been handed on.
   void InOrder(int64_t taken, const std::function<void()>& hand_on);
   void WriterLoop();
@@ -281,6 +288,15 @@ void LiveCapture::State::Settle(int64_t taken, int64_t timestamp_us, const Earli
   headings_changed.notify_all();
 }
 
+void LiveCapture::State::FollowLegs(int64_t timestamp_us, std::vector<PersonSkeleton>* skeletons) {
+  std::vector<SkeletonJoints*> now;
+  for (PersonSkeleton& person : *skeletons) now.push_back(&person.joints);
+  if (FollowsEarlier(last_legs_us, timestamp_us)) FollowEarlierLegs(last_legs, &now, pipeline->config().leg_continuity);
+  last_legs.clear();
+  for (const PersonSkeleton& person : *skeletons) last_legs.push_back(person.joints);
+  last_legs_us = timestamp_us;
+}
+
 void LiveCapture::State::PipelineLoop(int omp_threads) {
   // The regions that take no num_threads of the pipeline's config (mean shift, the heading's
   // axis, each sensor's pieces) follow it too.
@@ -379,6 +395,7 @@ void LiveCapture::State::PipelineLoop(int omp_threads) {
         AddStages(result.timings, &stage_sum_total);
         AddStages(result.timings, &stage_sum_interval);
       }
+      FollowLegs(set.timestamp_us, &result.skeletons);
       if (options.on_frame_set) options.on_frame_set({set.index, set.timestamp_us, &views, &present, &result});
       PendingLine pending{SkeletonLine(header, result.skeletons), last_arrival};
       {

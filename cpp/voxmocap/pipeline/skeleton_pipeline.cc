@@ -126,6 +126,7 @@ void PipelineConfig::Validate() const {
   carve.Validate();
   mean_shift.Validate();
   limb_repair.Validate();
+  leg_continuity.Validate();
   VOXMOCAP_CHECK(std::isfinite(voxel_size_m) && voxel_size_m > 0, "pipeline.voxel_size_m: must be > 0");
   VOXMOCAP_CHECK(std::isfinite(padding_m) && padding_m >= 0, "pipeline.padding_m: must be >= 0");
   VOXMOCAP_CHECK(min_person_voxels >= 0, "pipeline.min_person_voxels: must be >= 0, got " << min_person_voxels);

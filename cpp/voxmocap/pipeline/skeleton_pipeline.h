@@ -21,6 +21,7 @@
 #include "voxmocap/core/rig.h"
 #include "voxmocap/forest/predict.h"
 #include "voxmocap/joints/confidence_calibration.h"
+#include "voxmocap/joints/leg_continuity.h"
 #include "voxmocap/joints/limb_repair.h"
 #include "voxmocap/joints/mean_shift.h"
 #include "voxmocap/segment/person_matching.h"
@@ -49,6 +50,10 @@ struct PipelineConfig {
   // Limb joints repaired before the learnt corrections (joints/limb_repair.h): knees and
   // feet that mean shift put on one limb, feet on the wrong knee, arm joints out of reach.
   LimbRepairConfig limb_repair;
+  // Legs traded back to follow the frame set before (joints/leg_continuity.h). Process decides
+  // each frame set alone; whoever hands frame sets on in order applies this to its results
+  // (live capture, SkeletonTracker.process with the frame set before).
+  LegContinuityConfig leg_continuity;
   // Turn each person so its shoulder axis runs along x before the forest: must match how
   // the model was trained (its provenance says).
   bool canonical_heading = false;

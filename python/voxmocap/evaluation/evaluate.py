@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from voxmocap import _core
-from voxmocap.tracking.skeleton_tracker import SkeletonTracker, follows
+from voxmocap.tracking.skeleton_tracker import FrameSetSkeletons, SkeletonTracker, follows
 from voxmocap.export.stream import person_from_arrays
 from voxmocap.io.dataset import Dataset, DatasetError
 from voxmocap.io.files import write_json_atomic
@@ -114,7 +114,7 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
     bar = Progress(sum(len(range(0, s.num_frames, frame_step)) for s in seqs), "evaluate", enabled=progress)
     bar_lock = threading.Lock()
 
-    def one(seq, f: int, earlier: list | None) -> tuple[FrameRecord | SkippedFrame, list | None]:
+    def one(seq, f: int, earlier: FrameSetSkeletons | None) -> tuple[FrameRecord | SkippedFrame, FrameSetSkeletons | None]:
         truth = seq.joints_m[f]
         try:
             depths = seq.depth(f)
@@ -139,18 +139,18 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
                 parts, _, _ = _core.propagate_labels(best.carved, np.ascontiguousarray(truth_grid))
                 confusion = confusion_matrix(parts, best.posteriors.argmax(axis=1), NUM_PARTS)
         record = FrameRecord(seq.name, f, truth, estimate, result.timings_ms, confusion, confidence,
-                             int(seq.frame_times_us[f]), persons, earlier)
-        return record, result.headings
+                             int(seq.frame_times_us[f]), persons, earlier.headings if earlier is not None else None)
+        return record, result
 
     def run_sequence(seq) -> list:
-        # In frame order: each frame set follows the headings of the one before it, as live
-        # capture does (tracking.skeleton_tracker.follows).
+        # In frame order: each frame set follows the headings and legs of the one before it,
+        # as live capture does (tracking.skeleton_tracker.follows).
         out, earlier, previous_us = [], None, None
         for f in range(0, seq.num_frames, frame_step):
             timestamp_us = int(seq.frame_times_us[f])
-            record, headings = one(seq, f, earlier if follows(previous_us, timestamp_us) else None)
-            if headings is not None:
-                earlier, previous_us = headings, timestamp_us
+            record, result = one(seq, f, earlier if follows(previous_us, timestamp_us) else None)
+            if result is not None:
+                earlier, previous_us = result, timestamp_us
             out.append(record)
             with bar_lock:
                 bar.update()

@@ -12,6 +12,7 @@ import numpy as np
 
 from voxmocap import _core
 from voxmocap.io.model_file import ForestModel
+from voxmocap.skeleton import JOINT_NAMES
 from voxmocap.tracking.confidence_calibration import PROVENANCE_KEY as CALIBRATION_KEY, apply_confidence_calibration
 from voxmocap.tracking.heading import FOREST_SIGN, turn_by_forest
 from voxmocap.tracking.joint_corrections import PROVENANCE_KEY as OFFSETS_KEY, apply_joint_offsets
@@ -48,6 +49,26 @@ FOLLOW_MAX_GAP_US = int(_core.FOLLOW_MAX_GAP_US)
 def follows(previous_us: int | None, timestamp_us: int) -> bool:
     """Whether a frame set at timestamp_us follows the headings of one at previous_us."""
     return bool(_core.follows_earlier(previous_us, int(timestamp_us)))
+
+
+_LEGS = [JOINT_NAMES.index(n) for n in ("r_knee", "r_foot", "l_knee", "l_foot")]
+_LEGS_TRADED = [JOINT_NAMES.index(n) for n in ("l_knee", "l_foot", "r_knee", "r_foot")]
+
+
+def follow_earlier_legs(earlier: list[Skeleton], skeletons: list[Skeleton],
+                        config: _core.LegContinuityConfig | None = None) -> list[bool]:
+    """Each skeleton's knees and feet traded, in place, where they follow a skeleton of the
+    frame set before better so (joints/leg_continuity.h, the rule live capture applies);
+    which were traded."""
+    traded = _core.follow_earlier_legs([s.joints_m for s in earlier], [s.joints_m for s in skeletons],
+                                       config or _core.LegContinuityConfig())
+    for s, t in zip(skeletons, traded):
+        if t:
+            for field_name in ("joints_m", "found", "confidence"):
+                values = np.array(getattr(s, field_name), copy=True)
+                values[_LEGS] = values[_LEGS_TRADED]
+                setattr(s, field_name, values)
+    return traded
 
 
 class SkeletonTracker:
@@ -93,15 +114,20 @@ class SkeletonTracker:
         c.keep_voxels = self.keep_voxels
         return c
 
-    def process(self, depths: list[np.ndarray], earlier: list | None = None) -> FrameSetSkeletons:
+    def process(self, depths: list[np.ndarray], earlier: FrameSetSkeletons | list | None = None) -> FrameSetSkeletons:
         """Skeletons of one frame set (a (H, W) uint16 depth image a sensor). earlier: the
-        headings of the frame set before in the same capture (its FrameSetSkeletons.headings,
-        when follows() says so), which each person's half turn follows; None decides afresh.
+        frame set before in the same capture (its FrameSetSkeletons, when follows() says so):
+        each person's half turn follows its headings, and each person's legs its skeletons
+        (PipelineConfig.leg_continuity), as live capture does; a list of headings alone
+        (FrameSetSkeletons.headings) is followed for the half turns only; None decides afresh.
         ValueError for a wrong number of images or a wrong size; nobody in view gives no
         skeletons."""
-        result = self._pipeline.process(list(depths), earlier)
+        headings = earlier.headings if isinstance(earlier, FrameSetSkeletons) else earlier
+        result = self._pipeline.process(list(depths), headings)
         skeletons = [Skeleton(s.person_id, s.joints_m, s.found, s.confidence, s.num_voxels, s.carved, s.posteriors,
                               s.yaw_rad, np.asarray(s.pivot_m)) for s in result.skeletons]
+        if isinstance(earlier, FrameSetSkeletons):
+            follow_earlier_legs(earlier.skeletons, skeletons, self._settings.leg_continuity)
         return FrameSetSkeletons(skeletons, result.timings_ms, result.headings())
 
     def _in_enough_views(self, positions_m: np.ndarray, found: np.ndarray) -> np.ndarray:

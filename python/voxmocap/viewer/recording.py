@@ -171,7 +171,7 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
     log = RigLogger(rec, ds.rig, point_stride)
     bar = Progress(len(picked), "view", enabled=progress)
     truth = seq.joints_m
-    earlier, previous_us = None, None   # the headings the next frame set follows, as evaluation does
+    earlier, previous_us = None, None   # the frame set the next one follows, as evaluation does
     for f in picked:
         depths = seq.depth(f)
         timestamp_us = int(seq.frame_times_us[f])
@@ -180,7 +180,7 @@ def view_dataset(dataset_path: str | Path, model_path: str | Path | None = None,
         shown = []   # (voxel centres, parts, joints) a person
         if tracker is not None:
             result = tracker.process(depths, earlier if follows(previous_us, timestamp_us) else None)
-            earlier, previous_us = result.headings, timestamp_us
+            earlier, previous_us = result, timestamp_us
             for s in result.skeletons:
                 centres = parts = None
                 if s.carved is not None:
