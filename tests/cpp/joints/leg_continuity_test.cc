@@ -12,25 +12,21 @@ namespace {
 
 // A standing person at (x, y): hips 0.9 m up, the right leg on -x, knees 0.5 m, feet on the floor.
 SkeletonJoints Standing(double x, double y) {
-  SkeletonJoints j;
-  auto put = [&](int joint, double dx, double z) {
-    j[joint].position_m = Eigen::Vector3d(x + dx, y, z);
-    j[joint].found = true;
-    j[joint].confidence = 0.5 + 0.01 * joint;
+  struct Place {
+    int joint;
+    double dx, z;
   };
-  put(kHead, 0, 1.6);
-  put(kRShoulder, -0.18, 1.4);
-  put(kLShoulder, 0.18, 1.4);
-  put(kRElbow, -0.2, 1.1);
-  put(kLElbow, 0.2, 1.1);
-  put(kRWrist, -0.2, 0.85);
-  put(kLWrist, 0.2, 0.85);
-  put(kRHip, -0.1, 0.9);
-  put(kLHip, 0.1, 0.9);
-  put(kRKnee, -0.1, 0.5);
-  put(kLKnee, 0.1, 0.5);
-  put(kRFoot, -0.1, 0.05);
-  put(kLFoot, 0.1, 0.05);
+  constexpr Place kPlaces[] = {{kHead, 0, 1.6},      {kRShoulder, -0.18, 1.4}, {kLShoulder, 0.18, 1.4},
+                               {kRElbow, -0.2, 1.1}, {kLElbow, 0.2, 1.1},      {kRWrist, -0.2, 0.85},
+                               {kLWrist, 0.2, 0.85}, {kRHip, -0.1, 0.9},       {kLHip, 0.1, 0.9},
+                               {kRKnee, -0.1, 0.5},  {kLKnee, 0.1, 0.5},       {kRFoot, -0.1, 0.05},
+                               {kLFoot, 0.1, 0.05}};
+  SkeletonJoints j;
+  for (const Place& p : kPlaces) {
+    j[p.joint].position_m = Eigen::Vector3d(x + p.dx, y, p.z);
+    j[p.joint].found = true;
+    j[p.joint].confidence = 0.5 + 0.01 * p.joint;
+  }
   return j;
 }
 
