@@ -89,8 +89,12 @@ void BindJoints(py::module_& m) {
       "follow_earlier_legs",
       [](const py::list& earlier, const py::list& now, const LegContinuityConfig& config) {
         std::vector<SkeletonJoints> before, current;
-        for (size_t i = 0; i < earlier.size(); ++i) before.push_back(JointsOfArray(earlier[i], "earlier[" + std::to_string(i) + "]"));
-        for (size_t i = 0; i < now.size(); ++i) current.push_back(JointsOfArray(now[i], "now[" + std::to_string(i) + "]"));
+        for (size_t i = 0; i < earlier.size(); ++i) {
+          before.push_back(JointsOfArray(earlier[i], "earlier[" + std::to_string(i) + "]"));
+        }
+        for (size_t i = 0; i < now.size(); ++i) {
+          current.push_back(JointsOfArray(now[i], "now[" + std::to_string(i) + "]"));
+        }
         std::vector<SkeletonJoints*> pointers;
         for (SkeletonJoints& j : current) pointers.push_back(&j);
         return FollowEarlierLegs(before, &pointers, config);
