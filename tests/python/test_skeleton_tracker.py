@@ -437,18 +437,25 @@ def test_follows_only_a_recent_earlier_frame_set():
     assert not follows(0, FOLLOW_MAX_GAP_US + 1) and not follows(33_333, 33_333) and not follows(66_666, 33_333)
 
 
+# The knees' and feet's rows, and the same rows with the legs traded.
+_LEGS, _LEGS_TRADED = [8, 9, 11, 12], [11, 12, 8, 9]
 
-def _kicking(x: float, right_raised: bool = True) -> np.ndarray:
+
+def _kicking(x: float) -> np.ndarray:
     """A standing skeleton at x (the right side on -x) with its right leg raised sideways to
-    hip height (or the left), as a side kick holds it."""
+    hip height, as a side kick holds it."""
     joints = np.array([[0, 0, 1.6], [-0.18, 0, 1.4], [-0.2, 0, 1.1], [-0.2, 0, 0.85], [0.18, 0, 1.4], [0.2, 0, 1.1],
                        [0.2, 0, 0.85], [-0.1, 0, 0.9], [-0.1, 0, 0.5], [-0.1, 0, 0.05], [0.1, 0, 0.9], [0.1, 0, 0.5],
                        [0.1, 0, 0.05]], dtype=np.float64)
-    knee, foot = (8, 9) if right_raised else (11, 12)
-    side = -1 if right_raised else 1
-    joints[knee], joints[foot] = [side * 0.5, 0, 0.95], [side * 0.9, 0, 1.0]
+    joints[8], joints[9] = [-0.5, 0, 0.95], [-0.9, 0, 1.0]
     joints[:, 0] += x
     return joints
+
+
+def _traded(joints: np.ndarray) -> np.ndarray:
+    out = np.array(joints, copy=True)
+    out[_LEGS] = joints[_LEGS_TRADED]
+    return out
 
 
 def _skeleton(joints: np.ndarray, person_id: int = 0):
@@ -465,14 +472,12 @@ def test_legs_traded_back_to_follow_the_frame_set_before():
     from voxmocap.tracking.skeleton_tracker import follow_earlier_legs
 
     earlier = [_skeleton(_kicking(0.0)), _skeleton(_kicking(1.5), 1)]
-    mislabelled = _kicking(0.02)
-    mislabelled[[8, 9, 11, 12]] = mislabelled[[11, 12, 8, 9]]
-    now = [_skeleton(mislabelled), _skeleton(_kicking(1.52), 1), _skeleton(_kicking(3.5), 2)]
-    now[2].joints_m[[8, 9, 11, 12]] = now[2].joints_m[[11, 12, 8, 9]]
+    mislabelled = _traded(_kicking(0.02))
+    now = [_skeleton(mislabelled), _skeleton(_kicking(1.52), 1), _skeleton(_traded(_kicking(3.5)), 2)]
     confidence = now[0].confidence.copy()
     assert follow_earlier_legs(earlier, now) == [True, False, False]
     np.testing.assert_array_equal(now[0].joints_m, _kicking(0.02))
-    np.testing.assert_array_equal(now[0].confidence[[8, 9, 11, 12]], confidence[[11, 12, 8, 9]])
+    np.testing.assert_array_equal(now[0].confidence, _traded(confidence))
     np.testing.assert_array_equal(now[1].joints_m, _kicking(1.52))
     # Off (swap_ratio 0), or a knee not found: nothing traded.
     again = [_skeleton(mislabelled)]
@@ -502,14 +507,14 @@ def test_process_follows_the_legs_of_the_frame_set_it_is_given(rig3, two_people_
     # The stand-in model finds few legs: the pipeline's skeletons are given known legs, the
     # first person's the other way round from its earlier skeleton's.
     pipeline = tracker._pipeline
-    order = [[0, 1, 2, 3, 4, 5, 6, 7, 11, 12, 10, 8, 9], list(range(13))]
+    legs = [_traded, np.copy]
 
     class KnownLegs:
         def process(self, depths, headings):
             result = pipeline.process(depths, headings)
 
             class Result:
-                skeletons = [type("S", (), dict(person_id=s.person_id, joints_m=_kicking(s.joints_m[0, 0])[order[i]],
+                skeletons = [type("S", (), dict(person_id=s.person_id, joints_m=legs[i](_kicking(s.joints_m[0, 0])),
                                                 found=np.ones(13, bool), confidence=s.confidence,
                                                 num_voxels=s.num_voxels, carved=s.carved, posteriors=s.posteriors,
                                                 yaw_rad=s.yaw_rad, pivot_m=s.pivot_m))
@@ -528,7 +533,7 @@ def test_process_follows_the_legs_of_the_frame_set_it_is_given(rig3, two_people_
     alone = tracker.process(fs["depths"], afresh.headings)
     assert [s.yaw_rad for s in followed.skeletons] == [s.yaw_rad for s in alone.skeletons]
     np.testing.assert_array_equal(followed.skeletons[0].joints_m, _kicking(afresh.skeletons[0].joints_m[0, 0]))
-    np.testing.assert_array_equal(alone.skeletons[0].joints_m, _kicking(afresh.skeletons[0].joints_m[0, 0])[order[0]])
+    np.testing.assert_array_equal(alone.skeletons[0].joints_m, _traded(_kicking(afresh.skeletons[0].joints_m[0, 0])))
     for s, t in zip(followed.skeletons[1:], alone.skeletons[1:]):
         np.testing.assert_array_equal(s.joints_m, t.joints_m)
     assert follow_earlier_legs(before.skeletons, alone.skeletons) == [True, False]

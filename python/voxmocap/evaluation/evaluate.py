@@ -114,7 +114,8 @@ def evaluate_fused(model: ForestModel, dataset: Dataset, frame_step: int = 1, se
     bar = Progress(sum(len(range(0, s.num_frames, frame_step)) for s in seqs), "evaluate", enabled=progress)
     bar_lock = threading.Lock()
 
-    def one(seq, f: int, earlier: FrameSetSkeletons | None) -> tuple[FrameRecord | SkippedFrame, FrameSetSkeletons | None]:
+    def one(seq, f: int,
+            earlier: FrameSetSkeletons | None) -> tuple[FrameRecord | SkippedFrame, FrameSetSkeletons | None]:
         truth = seq.joints_m[f]
         try:
             depths = seq.depth(f)
